@@ -1,0 +1,249 @@
+//! Harmonic coordinates on a grid, and their continuous look-up at any point of the cage.
+//!
+//! # Look-up
+//! - A *full* cell (four valued corners, and the cage boundary meets the closed cell only at its
+//!   corners or along whole sides) interpolates its corners bilinearly.
+//! - Any other cell is *cut*: the cell square is triangulated with the pieces of cage edges inside it
+//!   as constraints (a constrained Delaunay triangulation, by `spade`), every triangle inside the cage
+//!   interpolates linearly between its corners' values: solved values at grid nodes, exact boundary
+//!   values (linear along the edge, `e_i` at cage vertex `i`) at crossings and cage vertices.
+//!
+//! Both pieces agree along every cell side (linear between the same points), so the look-up is
+//! continuous across the whole cage, equals the linear edge interpolation on the boundary, and, as
+//! a convex combination of non-negative partitions of unity, is itself non-negative and sums to one.
+//! It reproduces linear functions wherever the grid values do.
+
+use glam::DVec2;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use crate::cage::{Cage, point_on_edge};
+use crate::coordinates::Coordinates;
+use crate::error::LookupError;
+use crate::geometry::{barycentric, clip_segment_to_box};
+use crate::grid::Grid;
+use crate::labels::{Label, Labels, SNAP};
+
+const NONE: u32 = u32::MAX;
+
+/// Harmonic coordinates of a cage, sampled on a grid and interpolated continuously.
+#[derive(Debug, Clone)]
+pub struct HarmonicCoordinates {
+    cage: Cage,
+    labels: Labels,
+    /// Per node: its row in `weights`, or `NONE` for exterior nodes.
+    slots: Vec<u32>,
+    /// One row of `n` weights per valued node (interior nodes first, then boundary nodes).
+    weights: Vec<f64>,
+}
+
+impl HarmonicCoordinates {
+    /// Builds the field from a solver's unknowns (`x`: one row per unknown, one column per vertex)
+    /// and fills boundary nodes with their exact boundary values.
+    pub(crate) fn from_solution(cage: Cage, labels: Labels, ids: &[u32], x: &faer::Mat<f64>) -> Self {
+        let n = cage.len();
+        let unknowns = x.nrows();
+        let grid = *labels.grid();
+        let boundary_nodes = labels.nodes().iter().filter(|l| **l == Label::Boundary).count();
+        let mut weights = vec![0.0; (unknowns + boundary_nodes) * n];
+        for c in 0..n {
+            for (p, value) in x.col_as_slice(c).iter().enumerate() {
+                weights[p * n + c] = *value;
+            }
+        }
+        let mut slots = ids.to_vec();
+        let mut next = unknowns;
+        for (k, label) in labels.nodes().iter().enumerate() {
+            if *label == Label::Boundary {
+                let p = grid.node_position(k % grid.nodes_x(), k / grid.nodes_x());
+                let at = cage.closest_boundary_point(p);
+                cage.boundary_coordinates(&at, &mut weights[next * n..(next + 1) * n]);
+                slots[k] = next as u32;
+                next += 1;
+            }
+        }
+        Self {
+            cage,
+            labels,
+            slots,
+            weights,
+        }
+    }
+
+    /// The grid the coordinates were solved on.
+    pub fn grid(&self) -> &Grid {
+        self.labels.grid()
+    }
+
+    /// The node and cell labels (for overlays).
+    pub fn labels(&self) -> &Labels {
+        &self.labels
+    }
+
+    /// The weights at node `(i, j)`, or `None` outside the cage.
+    pub fn node_weights(&self, i: usize, j: usize) -> Option<&[f64]> {
+        let slot = self.slots[self.grid().node_index(i, j)];
+        (slot != NONE).then(|| self.slot_weights(slot))
+    }
+
+    fn slot_weights(&self, slot: u32) -> &[f64] {
+        let n = self.cage.len();
+        &self.weights[slot as usize * n..(slot as usize + 1) * n]
+    }
+
+    /// Bytes held by the weights table.
+    pub fn weights_bytes(&self) -> usize {
+        self.weights.len() * std::mem::size_of::<f64>()
+    }
+
+    /// Values at a cell corner: solved or boundary values, or, for a corner outside the cage (which
+    /// an inside triangle can only touch through rounding), its closest boundary point's values.
+    fn corner_values(&self, i: usize, j: usize, out: &mut [f64]) {
+        match self.node_weights(i, j) {
+            Some(w) => out.copy_from_slice(w),
+            None => {
+                let p = self.grid().node_position(i, j);
+                let at = self.cage.closest_boundary_point(p);
+                self.cage.boundary_coordinates(&at, out);
+            }
+        }
+    }
+
+    /// Whether cell `(i, j)` can be interpolated bilinearly (see the module docs).
+    fn is_full(&self, i: usize, j: usize, lo: DVec2, hi: DVec2) -> bool {
+        let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+        if corners.iter().any(|&(a, b)| self.node_weights(a, b).is_none()) {
+            return false;
+        }
+        let snap = SNAP * self.grid().spacing;
+        let at_corner = |p: DVec2| {
+            [lo, DVec2::new(hi.x, lo.y), DVec2::new(lo.x, hi.y), hi]
+                .iter()
+                .any(|c| c.distance(p) <= snap)
+        };
+        self.cage.edges().all(|(_, a, b)| match clip_segment_to_box(a, b, lo, hi) {
+            None => true,
+            Some((t0, t1)) => at_corner(point_on_edge(a, b, t0)) && at_corner(point_on_edge(a, b, t1)),
+        })
+    }
+
+    fn bilinear(&self, i: usize, j: usize, u: DVec2, out: &mut [f64]) {
+        let u = u.clamp(DVec2::ZERO, DVec2::ONE);
+        let corners = [
+            ((i, j), (1.0 - u.x) * (1.0 - u.y)),
+            ((i + 1, j), u.x * (1.0 - u.y)),
+            ((i, j + 1), (1.0 - u.x) * u.y),
+            ((i + 1, j + 1), u.x * u.y),
+        ];
+        out.fill(0.0);
+        for ((a, b), f) in corners {
+            if f != 0.0 {
+                let w = self.node_weights(a, b).expect("full cells have valued corners");
+                for (o, w) in out.iter_mut().zip(w) {
+                    *o += f * w;
+                }
+            }
+        }
+    }
+
+    /// Linear interpolation over the constrained triangulation of a cut cell.
+    fn cut_cell(&self, i: usize, j: usize, lo: DVec2, hi: DVec2, p: DVec2, out: &mut [f64]) -> Result<(), LookupError> {
+        let n = self.cage.len();
+        let snap = SNAP * self.grid().spacing;
+        let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+        // Values of each triangulation vertex, by vertex index.
+        let mut values: Vec<f64> = Vec::new();
+        let mut positions: Vec<DVec2> = Vec::new();
+        let mut insert = |cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+                          q: DVec2,
+                          fill: &dyn Fn(&mut [f64])|
+         -> Option<spade::handles::FixedVertexHandle> {
+            if let Some(k) = positions.iter().position(|v| v.distance(q) <= snap) {
+                return Some(spade::handles::FixedVertexHandle::from_index(k));
+            }
+            let handle = cdt.insert(Point2::new(q.x, q.y)).ok()?;
+            if handle.index() == positions.len() {
+                positions.push(q);
+                let start = values.len();
+                values.resize(start + n, 0.0);
+                fill(&mut values[start..]);
+            }
+            Some(handle)
+        };
+        for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+            let q = self.grid().node_position(a, b);
+            insert(&mut cdt, q, &|out| self.corner_values(a, b, out));
+        }
+        for (edge, a, b) in self.cage.edges() {
+            let Some((t0, t1)) = clip_segment_to_box(a, b, lo, hi) else {
+                continue;
+            };
+            let mut end = |t: f64| {
+                let q = point_on_edge(a, b, t).clamp(lo, hi);
+                insert(&mut cdt, q, &|out| {
+                    out.fill(0.0);
+                    out[edge] += 1.0 - t;
+                    out[(edge + 1) % n] += t;
+                })
+            };
+            let (Some(v0), Some(v1)) = (end(t0), end(t1)) else {
+                continue;
+            };
+            if v0 != v1 {
+                // Pieces of a simple polygon never cross; should rounding make two touch, the
+                // constraint is skipped rather than risking a panic.
+                if cdt.can_add_constraint(v0, v1) {
+                    cdt.add_constraint(v0, v1);
+                }
+            }
+        }
+        let mut best: Option<(f64, [usize; 3], [f64; 3])> = None;
+        for face in cdt.inner_faces() {
+            let vs = face.vertices();
+            let idx = vs.map(|v| v.fix().index());
+            let pts = idx.map(|k| positions[k]);
+            let centroid = (pts[0] + pts[1] + pts[2]) / 3.0;
+            if !self.cage.parity_inside(centroid) {
+                continue;
+            }
+            let bary = barycentric(pts[0], pts[1], pts[2], p);
+            let worst = bary[0].min(bary[1]).min(bary[2]);
+            if best.is_none_or(|(b, _, _)| worst > b) {
+                best = Some((worst, idx, bary));
+            }
+        }
+        let Some((_, idx, bary)) = best else {
+            return Err(LookupError::NoValueHere { point: p });
+        };
+        // `p` is inside the cage, so it lies in an inside triangle up to rounding: clamp the
+        // rounding away, keeping the weights a convex combination.
+        let bary = bary.map(|b| b.max(0.0));
+        let total: f64 = bary.iter().sum();
+        out.fill(0.0);
+        for (k, b) in idx.iter().zip(bary) {
+            let f = b / total;
+            for (o, v) in out.iter_mut().zip(&values[k * n..(k + 1) * n]) {
+                *o += f * v;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Coordinates for HarmonicCoordinates {
+    fn cage(&self) -> &Cage {
+        &self.cage
+    }
+
+    fn evaluate_inside(&self, p: DVec2, out: &mut [f64]) -> Result<(), LookupError> {
+        let grid = self.grid();
+        let ((i, j), u) = grid.cell_of(p);
+        let lo = grid.node_position(i, j);
+        let hi = grid.node_position(i + 1, j + 1);
+        if self.is_full(i, j, lo, hi) {
+            self.bilinear(i, j, u, out);
+            Ok(())
+        } else {
+            self.cut_cell(i, j, lo, hi, p, out)
+        }
+    }
+}

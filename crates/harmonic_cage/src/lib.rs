@@ -1,0 +1,73 @@
+//! # harmonic_cage
+//!
+//! Harmonic coordinates for 2D cage deformation (Joshi, Meyer, DeRose, Green, Sanocki: *Harmonic
+//! Coordinates for Character Articulation*, SIGGRAPH 2007), with no Bevy dependency.
+//!
+//! A character sits inside a coarse polygon, its **cage**. Every point `p` inside gets one weight
+//! per cage vertex, `w_i(p)`, with `p = sum_i w_i(p) C_i`. Moving the cage to `C'` moves the point to
+//! `p' = sum_i w_i(p) C'_i`. Harmonic coordinates are the solutions of Laplace's equation inside the
+//! cage with boundary values that are 1 at vertex `i`, 0 at the others and linear along each edge:
+//! they are non-negative, sum to one, reproduce linear functions, and are *interior-local*, so a
+//! vertex on one leg barely moves the other leg even when the legs are close in space.
+//!
+//! ## The pipeline
+//! Each stage is a plain function of plain data, so each can be tested alone:
+//!
+//! 1. [`Cage::new`] validates the polygon (simple, finite, non-degenerate; either orientation) and
+//!    keeps the caller's vertex order: weight column `i` always belongs to the caller's vertex `i`.
+//! 2. [`Grid::fit`] covers the cage with square cells, sized the prototype's way
+//!    ([`Resolution::Exponent`]: `2^s` cells) or by cells along the longer side, and refuses grids
+//!    beyond a memory budget with a typed error that says how much they would need.
+//! 3. [`Labels::new`] labels every node and cell exterior, boundary or interior (a scanline parity
+//!    test; no recursion).
+//! 4. A [`Solver`] solves the discrete Laplace equation:
+//!    - [`CholeskySolver`], the real one: cut-cell boundary distances (symmetric Shortley-Weller),
+//!      exact linear boundary values, one sparse Cholesky factorisation for all vertices;
+//!    - [`PrototypeSolver`], the student prototype's Gauss-Seidel, reproduced exactly as a baseline.
+//! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in
+//!    full cells, linear over a constrained triangulation in cells the boundary cuts, the exact edge
+//!    interpolation on the boundary. Points outside follow the caller's [`Outside`] policy.
+//!
+//! ```
+//! use glam::DVec2;
+//! use harmonic_cage::{Cage, CholeskySolver, Coordinates, Grid, Outside, Resolution, Solver};
+//!
+//! let cage = Cage::new([[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [0.0, 3.0]].map(DVec2::from))?;
+//! let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(64), harmonic_cage::DEFAULT_MEMORY_BUDGET)?;
+//! let (coords, report) = CholeskySolver::with_tolerance(1e-10).solve(&cage, &grid)?;
+//! assert!(report.residual <= 1e-10);
+//!
+//! let p = DVec2::new(1.0, 0.5);
+//! let w = coords.coordinates(p, Outside::Error)?;
+//! assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+//! assert!(harmonic_cage::reproduce(&w, cage.vertices()).distance(p) < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ## Errors
+//! Nothing here panics on user data. A bad cage is a [`CageError`] naming the vertex or the two
+//! edges at fault; a bad setting a [`SettingsError`] naming the setting; a failed solve a
+//! [`SolveError`]; a bad query a [`LookupError`].
+
+#![warn(missing_docs)]
+
+mod cage;
+mod cholesky;
+mod coordinates;
+mod error;
+mod field;
+mod geometry;
+mod grid;
+mod labels;
+mod prototype;
+mod solver;
+
+pub use cage::{BoundaryPoint, Cage, Location};
+pub use cholesky::CholeskySolver;
+pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
+pub use error::{CageError, LookupError, SettingsError, SolveError};
+pub use field::HarmonicCoordinates;
+pub use grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes, human_bytes};
+pub use labels::{Label, Labels};
+pub use prototype::{PrototypeField, PrototypeSolver};
+pub use solver::{SolveReport, Solver};

@@ -1,0 +1,124 @@
+//! Cages and helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use glam::DVec2;
+use harmonic_cage::{Cage, Grid};
+use serde::Deserialize;
+
+/// One of the prototype's benchmark cases (`assets/seed-cases/*.json`).
+#[derive(Debug, Deserialize)]
+pub struct SeedCase {
+    pub name: String,
+    pub cage: Vec<[f64; 2]>,
+    pub model: Vec<[f64; 2]>,
+    pub grid: SeedGrid,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct SeedGrid {
+    pub s: u32,
+    pub cells_per_side: u32,
+    pub spacing: f64,
+    pub top_left: [f64; 2],
+}
+
+impl SeedCase {
+    pub fn load(name: &str) -> Self {
+        let path = format!("{}/../../assets/seed-cases/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+    }
+
+    pub fn cage(&self) -> Cage {
+        Cage::new(self.cage.iter().map(|p| DVec2::from(*p))).expect("seed cage is valid")
+    }
+
+    pub fn grid(&self) -> Grid {
+        let n = self.grid.cells_per_side;
+        Grid::from_top_left(DVec2::from(self.grid.top_left), self.grid.spacing, n, n).unwrap()
+    }
+}
+
+pub fn cage(points: &[[f64; 2]]) -> Cage {
+    Cage::new(points.iter().map(|p| DVec2::from(*p))).expect("test cage is valid")
+}
+
+/// An irregular convex pentagon.
+pub fn convex() -> Cage {
+    cage(&[[0.0, 0.0], [5.0, -0.5], [6.5, 3.0], [3.0, 5.5], [-0.5, 3.5]])
+}
+
+/// A five-pointed star (10 vertices, strongly concave).
+pub fn star() -> Cage {
+    let points: Vec<[f64; 2]> = (0..10)
+        .map(|k| {
+            let angle = std::f64::consts::PI * (0.5 + k as f64 / 5.0);
+            let r = if k % 2 == 0 { 5.0 } else { 2.0 };
+            [r * angle.cos(), r * angle.sin()]
+        })
+        .collect();
+    cage(&points)
+}
+
+/// A U with two long legs separated by a narrow gap (legs 1 wide, gap 0.4, 8 tall).
+pub fn u_shape() -> Cage {
+    cage(&[
+        [0.0, 0.0],
+        [2.4, 0.0],
+        [2.4, 8.0],
+        [1.4, 8.0],
+        [1.4, 1.0],
+        [1.0, 1.0],
+        [1.0, 8.0],
+        [0.0, 8.0],
+    ])
+}
+
+/// The prototype's 19-vertex human cage.
+pub fn humanoid() -> Cage {
+    SeedCase::load("seed_human_s6").cage()
+}
+
+/// Points inside `cage` on a jittered lattice, plus points within one cell of the boundary, on
+/// edges and on vertices. Deterministic.
+pub fn sample_points(cage: &Cage, count: usize, cell: f64) -> Vec<DVec2> {
+    let (min, max) = cage.bounds();
+    let mut rng = Lcg(0x9e3779b97f4a7c15);
+    let mut points = Vec::new();
+    while points.len() < count {
+        let p = min + (max - min) * DVec2::new(rng.next(), rng.next());
+        if cage.contains(p) {
+            points.push(p);
+        }
+    }
+    let n = cage.len();
+    for (i, a, b) in cage.edges() {
+        points.push(a);
+        let normal = (b - a).perp().normalize();
+        for k in 1..8 {
+            let t = k as f64 / 8.0;
+            let on = a + (b - a) * t;
+            points.push(on);
+            for offset in [0.01, 0.3, 0.99] {
+                for side in [-1.0, 1.0] {
+                    let q = on + normal * side * offset * cell;
+                    if cage.contains(q) {
+                        points.push(q);
+                    }
+                }
+            }
+        }
+        let _ = (i, n);
+    }
+    points
+}
+
+/// A small deterministic generator, so tests need no extra dependency for sampling.
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
