@@ -93,10 +93,16 @@ impl Cage {
         let signed_area = signed_area(&vertices);
         let (min, max) = bounds(&vertices);
         let extent = (max - min).max_element();
-        if signed_area.abs() <= 1e-12 * extent * extent {
+        let degenerate = signed_area.abs() <= 1e-12 * extent * extent;
+        // A polygon on one line is reported as having no area; any other degenerate one (a bow tie
+        // whose lobes cancel) as the self-intersection it is.
+        if degenerate && all_collinear(&vertices) {
             return Err(CageError::ZeroArea { area: signed_area });
         }
         check_simple(&vertices)?;
+        if degenerate {
+            return Err(CageError::ZeroArea { area: signed_area });
+        }
         Ok(Self {
             vertices,
             signed_area,
@@ -253,6 +259,16 @@ fn signed_area(vertices: &[DVec2]) -> f64 {
         twice += a.perp_dot(b);
     }
     0.5 * twice
+}
+
+fn all_collinear(vertices: &[DVec2]) -> bool {
+    let a = vertices[0];
+    let far = vertices
+        .iter()
+        .copied()
+        .max_by(|p, q| p.distance_squared(a).total_cmp(&q.distance_squared(a)))
+        .unwrap_or(a);
+    vertices.iter().all(|&p| orient(a, far, p) == 0.0)
 }
 
 fn bounds(vertices: &[DVec2]) -> (DVec2, DVec2) {

@@ -216,8 +216,8 @@ impl Grid {
 /// and vertex, twice while they are copied out of the solver), per-node bookkeeping, and the sparse
 /// Cholesky factor (measured at about 110 bytes per node on 2D grids with AMD ordering).
 pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u128 {
-    let nodes = (cells_x as u128 + 1) * (cells_y as u128 + 1);
-    nodes * (16 * vertices as u128 + 24 + 110)
+    let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
+    nodes.saturating_mul(16 * vertices as u128 + 24 + 110)
 }
 
 fn check_budget(cells_x: u64, cells_y: u64, vertices: usize, budget: u64) -> Result<(), SettingsError> {

@@ -163,8 +163,16 @@ impl Labels {
         for cj in 0..grid.cells_y as usize {
             for ci in 0..grid.cells_x as usize {
                 let cell = &mut cells[cj * grid.cells_x as usize + ci];
-                if *cell != Label::Boundary && nodes[grid.node_index(ci, cj)] == Label::Interior {
-                    *cell = Label::Interior;
+                let corners = [(ci, cj), (ci + 1, cj), (ci, cj + 1), (ci + 1, cj + 1)]
+                    .map(|(i, j)| nodes[grid.node_index(i, j)]);
+                // Untouched cells are all-in or all-out; a boundary corner or mixed corners (an
+                // edge through a corner, met only by rounding) make a boundary cell.
+                if *cell != Label::Boundary {
+                    *cell = if corners.iter().all(|l| *l == corners[0]) && corners[0] != Label::Boundary {
+                        corners[0]
+                    } else {
+                        Label::Boundary
+                    };
                 }
             }
         }
