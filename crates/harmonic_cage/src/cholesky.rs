@@ -23,9 +23,15 @@
 
 use std::time::Instant;
 
-use faer::linalg::solvers::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::{Conj, Mat, MatMut, Par, Side};
 
 use crate::cage::Cage;
 use crate::error::SolveError;
@@ -125,9 +131,9 @@ impl System {
         let mut triplets = Vec::with_capacity(self.diag.len() * 3);
         for (p, (d, nbrs)) in self.diag.iter().zip(&self.neighbours).enumerate() {
             triplets.push(Triplet::new(p, p, *d));
-            // Lower triangle only: each coupling once, from the smaller index.
+            // Upper triangle only: each coupling once, in the column of the larger index.
             for &q in nbrs {
-                if q != NONE && q as usize > p {
+                if q != NONE && (q as usize) < p {
                     triplets.push(Triplet::new(q as usize, p, -1.0));
                 }
             }
@@ -156,9 +162,143 @@ impl System {
                 b2 += bc[p] * bc[p];
             }
         }
-        let relative = if b2 > 0.0 { (r2 / b2).sqrt() } else { r2.sqrt() };
+        let relative = if b2 > 0.0 {
+            (r2 / b2).sqrt()
+        } else {
+            r2.sqrt()
+        };
         (r, relative)
     }
+}
+
+/// A sparse Cholesky factor of the system matrix, in the unknowns' own (nested-dissection) order.
+struct Factor {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+}
+
+impl Factor {
+    fn new(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
+        let failed = |e: &dyn std::fmt::Debug| SolveError::Factorisation(format!("{e:?}"));
+        // Large systems are numbered in nested-dissection order already: keep it, and factorise by
+        // supernodes (dense blocks). Small ones are factorised faster column by column after
+        // minimum-degree reordering. Both choices measured (README, "Benchmarks").
+        let large = matrix.nrows() >= ND_THRESHOLD;
+        let ordering = if large {
+            SymmetricOrdering::Identity
+        } else {
+            SymmetricOrdering::Amd
+        };
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: if large {
+                SupernodalThreshold::FORCE_SUPERNODAL
+            } else {
+                SupernodalThreshold::FORCE_SIMPLICIAL
+            },
+            ..Default::default()
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(matrix.symbolic(), Side::Upper, ordering, params)
+                .map_err(|e| failed(&e))?;
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|e| failed(&e))?;
+        values.resize(symbolic.len_val(), 0.0);
+        let par = PAR;
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
+        let mut scratch = MemBuffer::try_new(req).map_err(|e| failed(&e))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                matrix.as_ref(),
+                Side::Upper,
+                LltRegularization::default(),
+                par,
+                MemStack::new(&mut scratch),
+                Default::default(),
+            )
+            .map_err(|e| failed(&e))?;
+        Ok(Self { symbolic, values })
+    }
+
+    /// Solves `A X = B` for all columns of `B` at once, in place.
+    fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        let par = PAR;
+        let req = self
+            .symbolic
+            .solve_in_place_scratch::<f64>(rhs.ncols(), par);
+        let mut scratch = MemBuffer::new(req);
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            par,
+            MemStack::new(&mut scratch),
+        );
+    }
+
+    fn bytes(&self) -> usize {
+        self.values.len() * 8
+    }
+}
+
+/// Unknowns from which nested dissection and supernodes beat minimum degree and columns.
+const ND_THRESHOLD: usize = 50_000;
+
+/// One thread: on the 2-core reference machine faer's parallel supernodal factorisation was slower
+/// (1.5 s against 0.88 s at 1024 x 1024) and its scratch memory up to ten times larger.
+const PAR: Par = Par::Seq;
+
+/// Numbers the unknowns of `labels` in geometric nested-dissection order: split the node rectangle
+/// across its longer side, number both halves (recursively), then the separating grid line. On a
+/// grid this is the ordering with the least fill known (O(N log N) factor entries, O(N^1.5) work),
+/// several times less than minimum degree at a million unknowns. Recursion depth is the log of the
+/// grid size.
+fn nested_dissection(grid: &Grid, labels: &Labels) -> (Vec<u32>, usize) {
+    fn number(
+        grid: &Grid,
+        labels: &Labels,
+        ids: &mut [u32],
+        next: &mut u32,
+        (i0, i1): (usize, usize),
+        (j0, j1): (usize, usize),
+    ) {
+        let (w, h) = (i1 - i0, j1 - j0);
+        if w == 0 || h == 0 {
+            return;
+        }
+        if w * h <= 64 {
+            for j in j0..j1 {
+                for i in i0..i1 {
+                    if labels.node(i, j) == Label::Interior {
+                        ids[grid.node_index(i, j)] = *next;
+                        *next += 1;
+                    }
+                }
+            }
+        } else if w >= h {
+            let m = i0 + w / 2;
+            number(grid, labels, ids, next, (i0, m), (j0, j1));
+            number(grid, labels, ids, next, (m + 1, i1), (j0, j1));
+            number(grid, labels, ids, next, (m, m + 1), (j0, j1));
+        } else {
+            let m = j0 + h / 2;
+            number(grid, labels, ids, next, (i0, i1), (j0, m));
+            number(grid, labels, ids, next, (i0, i1), (m + 1, j1));
+            number(grid, labels, ids, next, (i0, i1), (m, m + 1));
+        }
+    }
+    let mut ids = vec![NONE; grid.node_count()];
+    let mut next = 0;
+    number(
+        grid,
+        labels,
+        &mut ids,
+        &mut next,
+        (0, grid.nodes_x()),
+        (0, grid.nodes_y()),
+    );
+    (ids, next as usize)
 }
 
 /// The four arms of node `(i, j)`: east, west, north, south.
@@ -204,32 +344,27 @@ fn arms(cage: &Cage, grid: &Grid, labels: &Labels, ids: &[u32], i: usize, j: usi
 impl Solver for CholeskySolver {
     type Field = HarmonicCoordinates;
 
-    fn solve(&self, cage: &Cage, grid: &Grid) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
+    fn solve(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+    ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
         check_tolerance(self.tolerance)?;
         grid.check_covers(cage)?;
         grid.check_budget(cage.len(), self.memory_budget)?;
         let started = Instant::now();
         let labels = Labels::new(cage, grid);
-        // Unknown ids in row-major node order; border nodes are exterior (the grid covers the cage
-        // strictly), so every unknown has four neighbours.
-        let mut ids = vec![NONE; grid.node_count()];
-        let mut count = 0usize;
-        for (id, label) in ids.iter_mut().zip(labels.nodes()) {
-            if *label == Label::Interior {
-                *id = count as u32;
-                count += 1;
-            }
-        }
+        // Border nodes are exterior (the grid covers the cage strictly), so every unknown has four
+        // neighbours.
+        let (ids, count) = nested_dissection(grid, &labels);
         if count == 0 {
             return Err(SolveError::NoInteriorNodes {
                 spacing: grid.spacing,
             });
         }
         let system = System::assemble(cage, grid, &labels, &ids, count);
-        let llt = system
-            .matrix()?
-            .sp_cholesky(Side::Lower)
-            .map_err(|e| SolveError::Factorisation(e.to_string()))?;
+        let llt = Factor::new(&system.matrix()?)?;
+        let factor_bytes = llt.bytes();
         let mut x = system.rhs.clone();
         llt.solve_in_place(x.as_mut());
         let mut rounds = 1;
@@ -256,6 +391,7 @@ impl Solver for CholeskySolver {
             rounds,
             residual,
             seconds: started.elapsed().as_secs_f64(),
+            factor_bytes,
         };
         Ok((field, report))
     }

@@ -41,7 +41,12 @@ pub trait Coordinates {
     ///
     /// On the boundary (within [`BOUNDARY_TOLERANCE`] of the diagonal) this is the linear edge
     /// interpolation, so vertex `i` gets exactly the unit vector `e_i`. Outside, `outside` decides.
-    fn coordinates_at(&self, p: DVec2, outside: Outside, out: &mut [f64]) -> Result<(), LookupError> {
+    fn coordinates_at(
+        &self,
+        p: DVec2,
+        outside: Outside,
+        out: &mut [f64],
+    ) -> Result<(), LookupError> {
         let cage = self.cage();
         if out.len() != cage.len() {
             return Err(LookupError::WrongOutputLength {

@@ -26,7 +26,9 @@ pub enum CageError {
         y: f64,
     },
     /// Two consecutive vertices coincide, so edge `vertex` has zero length.
-    #[error("cage vertices {vertex} and {next} coincide at ({x}, {y}): edge {vertex} has zero length")]
+    #[error(
+        "cage vertices {vertex} and {next} coincide at ({x}, {y}): edge {vertex} has zero length"
+    )]
     RepeatedVertex {
         /// Index of the first of the two equal vertices.
         vertex: usize,
@@ -164,7 +166,9 @@ pub enum SolveError {
     #[error("sparse factorisation failed: {0}")]
     Factorisation(String),
     /// The iteration stopped before reaching the requested residual.
-    #[error("the solve stopped at relative residual {residual:e} after {rounds} rounds, above the tolerance {tolerance:e}")]
+    #[error(
+        "the solve stopped at relative residual {residual:e} after {rounds} rounds, above the tolerance {tolerance:e}"
+    )]
     NotConverged {
         /// Relative residual reached.
         residual: f64,

@@ -39,11 +39,20 @@ pub struct HarmonicCoordinates {
 impl HarmonicCoordinates {
     /// Builds the field from a solver's unknowns (`x`: one row per unknown, one column per vertex)
     /// and fills boundary nodes with their exact boundary values.
-    pub(crate) fn from_solution(cage: Cage, labels: Labels, ids: &[u32], x: &faer::Mat<f64>) -> Self {
+    pub(crate) fn from_solution(
+        cage: Cage,
+        labels: Labels,
+        ids: &[u32],
+        x: &faer::Mat<f64>,
+    ) -> Self {
         let n = cage.len();
         let unknowns = x.nrows();
         let grid = *labels.grid();
-        let boundary_nodes = labels.nodes().iter().filter(|l| **l == Label::Boundary).count();
+        let boundary_nodes = labels
+            .nodes()
+            .iter()
+            .filter(|l| **l == Label::Boundary)
+            .count();
         let mut weights = vec![0.0; (unknowns + boundary_nodes) * n];
         for c in 0..n {
             for (p, value) in x.col_as_slice(c).iter().enumerate() {
@@ -111,7 +120,10 @@ impl HarmonicCoordinates {
     /// Whether cell `(i, j)` can be interpolated bilinearly (see the module docs).
     fn is_full(&self, i: usize, j: usize, lo: DVec2, hi: DVec2) -> bool {
         let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
-        if corners.iter().any(|&(a, b)| self.node_weights(a, b).is_none()) {
+        if corners
+            .iter()
+            .any(|&(a, b)| self.node_weights(a, b).is_none())
+        {
             return false;
         }
         let snap = SNAP * self.grid().spacing;
@@ -120,10 +132,14 @@ impl HarmonicCoordinates {
                 .iter()
                 .any(|c| c.distance(p) <= snap)
         };
-        self.cage.edges().all(|(_, a, b)| match clip_segment_to_box(a, b, lo, hi) {
-            None => true,
-            Some((t0, t1)) => at_corner(point_on_edge(a, b, t0)) && at_corner(point_on_edge(a, b, t1)),
-        })
+        self.cage
+            .edges()
+            .all(|(_, a, b)| match clip_segment_to_box(a, b, lo, hi) {
+                None => true,
+                Some((t0, t1)) => {
+                    at_corner(point_on_edge(a, b, t0)) && at_corner(point_on_edge(a, b, t1))
+                }
+            })
     }
 
     fn bilinear(&self, i: usize, j: usize, u: DVec2, out: &mut [f64]) {
@@ -137,7 +153,9 @@ impl HarmonicCoordinates {
         out.fill(0.0);
         for ((a, b), f) in corners {
             if f != 0.0 {
-                let w = self.node_weights(a, b).expect("full cells have valued corners");
+                let w = self
+                    .node_weights(a, b)
+                    .expect("full cells have valued corners");
                 for (o, w) in out.iter_mut().zip(w) {
                     *o += f * w;
                 }
@@ -146,7 +164,15 @@ impl HarmonicCoordinates {
     }
 
     /// Linear interpolation over the constrained triangulation of a cut cell.
-    fn cut_cell(&self, i: usize, j: usize, lo: DVec2, hi: DVec2, p: DVec2, out: &mut [f64]) -> Result<(), LookupError> {
+    fn cut_cell(
+        &self,
+        i: usize,
+        j: usize,
+        lo: DVec2,
+        hi: DVec2,
+        p: DVec2,
+        out: &mut [f64],
+    ) -> Result<(), LookupError> {
         let n = self.cage.len();
         let snap = SNAP * self.grid().spacing;
         let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();

@@ -70,7 +70,12 @@ pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
 impl Grid {
     /// A grid given explicitly. Fails on a spacing that is not positive and finite, a non-finite
     /// origin, or fewer than 2 cells along a side.
-    pub fn new(origin: DVec2, spacing: f64, cells_x: u32, cells_y: u32) -> Result<Self, SettingsError> {
+    pub fn new(
+        origin: DVec2,
+        spacing: f64,
+        cells_x: u32,
+        cells_y: u32,
+    ) -> Result<Self, SettingsError> {
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(SettingsError::NotPositiveFinite {
                 name: "spacing",
@@ -100,7 +105,12 @@ impl Grid {
     }
 
     /// The prototype's framing: the corner of cell (row 0, col 0) at `top_left`, rows growing down.
-    pub fn from_top_left(top_left: DVec2, spacing: f64, cells_x: u32, cells_y: u32) -> Result<Self, SettingsError> {
+    pub fn from_top_left(
+        top_left: DVec2,
+        spacing: f64,
+        cells_x: u32,
+        cells_y: u32,
+    ) -> Result<Self, SettingsError> {
         Self::new(
             DVec2::new(top_left.x, top_left.y - spacing * cells_y as f64),
             spacing,
@@ -111,7 +121,11 @@ impl Grid {
 
     /// A grid around `cage` at the given resolution, with at least one cell of margin on each side
     /// and the cage centred. Refuses grids whose solve would need more than `memory_budget` bytes.
-    pub fn fit(cage: &Cage, resolution: Resolution, memory_budget: u64) -> Result<Self, SettingsError> {
+    pub fn fit(
+        cage: &Cage,
+        resolution: Resolution,
+        memory_budget: u64,
+    ) -> Result<Self, SettingsError> {
         let (min, max) = cage.bounds();
         let extent = max - min;
         let (long, short) = resolution.cells_on_longer_side()?;
@@ -131,7 +145,11 @@ impl Grid {
             }
             None => ((short_extent / spacing).ceil() as u64 + 2).max(2),
         };
-        let (cells_x, cells_y) = if x_is_long { (long, short) } else { (short, long) };
+        let (cells_x, cells_y) = if x_is_long {
+            (long, short)
+        } else {
+            (short, long)
+        };
         check_budget(cells_x, cells_y, cage.len(), memory_budget)?;
         let size = DVec2::new(cells_x as f64, cells_y as f64) * spacing;
         let origin = (min + max) * 0.5 - size * 0.5;
@@ -208,19 +226,30 @@ impl Grid {
 
     /// Checks this grid against a memory budget for a cage of `vertices` vertices.
     pub fn check_budget(&self, vertices: usize, memory_budget: u64) -> Result<(), SettingsError> {
-        check_budget(self.cells_x as u64, self.cells_y as u64, vertices, memory_budget)
+        check_budget(
+            self.cells_x as u64,
+            self.cells_y as u64,
+            vertices,
+            memory_budget,
+        )
     }
 }
 
 /// Bytes a solve on a grid of `cells_x * cells_y` cells needs, roughly: the weights (8 bytes per node
 /// and vertex, twice while they are copied out of the solver), per-node bookkeeping, and the sparse
-/// Cholesky factor (measured at about 110 bytes per node on 2D grids with AMD ordering).
+/// Cholesky factor with its scratch (measured: about 110 bytes per node with nested dissection;
+/// 404 MiB in all at 1024 x 1024 with 19 vertices, 1.7 GiB at 2048 x 2048).
 pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u128 {
     let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
     nodes.saturating_mul(16 * vertices as u128 + 24 + 110)
 }
 
-fn check_budget(cells_x: u64, cells_y: u64, vertices: usize, budget: u64) -> Result<(), SettingsError> {
+fn check_budget(
+    cells_x: u64,
+    cells_y: u64,
+    vertices: usize,
+    budget: u64,
+) -> Result<(), SettingsError> {
     let needed = estimated_solve_bytes(cells_x, cells_y, vertices);
     if needed > budget as u128 {
         return Err(SettingsError::OverMemoryBudget {

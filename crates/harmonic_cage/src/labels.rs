@@ -168,7 +168,9 @@ impl Labels {
                 // Untouched cells are all-in or all-out; a boundary corner or mixed corners (an
                 // edge through a corner, met only by rounding) make a boundary cell.
                 if *cell != Label::Boundary {
-                    *cell = if corners.iter().all(|l| *l == corners[0]) && corners[0] != Label::Boundary {
+                    *cell = if corners.iter().all(|l| *l == corners[0])
+                        && corners[0] != Label::Boundary
+                    {
                         corners[0]
                     } else {
                         Label::Boundary
@@ -226,7 +228,12 @@ pub(crate) fn distance_to_segment(p: DVec2, a: DVec2, b: DVec2) -> f64 {
 
 /// Calls `f(i, j)` for every cell whose closed square the segment `a-b` touches, strip by strip
 /// along x. Cells are visited at most a few times each; callers only mark them.
-pub(crate) fn for_each_cell_touching(grid: &Grid, a: DVec2, b: DVec2, mut f: impl FnMut(usize, usize)) {
+pub(crate) fn for_each_cell_touching(
+    grid: &Grid,
+    a: DVec2,
+    b: DVec2,
+    mut f: impl FnMut(usize, usize),
+) {
     let ua = (a - grid.origin) / grid.spacing;
     let ub = (b - grid.origin) / grid.spacing;
     let (lo, hi) = if ua.x <= ub.x { (ua, ub) } else { (ub, ua) };

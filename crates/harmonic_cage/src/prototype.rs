@@ -159,7 +159,10 @@ impl Solver for PrototypeSolver {
         // Untyped cells become interior; one on the grid's border (possible only when boundary
         // cells wall it off from the corners) has no four neighbours, so it is exterior instead of
         // an out-of-bounds read.
-        let on_border = |k: usize| k / cols == 0 || k / cols == rows - 1 || k % cols == 0 || k % cols == cols - 1;
+        let on_border = |k: usize| {
+            let (r, c) = (k / cols, k % cols);
+            r == 0 || r == rows - 1 || c == 0 || c == cols - 1
+        };
         let labels: Vec<Label> = (0..rows * cols)
             .map(|k| match labels[k] {
                 Some(label) => label,
@@ -167,7 +170,9 @@ impl Solver for PrototypeSolver {
                 None => Label::Interior,
             })
             .collect();
-        let interior: Vec<usize> = (0..rows * cols).filter(|&k| labels[k] == Label::Interior).collect();
+        let interior: Vec<usize> = (0..rows * cols)
+            .filter(|&k| labels[k] == Label::Interior)
+            .collect();
 
         // Steps 5-6: in-place rounds in row-major order.
         let mut rounds = 0;
@@ -211,6 +216,7 @@ impl Solver for PrototypeSolver {
             rounds,
             residual,
             seconds,
+            factor_bytes: 0,
         };
         Ok((field, report))
     }
@@ -240,5 +246,9 @@ fn residual(values: &[f64], interior: &[usize], cols: usize, n: usize) -> f64 {
             b2 += b * b;
         }
     }
-    if b2 > 0.0 { (r2 / b2).sqrt() } else { r2.sqrt() }
+    if b2 > 0.0 {
+        (r2 / b2).sqrt()
+    } else {
+        r2.sqrt()
+    }
 }

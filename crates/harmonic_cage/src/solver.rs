@@ -22,6 +22,8 @@ pub struct SolveReport {
     pub residual: f64,
     /// Wall-clock seconds of the solve (labelling and assembly included, look-up excluded).
     pub seconds: f64,
+    /// Bytes of the sparse factor (0 for iterative solvers).
+    pub factor_bytes: usize,
 }
 
 /// A harmonic-coordinates solver: from a cage and a grid to coordinates on that grid.

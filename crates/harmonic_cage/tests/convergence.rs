@@ -3,11 +3,21 @@
 mod common;
 
 use glam::DVec2;
-use harmonic_cage::{Cage, CholeskySolver, Coordinates, Grid, HarmonicCoordinates, Outside, Resolution, Solver};
+use harmonic_cage::{
+    Cage, CholeskySolver, Coordinates, Grid, HarmonicCoordinates, Outside, Resolution, Solver,
+};
 
 fn solve(cage: &Cage, cells: u32) -> HarmonicCoordinates {
-    let grid = Grid::fit(cage, Resolution::CellsOnLongerSide(cells), harmonic_cage::DEFAULT_MEMORY_BUDGET).unwrap();
-    CholeskySolver::with_tolerance(1e-12).solve(cage, &grid).unwrap().0
+    let grid = Grid::fit(
+        cage,
+        Resolution::CellsOnLongerSide(cells),
+        harmonic_cage::DEFAULT_MEMORY_BUDGET,
+    )
+    .unwrap();
+    CholeskySolver::with_tolerance(1e-12)
+        .solve(cage, &grid)
+        .unwrap()
+        .0
 }
 
 /// Root-mean-square difference of all weights over the points.
@@ -17,7 +27,10 @@ fn rms_difference(a: &HarmonicCoordinates, b: &HarmonicCoordinates, points: &[DV
         .map(|p| {
             let wa = a.coordinates(*p, Outside::Error).unwrap();
             let wb = b.coordinates(*p, Outside::Error).unwrap();
-            wa.iter().zip(&wb).map(|(x, y)| (x - y).powi(2)).sum::<f64>()
+            wa.iter()
+                .zip(&wb)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
         })
         .sum();
     (sum / (points.len() * a.vertex_count()) as f64).sqrt()

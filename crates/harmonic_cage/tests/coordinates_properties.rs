@@ -4,11 +4,20 @@
 mod common;
 
 use glam::DVec2;
-use harmonic_cage::{Cage, CholeskySolver, Coordinates, Grid, Outside, Resolution, Solver, reproduce};
+use harmonic_cage::{
+    Cage, CholeskySolver, Coordinates, Grid, Outside, Resolution, Solver, reproduce,
+};
 
 fn solve(cage: &Cage, cells: u32) -> (harmonic_cage::HarmonicCoordinates, Grid) {
-    let grid = Grid::fit(cage, Resolution::CellsOnLongerSide(cells), harmonic_cage::DEFAULT_MEMORY_BUDGET).unwrap();
-    let (field, report) = CholeskySolver::with_tolerance(1e-12).solve(cage, &grid).unwrap();
+    let grid = Grid::fit(
+        cage,
+        Resolution::CellsOnLongerSide(cells),
+        harmonic_cage::DEFAULT_MEMORY_BUDGET,
+    )
+    .unwrap();
+    let (field, report) = CholeskySolver::with_tolerance(1e-12)
+        .solve(cage, &grid)
+        .unwrap();
     assert!(report.residual <= 1e-12, "residual {}", report.residual);
     (field, grid)
 }
@@ -20,16 +29,27 @@ fn check_properties(name: &str, cage: &Cage) {
     let mut w = vec![0.0; cage.len()];
     let (mut worst_sum, mut worst_min, mut worst_lin) = (0.0f64, 0.0f64, 0.0f64);
     for p in &points {
-        field.coordinates_at(*p, Outside::Error, &mut w).unwrap_or_else(|e| panic!("{name}: {e}"));
+        field
+            .coordinates_at(*p, Outside::Error, &mut w)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         worst_sum = worst_sum.max((w.iter().sum::<f64>() - 1.0).abs());
         worst_min = worst_min.min(w.iter().copied().fold(f64::INFINITY, f64::min));
         worst_lin = worst_lin.max(reproduce(&w, cage.vertices()).distance(*p) / diagonal);
     }
-    eprintln!("{name}: {} points, sum {worst_sum:e}, min {worst_min:e}, linear {worst_lin:e}", points.len());
+    eprintln!(
+        "{name}: {} points, sum {worst_sum:e}, min {worst_min:e}, linear {worst_lin:e}",
+        points.len()
+    );
     assert!(points.len() > 3000);
-    assert!(worst_sum <= 1e-12, "{name}: partition of unity off by {worst_sum:e}");
+    assert!(
+        worst_sum <= 1e-12,
+        "{name}: partition of unity off by {worst_sum:e}"
+    );
     assert!(worst_min >= -1e-12, "{name}: weight {worst_min:e} < 0");
-    assert!(worst_lin <= 1e-9, "{name}: linear precision off by {worst_lin:e} x diagonal");
+    assert!(
+        worst_lin <= 1e-9,
+        "{name}: linear precision off by {worst_lin:e} x diagonal"
+    );
 }
 
 #[test]
@@ -76,12 +96,19 @@ fn vertices_get_unit_vectors_and_edges_linear_interpolation() {
     for (i, a, b) in cage.edges() {
         let w = field.coordinates(a, Outside::Error).unwrap();
         for (k, wk) in w.iter().enumerate() {
-            assert_eq!(*wk, if k == i { 1.0 } else { 0.0 }, "vertex {i}, weight {k}");
+            assert_eq!(
+                *wk,
+                if k == i { 1.0 } else { 0.0 },
+                "vertex {i}, weight {k}"
+            );
         }
         let j = (i + 1) % cage.len();
         let mid = a + (b - a) * 0.3;
         let w = field.coordinates(mid, Outside::Error).unwrap();
-        assert!((w[i] - 0.7).abs() < 1e-12 && (w[j] - 0.3).abs() < 1e-12, "edge {i}: {w:?}");
+        assert!(
+            (w[i] - 0.7).abs() < 1e-12 && (w[j] - 0.3).abs() < 1e-12,
+            "edge {i}: {w:?}"
+        );
     }
 }
 
@@ -99,7 +126,11 @@ fn lookup_is_continuous_across_cell_sides_and_the_boundary() {
         if cage.contains(p) {
             let w = field.coordinates(p, Outside::Error).unwrap();
             if let Some(prev) = &previous {
-                let jump = w.iter().zip(prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                let jump = w
+                    .iter()
+                    .zip(prev)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
                 worst = worst.max(jump);
                 count += 1;
             }
@@ -127,7 +158,9 @@ fn outside_points_follow_the_callers_policy() {
     let (field, _) = solve(&cage, 32);
     let p = DVec2::new(10.0, 10.0);
     let err = field.coordinates(p, Outside::Error).unwrap_err();
-    assert!(matches!(err, harmonic_cage::LookupError::OutsideCage { distance, .. } if distance > 1.0));
+    assert!(
+        matches!(err, harmonic_cage::LookupError::OutsideCage { distance, .. } if distance > 1.0)
+    );
     let clamped = field.coordinates(p, Outside::Clamp).unwrap();
     let at = cage.closest_boundary_point(p);
     assert!(reproduce(&clamped, cage.vertices()).distance(at.point) < 1e-12);

@@ -3,7 +3,10 @@
 mod common;
 
 use glam::DVec2;
-use harmonic_cage::{Cage, CageError, CholeskySolver, Grid, PrototypeSolver, Resolution, SettingsError, SolveError, Solver};
+use harmonic_cage::{
+    Cage, CageError, CholeskySolver, Grid, PrototypeSolver, Resolution, SettingsError, SolveError,
+    Solver,
+};
 use proptest::prelude::*;
 
 fn cage(points: &[[f64; 2]]) -> Result<Cage, CageError> {
@@ -12,25 +15,54 @@ fn cage(points: &[[f64; 2]]) -> Result<Cage, CageError> {
 
 #[test]
 fn too_few_vertices() {
-    assert_eq!(cage(&[[0.0, 0.0], [1.0, 0.0]]), Err(CageError::TooFewVertices { count: 2 }));
+    assert_eq!(
+        cage(&[[0.0, 0.0], [1.0, 0.0]]),
+        Err(CageError::TooFewVertices { count: 2 })
+    );
     assert_eq!(cage(&[]), Err(CageError::TooFewVertices { count: 0 }));
 }
 
 #[test]
 fn non_finite_coordinate_names_the_vertex() {
     let err = cage(&[[0.0, 0.0], [1.0, 0.0], [1.0, f64::NAN], [0.0, 1.0]]).unwrap_err();
-    assert!(matches!(err, CageError::NonFinite { vertex: 2, .. }), "{err}");
+    assert!(
+        matches!(err, CageError::NonFinite { vertex: 2, .. }),
+        "{err}"
+    );
     let err = cage(&[[0.0, 0.0], [f64::INFINITY, 0.0], [0.0, 1.0]]).unwrap_err();
-    assert!(matches!(err, CageError::NonFinite { vertex: 1, .. }), "{err}");
+    assert!(
+        matches!(err, CageError::NonFinite { vertex: 1, .. }),
+        "{err}"
+    );
 }
 
 #[test]
 fn repeated_vertex_names_the_zero_length_edge() {
     let err = cage(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]).unwrap_err();
-    assert!(matches!(err, CageError::RepeatedVertex { vertex: 1, next: 2, .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            CageError::RepeatedVertex {
+                vertex: 1,
+                next: 2,
+                ..
+            }
+        ),
+        "{err}"
+    );
     // The closing edge too.
     let err = cage(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]).unwrap_err();
-    assert!(matches!(err, CageError::RepeatedVertex { vertex: 3, next: 0, .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            CageError::RepeatedVertex {
+                vertex: 3,
+                next: 0,
+                ..
+            }
+        ),
+        "{err}"
+    );
 }
 
 #[test]
@@ -43,46 +75,113 @@ fn zero_area() {
 fn self_intersection_names_both_edges() {
     // A bow tie: edge 0 (0-1) crosses edge 2 (2-3).
     let err = cage(&[[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]]).unwrap_err();
-    assert!(matches!(err, CageError::SelfIntersection { first: 0, second: 2, .. }), "{err}");
-    assert!(err.to_string().contains("edge 0") && err.to_string().contains("edge 2"), "{err}");
+    assert!(
+        matches!(
+            err,
+            CageError::SelfIntersection {
+                first: 0,
+                second: 2,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains("edge 0") && err.to_string().contains("edge 2"),
+        "{err}"
+    );
     // A vertex touching another edge.
     let err = cage(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [2.0, 0.0], [0.0, 4.0]]).unwrap_err();
     assert!(matches!(err, CageError::SelfIntersection { .. }), "{err}");
     // An edge folding back on the previous one.
     let err = cage(&[[0.0, 0.0], [4.0, 0.0], [2.0, 0.0], [2.0, 3.0]]).unwrap_err();
-    assert!(matches!(err, CageError::SelfIntersection { first: 0, second: 1, .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            CageError::SelfIntersection {
+                first: 0,
+                second: 1,
+                ..
+            }
+        ),
+        "{err}"
+    );
 }
 
 #[test]
 fn huge_grid_is_refused_with_the_memory_it_would_need() {
-    let err = Grid::fit(&common::humanoid(), Resolution::Exponent(40), harmonic_cage::DEFAULT_MEMORY_BUDGET).unwrap_err();
+    let err = Grid::fit(
+        &common::humanoid(),
+        Resolution::Exponent(40),
+        harmonic_cage::DEFAULT_MEMORY_BUDGET,
+    )
+    .unwrap_err();
     match &err {
-        SettingsError::OverMemoryBudget { needed_bytes, needed_human, .. } => {
+        SettingsError::OverMemoryBudget {
+            needed_bytes,
+            needed_human,
+            ..
+        } => {
             assert!(*needed_bytes > 1u128 << 40, "{err}");
             assert!(needed_human.ends_with("TiB"), "{err}");
         }
         other => panic!("unexpected {other}"),
     }
-    assert!(Grid::fit(&common::humanoid(), Resolution::Exponent(u32::MAX), u64::MAX).is_err());
+    assert!(
+        Grid::fit(
+            &common::humanoid(),
+            Resolution::Exponent(u32::MAX),
+            u64::MAX
+        )
+        .is_err()
+    );
 }
 
 #[test]
 fn bad_settings_are_refused() {
     let cage = common::convex();
-    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(16), harmonic_cage::DEFAULT_MEMORY_BUDGET).unwrap();
+    let grid = Grid::fit(
+        &cage,
+        Resolution::CellsOnLongerSide(16),
+        harmonic_cage::DEFAULT_MEMORY_BUDGET,
+    )
+    .unwrap();
     for tolerance in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        let err = CholeskySolver::with_tolerance(tolerance).solve(&cage, &grid).unwrap_err();
+        let err = CholeskySolver::with_tolerance(tolerance)
+            .solve(&cage, &grid)
+            .unwrap_err();
         assert!(
-            matches!(err, SolveError::Settings(SettingsError::NotPositiveFinite { name: "tolerance", .. })),
+            matches!(
+                err,
+                SolveError::Settings(SettingsError::NotPositiveFinite {
+                    name: "tolerance",
+                    ..
+                })
+            ),
             "{err}"
         );
         assert!(PrototypeSolver::new(tolerance).solve(&cage, &grid).is_err());
     }
     for spacing in [0.0, -1.0, f64::NAN] {
         let err = Grid::new(DVec2::ZERO, spacing, 8, 8).unwrap_err();
-        assert!(matches!(err, SettingsError::NotPositiveFinite { name: "spacing", .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                SettingsError::NotPositiveFinite {
+                    name: "spacing",
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
-    assert!(matches!(Grid::new(DVec2::ZERO, 1.0, 1, 8), Err(SettingsError::TooSmall { name: "cells_x", .. })));
+    assert!(matches!(
+        Grid::new(DVec2::ZERO, 1.0, 1, 8),
+        Err(SettingsError::TooSmall {
+            name: "cells_x",
+            ..
+        })
+    ));
     assert!(matches!(
         Grid::fit(&cage, Resolution::CellsOnLongerSide(2), u64::MAX),
         Err(SettingsError::TooSmall { .. })
@@ -94,7 +193,13 @@ fn grid_that_does_not_cover_the_cage_is_refused() {
     let cage = common::convex();
     let grid = Grid::new(DVec2::ZERO, 0.5, 8, 8).unwrap();
     let err = CholeskySolver::default().solve(&cage, &grid).unwrap_err();
-    assert!(matches!(err, SolveError::Settings(SettingsError::CageOutsideGrid { .. })), "{err}");
+    assert!(
+        matches!(
+            err,
+            SolveError::Settings(SettingsError::CageOutsideGrid { .. })
+        ),
+        "{err}"
+    );
 }
 
 #[test]

@@ -6,7 +6,12 @@ use harmonic_cage::{Grid, Label, Labels, Resolution};
 
 #[test]
 fn node_labels_agree_with_point_in_polygon() {
-    for cage in [common::convex(), common::star(), common::u_shape(), common::humanoid()] {
+    for cage in [
+        common::convex(),
+        common::star(),
+        common::u_shape(),
+        common::humanoid(),
+    ] {
         let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(64), u64::MAX).unwrap();
         let labels = Labels::new(&cage, &grid);
         for j in 0..grid.nodes_y() {
@@ -23,7 +28,12 @@ fn node_labels_agree_with_point_in_polygon() {
         // Cells touched by an edge are boundary cells; every other cell is all-in or all-out.
         for j in 0..grid.cells_y as usize {
             for i in 0..grid.cells_x as usize {
-                let corners = [labels.node(i, j), labels.node(i + 1, j), labels.node(i, j + 1), labels.node(i + 1, j + 1)];
+                let corners = [
+                    labels.node(i, j),
+                    labels.node(i + 1, j),
+                    labels.node(i, j + 1),
+                    labels.node(i + 1, j + 1),
+                ];
                 match labels.cell(i, j) {
                     Label::Interior => assert!(corners.iter().all(|l| *l == Label::Interior)),
                     Label::Exterior => assert!(corners.iter().all(|l| *l == Label::Exterior)),

@@ -17,7 +17,11 @@ fn prototype_reproduces_its_table() {
     for (name, interior, rounds_coarse, rounds_fine) in TABLE {
         let case = SeedCase::load(name);
         let (cage, grid) = (case.cage(), case.grid());
-        assert_eq!(1u64 << case.grid.s, grid.cell_count() as u64, "{name}: 2^s cells");
+        assert_eq!(
+            1u64 << case.grid.s,
+            grid.cell_count() as u64,
+            "{name}: 2^s cells"
+        );
         for (threshold, rounds) in [(1e-5, rounds_coarse), (1e-10, rounds_fine)] {
             let (_, report) = PrototypeSolver::new(threshold).solve(&cage, &grid).unwrap();
             assert_eq!(report.interior, interior, "{name}: interior cells");
@@ -30,15 +34,26 @@ fn prototype_reproduces_its_table() {
 fn prototype_stopping_rule_is_not_a_residual() {
     // At t = 1e-5 the prototype stops far from its own solution: the residual it never checked.
     let case = SeedCase::load("seed_square_s12");
-    let (_, loose) = PrototypeSolver::new(1e-5).solve(&case.cage(), &case.grid()).unwrap();
-    let (_, tight) = PrototypeSolver::new(1e-10).solve(&case.cage(), &case.grid()).unwrap();
-    assert!(loose.residual > 1e3 * tight.residual, "{} vs {}", loose.residual, tight.residual);
+    let (_, loose) = PrototypeSolver::new(1e-5)
+        .solve(&case.cage(), &case.grid())
+        .unwrap();
+    let (_, tight) = PrototypeSolver::new(1e-10)
+        .solve(&case.cage(), &case.grid())
+        .unwrap();
+    assert!(
+        loose.residual > 1e3 * tight.residual,
+        "{} vs {}",
+        loose.residual,
+        tight.residual
+    );
 }
 
 #[test]
 fn prototype_labels_are_consistent() {
     let case = SeedCase::load("seed_square_s10");
-    let (field, report) = PrototypeSolver::new(1e-5).solve(&case.cage(), &case.grid()).unwrap();
+    let (field, report) = PrototypeSolver::new(1e-5)
+        .solve(&case.cage(), &case.grid())
+        .unwrap();
     let n = case.grid.cells_per_side as usize;
     let interior = (0..n)
         .flat_map(|r| (0..n).map(move |c| (r, c)))
