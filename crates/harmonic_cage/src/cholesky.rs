@@ -180,26 +180,21 @@ struct Factor {
 impl Factor {
     fn new(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
         let failed = |e: &dyn std::fmt::Debug| SolveError::Factorisation(format!("{e:?}"));
-        // Large systems are numbered in nested-dissection order already: keep it, and factorise by
-        // supernodes (dense blocks). Small ones are factorised faster column by column after
-        // minimum-degree reordering. Both choices measured (README, "Benchmarks").
-        let large = matrix.nrows() >= ND_THRESHOLD;
-        let ordering = if large {
-            SymmetricOrdering::Identity
-        } else {
-            SymmetricOrdering::Amd
-        };
+        // The unknowns are numbered in nested-dissection order already: keep that order, and
+        // factorise by supernodes (dense blocks). Measured against minimum degree and against the
+        // column-by-column (simplicial) factorisation at every size from 8 x 8 to 2048 x 2048, this
+        // was fastest everywhere (README, "Why a direct solver").
         let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: if large {
-                SupernodalThreshold::FORCE_SUPERNODAL
-            } else {
-                SupernodalThreshold::FORCE_SIMPLICIAL
-            },
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let symbolic =
-            factorize_symbolic_cholesky(matrix.symbolic(), Side::Upper, ordering, params)
-                .map_err(|e| failed(&e))?;
+        let symbolic = factorize_symbolic_cholesky(
+            matrix.symbolic(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            params,
+        )
+        .map_err(|e| failed(&e))?;
         let mut values = Vec::new();
         values
             .try_reserve_exact(symbolic.len_val())
@@ -241,9 +236,6 @@ impl Factor {
         self.values.len() * 8
     }
 }
-
-/// Unknowns from which nested dissection and supernodes beat minimum degree and columns.
-const ND_THRESHOLD: usize = 50_000;
 
 /// One thread: on the 2-core reference machine faer's parallel supernodal factorisation was slower
 /// (1.5 s against 0.88 s at 1024 x 1024) and its scratch memory up to ten times larger.
