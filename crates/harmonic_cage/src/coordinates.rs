@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cage::{Cage, Location};
 use crate::error::LookupError;
+use crate::mean_value::MeanValueCoordinates;
 
 /// What to do with a query point outside the cage. The caller always chooses: there is no silent
 /// fallback (the prototype sent such points to the origin).
@@ -16,6 +17,9 @@ pub enum Outside {
     Error,
     /// Use the coordinates of the closest boundary point.
     Clamp,
+    /// Extrapolate with mean value coordinates, which are defined in the whole plane and agree with
+    /// every kind of coordinates on the boundary, so the extension is continuous there.
+    Extrapolate,
 }
 
 /// Distance, as a fraction of the cage's diagonal, within which a point counts as on the boundary
@@ -70,6 +74,10 @@ pub trait Coordinates {
                 }),
                 Outside::Clamp => {
                     cage.boundary_coordinates(&at, out);
+                    Ok(())
+                }
+                Outside::Extrapolate => {
+                    MeanValueCoordinates::new(cage.clone()).evaluate(p, out);
                     Ok(())
                 }
             },

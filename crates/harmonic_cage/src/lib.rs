@@ -51,6 +51,7 @@
 
 #![warn(missing_docs)]
 
+mod binding;
 mod cage;
 mod cholesky;
 mod coordinates;
@@ -59,9 +60,11 @@ mod field;
 mod geometry;
 mod grid;
 mod labels;
+mod mean_value;
 mod prototype;
 mod solver;
 
+pub use binding::{BindError, Binding, DeformError};
 pub use cage::{BoundaryPoint, Cage, Location};
 pub use cholesky::CholeskySolver;
 pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
@@ -69,5 +72,6 @@ pub use error::{CageError, LookupError, SettingsError, SolveError};
 pub use field::HarmonicCoordinates;
 pub use grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes, human_bytes};
 pub use labels::{Label, Labels};
+pub use mean_value::MeanValueCoordinates;
 pub use prototype::{PrototypeField, PrototypeSolver};
 pub use solver::{SolveReport, Solver};

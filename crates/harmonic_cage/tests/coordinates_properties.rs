@@ -164,6 +164,8 @@ fn outside_points_follow_the_callers_policy() {
     let clamped = field.coordinates(p, Outside::Clamp).unwrap();
     let at = cage.closest_boundary_point(p);
     assert!(reproduce(&clamped, cage.vertices()).distance(at.point) < 1e-12);
+    let extrapolated = field.coordinates(p, Outside::Extrapolate).unwrap();
+    assert!(reproduce(&extrapolated, cage.vertices()).distance(p) < 1e-12);
     assert!(matches!(
         field.coordinates(DVec2::new(f64::NAN, 0.0), Outside::Clamp),
         Err(harmonic_cage::LookupError::NonFinitePoint { .. })

@@ -1,0 +1,191 @@
+//! Binding a mesh to a cage once, and deforming it for any cage pose.
+//!
+//! A [`Binding`] holds one row of `f32` weights per mesh vertex, the rows contiguous so that a
+//! deformation streams through them once. [`Binding::deform_into`] is a pure function of the weights
+//! and the pose: the same pose gives bit-identical positions whatever poses came before (the
+//! prototype deformed the already-deformed model, so its results depended on the order of key
+//! presses).
+
+use glam::{DVec2, Vec2};
+use thiserror::Error;
+
+use crate::coordinates::{Coordinates, Outside};
+use crate::error::LookupError;
+
+/// Why a mesh could not be bound.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("mesh vertex {vertex}: {source}")]
+pub struct BindError {
+    /// Index of the mesh vertex at fault.
+    pub vertex: usize,
+    /// What went wrong there.
+    pub source: LookupError,
+}
+
+/// Why a pose could not be applied.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DeformError {
+    /// The pose has a different vertex count from the cage the mesh was bound to.
+    #[error("the pose has {got} vertices, the cage has {expected}")]
+    PoseLength {
+        /// Cage vertices.
+        expected: usize,
+        /// Pose vertices given.
+        got: usize,
+    },
+    /// The output slice's length is not the mesh's vertex count.
+    #[error("the output has room for {got} vertices, the mesh has {expected}")]
+    OutputLength {
+        /// Mesh vertices.
+        expected: usize,
+        /// Output length given.
+        got: usize,
+    },
+}
+
+/// The weights of one mesh bound to one cage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Binding {
+    cage_vertices: usize,
+    /// `mesh_vertices * cage_vertices` weights, one row per mesh vertex.
+    weights: Vec<f32>,
+}
+
+impl Binding {
+    /// Binds `rest` (mesh vertex positions in the rest pose) to the cage of `coordinates`. Vertices
+    /// outside the cage follow `outside`; with [`Outside::Error`] the first one is reported by index.
+    pub fn new(
+        coordinates: &dyn Coordinates,
+        rest: &[DVec2],
+        outside: Outside,
+    ) -> Result<Self, BindError> {
+        let n = coordinates.vertex_count();
+        let mut weights = Vec::with_capacity(rest.len() * n);
+        let mut row = vec![0.0; n];
+        for (vertex, p) in rest.iter().enumerate() {
+            coordinates
+                .coordinates_at(*p, outside, &mut row)
+                .map_err(|source| BindError { vertex, source })?;
+            weights.extend(row.iter().map(|w| *w as f32));
+        }
+        Ok(Self {
+            cage_vertices: n,
+            weights,
+        })
+    }
+
+    /// Builds a binding from a weight table (`mesh_vertices * cage_vertices`, row-major).
+    pub fn from_weights(cage_vertices: usize, weights: Vec<f32>) -> Option<Self> {
+        (cage_vertices > 0 && weights.len().is_multiple_of(cage_vertices)).then_some(Self {
+            cage_vertices,
+            weights,
+        })
+    }
+
+    /// Number of mesh vertices.
+    pub fn mesh_vertices(&self) -> usize {
+        self.weights.len() / self.cage_vertices
+    }
+
+    /// Number of cage vertices.
+    pub fn cage_vertices(&self) -> usize {
+        self.cage_vertices
+    }
+
+    /// The weight table, one row of `cage_vertices` per mesh vertex.
+    pub fn weights(&self) -> &[f32] {
+        &self.weights
+    }
+
+    /// Mesh vertex `v`'s weights.
+    pub fn row(&self, v: usize) -> &[f32] {
+        &self.weights[v * self.cage_vertices..(v + 1) * self.cage_vertices]
+    }
+
+    /// Positions of the mesh for a cage pose: `p'_v = sum_i w_vi C'_i`.
+    pub fn deform(&self, pose: &[Vec2]) -> Result<Vec<Vec2>, DeformError> {
+        let mut out = vec![Vec2::ZERO; self.mesh_vertices()];
+        self.deform_into(pose, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Binding::deform`] into a caller's buffer (no allocation: for every frame).
+    pub fn deform_into(&self, pose: &[Vec2], out: &mut [Vec2]) -> Result<(), DeformError> {
+        self.check(pose, out)?;
+        for (row, o) in self
+            .weights
+            .chunks_exact(self.cage_vertices)
+            .zip(out.iter_mut())
+        {
+            *o = deform_row(row, pose);
+        }
+        Ok(())
+    }
+
+    fn check(&self, pose: &[Vec2], out: &[Vec2]) -> Result<(), DeformError> {
+        if pose.len() != self.cage_vertices {
+            return Err(DeformError::PoseLength {
+                expected: self.cage_vertices,
+                got: pose.len(),
+            });
+        }
+        if out.len() != self.mesh_vertices() {
+            return Err(DeformError::OutputLength {
+                expected: self.mesh_vertices(),
+                got: out.len(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Keeps only the `k` largest weights of each vertex, renormalised to sum to one (for GPU
+    /// skinning with a fixed number of influences). Returns the truncated binding and the largest
+    /// displacement it causes at the given pose (typically the rest cage), the error it costs.
+    pub fn truncated(&self, k: usize, pose: &[Vec2]) -> Result<(Binding, f32), DeformError> {
+        let n = self.cage_vertices;
+        let k = k.max(1);
+        if k >= n {
+            return Ok((self.clone(), 0.0));
+        }
+        let mut weights = vec![0.0f32; self.weights.len()];
+        let mut order: Vec<usize> = (0..n).collect();
+        for (row, out) in self
+            .weights
+            .chunks_exact(n)
+            .zip(weights.chunks_exact_mut(n))
+        {
+            order.sort_by(|a, b| row[*b].total_cmp(&row[*a]));
+            let kept: f32 = order[..k].iter().map(|&i| row[i]).sum();
+            for &i in &order[..k] {
+                out[i] = if kept > 0.0 {
+                    row[i] / kept
+                } else {
+                    1.0 / k as f32
+                };
+            }
+        }
+        let truncated = Binding {
+            cage_vertices: n,
+            weights,
+        };
+        let full = self.deform(pose)?;
+        let cut = truncated.deform(pose)?;
+        let error = full
+            .iter()
+            .zip(&cut)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f32::max);
+        Ok((truncated, error))
+    }
+}
+
+/// One output vertex: the weighted sum of the pose's vertices.
+#[inline]
+fn deform_row(row: &[f32], pose: &[Vec2]) -> Vec2 {
+    let (mut x, mut y) = (0.0f32, 0.0f32);
+    for (w, c) in row.iter().zip(pose) {
+        x += w * c.x;
+        y += w * c.y;
+    }
+    Vec2::new(x, y)
+}

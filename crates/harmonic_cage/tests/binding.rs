@@ -1,0 +1,108 @@
+//! Binding a mesh once and deforming it: a pure function of the pose.
+
+mod common;
+
+use glam::{DVec2, Vec2};
+use harmonic_cage::{
+    BindError, Binding, CholeskySolver, DeformError, Grid, LookupError, Outside, Resolution, Solver,
+};
+
+fn humanoid_binding() -> (harmonic_cage::Cage, Binding, Vec<DVec2>) {
+    let case = common::SeedCase::load("seed_human_s6");
+    let cage = case.cage();
+    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(128), u64::MAX).unwrap();
+    let (coords, _) = CholeskySolver::default().solve(&cage, &grid).unwrap();
+    let model: Vec<DVec2> = case.model.iter().map(|p| DVec2::from(*p)).collect();
+    let binding = Binding::new(&coords, &model, Outside::Error).unwrap();
+    (cage, binding, model)
+}
+
+fn rest_pose(cage: &harmonic_cage::Cage) -> Vec<Vec2> {
+    cage.vertices().iter().map(|v| v.as_vec2()).collect()
+}
+
+#[test]
+fn rest_pose_reproduces_the_rest_mesh() {
+    let (cage, binding, model) = humanoid_binding();
+    let out = binding.deform(&rest_pose(&cage)).unwrap();
+    for (a, b) in out.iter().zip(&model) {
+        assert!(a.as_dvec2().distance(*b) < 1e-5, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn deformation_does_not_depend_on_the_order_of_key_presses() {
+    // The prototype's failure: move vertex A four steps then B four steps, or B then A.
+    let (cage, binding, _) = humanoid_binding();
+    let (a, b) = (2, 16); // the two hands
+    let step = Vec2::new(0.25, 0.5);
+    let press = |pose: &mut Vec<Vec2>, vertex: usize, frames: &mut Vec<Vec<Vec2>>| {
+        for _ in 0..4 {
+            pose[vertex] += step;
+            frames.push(binding.deform(pose).unwrap());
+        }
+    };
+    let (mut first, mut second) = (rest_pose(&cage), rest_pose(&cage));
+    let (mut frames_ab, mut frames_ba) = (Vec::new(), Vec::new());
+    press(&mut first, a, &mut frames_ab);
+    press(&mut first, b, &mut frames_ab);
+    press(&mut second, b, &mut frames_ba);
+    press(&mut second, a, &mut frames_ba);
+    assert_eq!(first, second);
+    let (last_ab, last_ba) = (frames_ab.last().unwrap(), frames_ba.last().unwrap());
+    assert_eq!(last_ab, last_ba, "same pose, different positions");
+    // And a fresh evaluation of the same pose agrees bit for bit.
+    assert_eq!(&binding.deform(&first).unwrap(), last_ab);
+}
+
+#[test]
+fn truncation_keeps_a_partition_of_unity_and_reports_its_cost() {
+    let (cage, binding, _) = humanoid_binding();
+    let pose = rest_pose(&cage);
+    let (four, error4) = binding.truncated(4, &pose).unwrap();
+    let (all, error_all) = binding.truncated(cage.len(), &pose).unwrap();
+    for v in 0..four.mesh_vertices() {
+        let row = four.row(v);
+        assert!(row.iter().filter(|w| **w != 0.0).count() <= 4);
+        assert!((row.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+    }
+    assert_eq!(error_all, 0.0);
+    assert_eq!(all, binding);
+    assert!(
+        error4 > 0.0,
+        "truncating a 19-vertex cage to 4 should cost something"
+    );
+}
+
+#[test]
+fn outside_vertices_are_reported_by_index() {
+    let cage = common::convex();
+    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(32), u64::MAX).unwrap();
+    let (coords, _) = CholeskySolver::default().solve(&cage, &grid).unwrap();
+    let rest = [DVec2::new(2.0, 2.0), DVec2::new(20.0, 2.0)];
+    let err = Binding::new(&coords, &rest, Outside::Error).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            BindError {
+                vertex: 1,
+                source: LookupError::OutsideCage { .. }
+            }
+        ),
+        "{err}"
+    );
+    assert!(Binding::new(&coords, &rest, Outside::Clamp).is_ok());
+}
+
+#[test]
+fn wrong_pose_length_is_an_error() {
+    let (_, binding, _) = humanoid_binding();
+    let err = binding.deform(&[Vec2::ZERO; 3]).unwrap_err();
+    assert_eq!(
+        err,
+        DeformError::PoseLength {
+            expected: 19,
+            got: 3
+        }
+    );
+}
