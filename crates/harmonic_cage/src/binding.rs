@@ -122,6 +122,23 @@ impl Binding {
         Ok(())
     }
 
+    /// [`Binding::deform_into`] spread over threads (rayon), in blocks of 4096 vertices. The same
+    /// bits as the single-threaded version: each vertex is computed the same way.
+    pub fn deform_into_parallel(&self, pose: &[Vec2], out: &mut [Vec2]) -> Result<(), DeformError> {
+        use rayon::prelude::*;
+        self.check(pose, out)?;
+        const BLOCK: usize = 4096;
+        let n = self.cage_vertices;
+        out.par_chunks_mut(BLOCK)
+            .zip(self.weights.par_chunks(BLOCK * n))
+            .for_each(|(out, weights)| {
+                for (row, o) in weights.chunks_exact(n).zip(out.iter_mut()) {
+                    *o = deform_row(row, pose);
+                }
+            });
+        Ok(())
+    }
+
     fn check(&self, pose: &[Vec2], out: &[Vec2]) -> Result<(), DeformError> {
         if pose.len() != self.cage_vertices {
             return Err(DeformError::PoseLength {

@@ -51,8 +51,11 @@ fn deformation_does_not_depend_on_the_order_of_key_presses() {
     assert_eq!(first, second);
     let (last_ab, last_ba) = (frames_ab.last().unwrap(), frames_ba.last().unwrap());
     assert_eq!(last_ab, last_ba, "same pose, different positions");
-    // And a fresh evaluation of the same pose agrees bit for bit.
+    // And a fresh evaluation of the same pose agrees bit for bit, on one thread or several.
     assert_eq!(&binding.deform(&first).unwrap(), last_ab);
+    let mut parallel = vec![Vec2::ZERO; binding.mesh_vertices()];
+    binding.deform_into_parallel(&first, &mut parallel).unwrap();
+    assert_eq!(&parallel, last_ab);
 }
 
 #[test]

@@ -249,6 +249,79 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
         let error = lookup_error(field, finest, &points)?;
         out.row(&Row::new("human", tolerance, report, error, *peak))?;
     }
+    deform_table(json)?;
+    Ok(())
+}
+
+/// Deforming 100k vertices with a 19-vertex cage, against a plain copy of the weight table (the
+/// memory-bandwidth bound: deforming must read every weight once).
+fn deform_table(json: bool) -> Result<(), Box<dyn Error>> {
+    use glam::Vec2;
+    use harmonic_cage::Binding;
+    use std::time::Instant;
+    let (vertices, cage_vertices) = (100_000, 19);
+    let mut state = 0x853c49e6748fea9bu64;
+    let mut weights = Vec::with_capacity(vertices * cage_vertices);
+    for _ in 0..vertices {
+        let row: Vec<f32> = (0..cage_vertices)
+            .map(|_| {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                (state >> 40) as f32 + 1.0
+            })
+            .collect();
+        let total: f32 = row.iter().sum();
+        weights.extend(row.iter().map(|w| w / total));
+    }
+    let binding = Binding::from_weights(cage_vertices, weights).ok_or("bad weight table")?;
+    let pose: Vec<Vec2> = (0..cage_vertices)
+        .map(|i| Vec2::from_angle(i as f32))
+        .collect();
+    let mut out = vec![Vec2::ZERO; vertices];
+    let mut copy = vec![0.0f32; binding.weights().len()];
+    let best = |f: &mut dyn FnMut()| {
+        (0..30)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let copy_s = best(&mut || copy.copy_from_slice(std::hint::black_box(binding.weights())));
+    let single = best(&mut || binding.deform_into(&pose, &mut out).unwrap());
+    let parallel = best(&mut || binding.deform_into_parallel(&pose, &mut out).unwrap());
+    let bytes = binding.weights().len() * 4;
+    if json {
+        for (name, s) in [
+            ("copy", copy_s),
+            ("deform", single),
+            ("deform_parallel", parallel),
+        ] {
+            println!(
+                "{}",
+                serde_json::json!({"case": "deform_100k", "solver": name, "seconds": s, "ratio_to_copy": copy_s / s, "bytes": bytes})
+            );
+        }
+    } else {
+        println!(
+            "\n## Deforming 100 000 vertices with a 19-vertex cage ({} of weights)\n",
+            human_bytes(bytes as u128)
+        );
+        println!("| what | time | GB/s of weights | ratio to a plain copy |");
+        println!("|---|---|---|---|");
+        for (name, s) in [
+            ("plain copy of the weights", copy_s),
+            ("deform, 1 thread", single),
+            ("deform, all threads", parallel),
+        ] {
+            println!(
+                "| {name} | {} | {:.1} | {:.2} |",
+                seconds(s),
+                bytes as f64 / s / 1e9,
+                copy_s / s
+            );
+        }
+    }
     Ok(())
 }
 
