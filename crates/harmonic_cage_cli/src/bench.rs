@@ -2,6 +2,7 @@
 //! solver from 64 x 64 to 2048 x 2048 on the human cage.
 
 use std::error::Error;
+use std::io::{Write, stdout};
 
 use glam::DVec2;
 use harmonic_cage::{
@@ -84,21 +85,24 @@ struct Printer {
 }
 
 impl Printer {
-    fn header(&self, title: &str) {
+    fn header(&self, title: &str) -> Result<(), Box<dyn Error>> {
         if !self.json {
-            println!("\n## {title}\n");
-            println!(
+            writeln!(stdout(), "\n## {title}\n")?;
+            writeln!(
+                stdout(),
                 "| case | solver | cells | tolerance | interior | rounds | seconds | residual | max error | peak memory |"
-            );
-            println!("|---|---|---|---|---|---|---|---|---|---|");
+            )?;
+            writeln!(stdout(), "|---|---|---|---|---|---|---|---|---|---|")?;
         }
+        Ok(())
     }
 
     fn row(&self, row: &Row) -> Result<(), Box<dyn Error>> {
         if self.json {
-            println!("{}", serde_json::to_string(row)?);
+            writeln!(stdout(), "{}", serde_json::to_string(row)?)?;
         } else {
-            println!(
+            writeln!(
+                stdout(),
                 "| {} | {} | {} | {:.0e} | {} | {} | {} | {:.1e} | {:.1e} | {} |",
                 row.case,
                 row.solver,
@@ -110,7 +114,7 @@ impl Printer {
                 row.residual,
                 row.max_error,
                 human_bytes(row.peak_bytes as u128)
-            );
+            )?;
         }
         Ok(())
     }
@@ -200,7 +204,7 @@ fn lookup_error(
 
 pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
     let out = Printer { json };
-    out.header("The prototype's table, rerun, beside the real solver on the same grids");
+    out.header("The prototype's table, rerun, beside the real solver on the same grids")?;
     for (name, text) in SEED_CASES {
         let case: SeedCase = serde_json::from_str(text)?;
         let cage = Cage::new(case.cage.iter().map(|p| DVec2::from(*p)))?;
@@ -225,7 +229,7 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
         }
     }
 
-    out.header("Scaling on the 19-vertex human cage (max error: looked-up weights against the finest grid)");
+    out.header("Scaling on the 19-vertex human cage (max error: looked-up weights against the finest grid)")?;
     let human: SeedCase = serde_json::from_str(SEED_CASES[0].1)?;
     let cage = Cage::new(human.cage.iter().map(|p| DVec2::from(*p)))?;
     let sizes: &[u32] = if quick {
@@ -297,29 +301,35 @@ fn deform_table(json: bool) -> Result<(), Box<dyn Error>> {
             ("deform", single),
             ("deform_parallel", parallel),
         ] {
-            println!(
+            writeln!(
+                stdout(),
                 "{}",
                 serde_json::json!({"case": "deform_100k", "solver": name, "seconds": s, "ratio_to_copy": copy_s / s, "bytes": bytes})
-            );
+            )?;
         }
     } else {
-        println!(
+        writeln!(
+            stdout(),
             "\n## Deforming 100 000 vertices with a 19-vertex cage ({} of weights)\n",
             human_bytes(bytes as u128)
-        );
-        println!("| what | time | GB/s of weights | ratio to a plain copy |");
-        println!("|---|---|---|---|");
+        )?;
+        writeln!(
+            stdout(),
+            "| what | time | GB/s of weights | ratio to a plain copy |"
+        )?;
+        writeln!(stdout(), "|---|---|---|---|")?;
         for (name, s) in [
             ("plain copy of the weights", copy_s),
             ("deform, 1 thread", single),
             ("deform, all threads", parallel),
         ] {
-            println!(
+            writeln!(
+                stdout(),
                 "| {name} | {} | {:.1} | {:.2} |",
                 seconds(s),
                 bytes as f64 / s / 1e9,
                 copy_s / s
-            );
+            )?;
         }
     }
     Ok(())
