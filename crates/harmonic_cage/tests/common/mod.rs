@@ -94,8 +94,7 @@ pub fn sample_points(cage: &Cage, count: usize, cell: f64) -> Vec<DVec2> {
             points.push(p);
         }
     }
-    let n = cage.len();
-    for (i, a, b) in cage.edges() {
+    for (_, a, b) in cage.edges() {
         points.push(a);
         let normal = (b - a).perp().normalize();
         for k in 1..8 {
@@ -111,7 +110,6 @@ pub fn sample_points(cage: &Cage, count: usize, cell: f64) -> Vec<DVec2> {
                 }
             }
         }
-        let _ = (i, n);
     }
     points
 }
