@@ -193,9 +193,7 @@ impl Cage {
             distance: f64::INFINITY,
         };
         for (edge, a, b) in self.edges() {
-            let d = b - a;
-            let t = ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
-            let point = point_on_edge(a, b, t);
+            let (t, point) = closest_on_segment(p, a, b);
             let distance = p.distance(point);
             if distance < best.distance {
                 best = BoundaryPoint {
@@ -235,6 +233,13 @@ impl Cage {
         out[start] += 1.0 - at.t;
         out[end] += at.t;
     }
+}
+
+/// The point of segment `a`-`b` closest to `p`, with its parameter along the segment.
+pub(crate) fn closest_on_segment(p: DVec2, a: DVec2, b: DVec2) -> (f64, DVec2) {
+    let d = b - a;
+    let t = ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+    (t, point_on_edge(a, b, t))
 }
 
 /// The point at parameter `t` on segment `a`-`b`, exact at both ends.

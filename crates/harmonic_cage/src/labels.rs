@@ -9,7 +9,7 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::cage::{Cage, point_on_edge};
+use crate::cage::{Cage, closest_on_segment, point_on_edge};
 use crate::grid::Grid;
 
 /// What a node or a cell is, relative to the cage.
@@ -154,7 +154,7 @@ impl Labels {
                 cells[cj * grid.cells_x as usize + ci] = Label::Boundary;
                 for (i, j) in [(ci, cj), (ci + 1, cj), (ci, cj + 1), (ci + 1, cj + 1)] {
                     let p = grid.node_position(i, j);
-                    if distance_to_segment(p, a, b) <= snap {
+                    if p.distance(closest_on_segment(p, a, b).1) <= snap {
                         nodes[grid.node_index(i, j)] = Label::Boundary;
                     }
                 }
@@ -218,12 +218,6 @@ impl Labels {
     pub fn interior_nodes(&self) -> usize {
         self.interior_nodes
     }
-}
-
-pub(crate) fn distance_to_segment(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let d = b - a;
-    let t = ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
-    p.distance(point_on_edge(a, b, t))
 }
 
 /// Calls `f(i, j)` for every cell whose closed square the segment `a-b` touches, strip by strip
