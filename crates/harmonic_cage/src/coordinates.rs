@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cage::{Cage, Location};
 use crate::error::LookupError;
-use crate::mean_value::MeanValueCoordinates;
+use crate::mean_value::mean_value;
 
 /// What to do with a query point outside the cage. The caller always chooses: there is no silent
 /// fallback (the prototype sent such points to the origin).
@@ -77,7 +77,7 @@ pub trait Coordinates {
                     Ok(())
                 }
                 Outside::Extrapolate => {
-                    MeanValueCoordinates::new(cage.clone()).evaluate(p, out);
+                    mean_value(cage, p, out);
                     Ok(())
                 }
             },
