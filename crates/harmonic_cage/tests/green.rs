@@ -7,12 +7,7 @@ use harmonic_cage::GreenCoordinates;
 
 #[test]
 fn rest_pose_reproduces_every_point_and_phi_sums_to_one() {
-    for cage in [
-        common::convex(),
-        common::star(),
-        common::u_shape(),
-        common::humanoid(),
-    ] {
+    for cage in common::test_cages() {
         let green = GreenCoordinates::new(cage.clone());
         let diagonal = cage.diagonal();
         for p in common::sample_points(&cage, 500, 0.0)

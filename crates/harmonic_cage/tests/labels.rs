@@ -6,12 +6,7 @@ use harmonic_cage::{Grid, Label, Labels, Resolution};
 
 #[test]
 fn node_labels_agree_with_point_in_polygon() {
-    for cage in [
-        common::convex(),
-        common::star(),
-        common::u_shape(),
-        common::humanoid(),
-    ] {
+    for cage in common::test_cages() {
         let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(64), u64::MAX).unwrap();
         let labels = Labels::new(&cage, &grid);
         for j in 0..grid.nodes_y() {

@@ -18,12 +18,7 @@ fn harmonic(cage: &Cage) -> HarmonicCoordinates {
 
 #[test]
 fn partition_of_unity_and_linear_precision() {
-    for cage in [
-        common::convex(),
-        common::star(),
-        common::u_shape(),
-        common::humanoid(),
-    ] {
+    for cage in common::test_cages() {
         let mvc = MeanValueCoordinates::new(cage.clone());
         for p in common::sample_points(&cage, 2000, 0.05) {
             let w = mvc.coordinates(p, Outside::Error).unwrap();

@@ -82,6 +82,11 @@ pub fn humanoid() -> Cage {
     SeedCase::load("seed_human_s6").cage()
 }
 
+/// The four cages the property tests run on: convex, star, U, humanoid.
+pub fn test_cages() -> [Cage; 4] {
+    [convex(), star(), u_shape(), humanoid()]
+}
+
 /// Points inside `cage` on a jittered lattice, plus points within one cell of the boundary, on
 /// edges and on vertices. Deterministic.
 pub fn sample_points(cage: &Cage, count: usize, cell: f64) -> Vec<DVec2> {
