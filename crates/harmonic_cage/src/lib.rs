@@ -54,6 +54,7 @@
 mod binding;
 mod cage;
 mod cholesky;
+mod containment;
 mod coordinates;
 mod error;
 mod field;
@@ -68,6 +69,7 @@ mod solver;
 pub use binding::{BindError, Binding, DeformError};
 pub use cage::{BoundaryPoint, Cage, Location};
 pub use cholesky::CholeskySolver;
+pub use containment::{PoseCheck, Problem, check_rest, mesh_edges};
 pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
 pub use error::{CageError, LookupError, SettingsError, SolveError};
 pub use field::HarmonicCoordinates;

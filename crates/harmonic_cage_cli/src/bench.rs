@@ -110,7 +110,7 @@ impl Printer {
                 row.tolerance,
                 row.interior,
                 row.rounds,
-                seconds(row.seconds),
+                seconds_text(row.seconds),
                 row.residual,
                 row.max_error,
                 human_bytes(row.peak_bytes as u128)
@@ -120,7 +120,7 @@ impl Printer {
     }
 }
 
-fn seconds(s: f64) -> String {
+fn seconds_text(s: f64) -> String {
     if s < 1e-3 {
         format!("{:.0} µs", s * 1e6)
     } else if s < 1.0 {
@@ -254,6 +254,66 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
         out.row(&Row::new("human", tolerance, report, error, *peak))?;
     }
     deform_table(json)?;
+    containment_table(json)?;
+    Ok(())
+}
+
+/// The per-frame containment check on a 10 000-triangle mesh inside a 19-vertex cage.
+fn containment_table(json: bool) -> Result<(), Box<dyn Error>> {
+    use glam::Vec2;
+    use harmonic_cage::PoseCheck;
+    use std::time::Instant;
+    // A circle-like 19-gon of radius 1, and a 71 x 71-quad grid mesh inside it.
+    let cage: Vec<Vec2> = (0..19)
+        .map(|i| Vec2::from_angle(i as f32 * std::f32::consts::TAU / 19.0))
+        .collect();
+    let side = 71usize;
+    let mut rest = Vec::new();
+    for j in 0..=side {
+        for i in 0..=side {
+            rest.push(DVec2::new(i as f64, j as f64) / side as f64 * 1.2 - DVec2::splat(0.6));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..side as u32 {
+        for i in 0..side as u32 {
+            let k = j * (side as u32 + 1) + i;
+            let up = k + side as u32 + 1;
+            triangles.push([k, k + 1, up + 1]);
+            triangles.push([k, up + 1, up]);
+        }
+    }
+    let check = PoseCheck::new(&rest, &triangles);
+    let posed: Vec<Vec2> = rest.iter().map(|p| p.as_vec2()).collect();
+    let mut problems = 0;
+    let seconds = (0..30)
+        .map(|_| {
+            let t = Instant::now();
+            problems = check.check(&cage, &posed).len();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    if json {
+        writeln!(
+            stdout(),
+            "{}",
+            serde_json::json!({"case": "containment_10k", "triangles": triangles.len(), "seconds": seconds, "problems": problems})
+        )?;
+    } else {
+        writeln!(stdout(), "\n## Per-frame containment check\n")?;
+        writeln!(
+            stdout(),
+            "| mesh | cage | problems found | time per frame |"
+        )?;
+        writeln!(stdout(), "|---|---|---|---|")?;
+        writeln!(
+            stdout(),
+            "| {} triangles, {} vertices | 19 vertices | {problems} | {} |",
+            triangles.len(),
+            rest.len(),
+            seconds_text(seconds)
+        )?;
+    }
     Ok(())
 }
 
@@ -326,7 +386,7 @@ fn deform_table(json: bool) -> Result<(), Box<dyn Error>> {
             writeln!(
                 stdout(),
                 "| {name} | {} | {:.1} | {:.2} |",
-                seconds(s),
+                seconds_text(s),
                 bytes as f64 / s / 1e9,
                 copy_s / s
             )?;

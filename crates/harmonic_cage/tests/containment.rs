@@ -1,0 +1,116 @@
+//! Containment: at bind time and for posed frames, each problem named with its indices.
+
+mod common;
+
+use glam::{DVec2, Vec2};
+use harmonic_cage::{PoseCheck, Problem, check_rest};
+
+/// A 2 x 1 strip of four triangles over six vertices, inside `u_shape`'s base.
+fn strip(x0: f64, y0: f64, w: f64, h: f64) -> (Vec<DVec2>, Vec<[u32; 3]>) {
+    let p = |i: f64, j: f64| DVec2::new(x0 + i * w, y0 + j * h);
+    let positions = vec![
+        p(0.0, 0.0),
+        p(1.0, 0.0),
+        p(2.0, 0.0),
+        p(0.0, 1.0),
+        p(1.0, 1.0),
+        p(2.0, 1.0),
+    ];
+    let triangles = vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]];
+    (positions, triangles)
+}
+
+#[test]
+fn a_mesh_inside_the_cage_is_clean() {
+    let cage = common::u_shape();
+    let (positions, triangles) = strip(0.2, 0.2, 1.0, 0.5);
+    assert_eq!(check_rest(&cage, &positions, &triangles), vec![]);
+}
+
+#[test]
+fn vertices_outside_are_named_with_their_distance() {
+    let cage = common::u_shape();
+    let (mut positions, triangles) = strip(0.2, 0.2, 1.0, 0.5);
+    positions[5] = DVec2::new(3.0, 0.7); // 0.6 right of the U
+    let problems = check_rest(&cage, &positions, &triangles);
+    assert!(problems.iter().any(|p| matches!(p, Problem::VertexOutside { vertex: 5, distance } if (distance - 0.6).abs() < 1e-12)), "{problems:?}");
+}
+
+#[test]
+fn an_edge_between_inside_vertices_that_leaves_a_concave_cage_is_found() {
+    // Both end points inside the U's legs, the edge across the gap between them.
+    let cage = common::u_shape();
+    let positions = vec![
+        DVec2::new(0.5, 5.0),
+        DVec2::new(1.9, 5.0),
+        DVec2::new(1.9, 6.0),
+    ];
+    let triangles = vec![[0, 1, 2]];
+    let problems = check_rest(&cage, &positions, &triangles);
+    assert!(
+        problems
+            .iter()
+            .all(|p| !matches!(p, Problem::VertexOutside { .. }))
+    );
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::EdgeCrossesCage { edge: [0, 1], .. })),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn bad_triangle_indices_are_reported_not_a_panic() {
+    let cage = common::u_shape();
+    let (positions, _) = strip(0.2, 0.2, 1.0, 0.5);
+    let problems = check_rest(&cage, &positions, &[[0, 1, 9]]);
+    assert_eq!(
+        problems,
+        vec![Problem::BadTriangle {
+            triangle: 0,
+            vertex: 9
+        }]
+    );
+}
+
+#[test]
+fn posed_frames_report_flips_crossings_and_a_tangled_cage() {
+    let cage = common::convex();
+    let rest_cage: Vec<Vec2> = cage.vertices().iter().map(|v| v.as_vec2()).collect();
+    let (rest, triangles) = strip(1.0, 1.0, 1.0, 1.0);
+    let check = PoseCheck::new(&rest, &triangles);
+    let rest_f32: Vec<Vec2> = rest.iter().map(|v| v.as_vec2()).collect();
+    assert_eq!(check.check(&rest_cage, &rest_f32), vec![]);
+
+    // Fold vertex 4 over the strip's bottom edge: triangles around it flip.
+    let mut folded = rest_f32.clone();
+    folded[4] = Vec2::new(2.0, 0.5);
+    let problems = check.check(&rest_cage, &folded);
+    assert!(
+        problems.contains(&Problem::FlippedTriangle { triangle: 0 }),
+        "{problems:?}"
+    );
+
+    // Pull vertex 2 far outside: its edges cross the cage.
+    let mut out = rest_f32.clone();
+    out[2] = Vec2::new(20.0, 1.0);
+    let problems = check.check(&rest_cage, &out);
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::EdgeCrossesCage { edge: [1, 2], .. })),
+        "{problems:?}"
+    );
+
+    // Swap two cage vertices: the posed cage crosses itself.
+    let mut tangled = rest_cage.clone();
+    tangled.swap(1, 2);
+    let problems = check.check(&tangled, &rest_f32);
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::CageSelfIntersection { .. })),
+        "{problems:?}"
+    );
+}
