@@ -51,6 +51,7 @@
 
 #![warn(missing_docs)]
 
+mod baked;
 mod binding;
 mod cage;
 mod cholesky;
@@ -66,6 +67,7 @@ mod mean_value;
 mod prototype;
 mod solver;
 
+pub use baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_baked};
 pub use binding::{BindError, Binding, DeformError};
 pub use cage::{BoundaryPoint, Cage, Location};
 pub use cholesky::CholeskySolver;
