@@ -63,6 +63,9 @@ pub enum BakeError {
         /// Key in the file.
         found: u64,
     },
+    /// Green bindings are not baked (see [`write_baked`]).
+    #[error("Green-coordinate bindings are closed-form and are not baked")]
+    NotBakeable,
     /// The sizes in the header disagree with the expected cage or mesh.
     #[error(
         "baked weights are for {found_cage} cage and {found_mesh} mesh vertices, expected {cage} and {mesh}"
@@ -95,8 +98,12 @@ pub fn bake_key(cage: &Cage, rest: &[DVec2], settings: &str) -> u64 {
     hasher.digest()
 }
 
-/// Writes `binding` with the key of its inputs.
-pub fn write_baked(binding: &Binding, key: u64) -> Vec<u8> {
+/// Writes `binding` with the key of its inputs. Green bindings are refused: they are closed-form,
+/// so there is no solve to skip, and their normal terms are not part of this format.
+pub fn write_baked(binding: &Binding, key: u64) -> Result<Vec<u8>, BakeError> {
+    if binding.is_green() {
+        return Err(BakeError::NotBakeable);
+    }
     let weights: Vec<u8> = binding
         .weights()
         .iter()
@@ -110,7 +117,7 @@ pub fn write_baked(binding: &Binding, key: u64) -> Vec<u8> {
     out.extend_from_slice(&key.to_le_bytes());
     out.extend_from_slice(&xxh3_64(&weights).to_le_bytes());
     out.extend_from_slice(&weights);
-    out
+    Ok(out)
 }
 
 /// Reads a baked binding, checking it against the key and sizes its inputs give now.

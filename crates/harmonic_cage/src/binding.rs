@@ -9,8 +9,11 @@
 use glam::{DVec2, Vec2};
 use thiserror::Error;
 
+use crate::cage::Location;
 use crate::coordinates::{Coordinates, Outside};
 use crate::error::LookupError;
+use crate::green::GreenCoordinates;
+use crate::mean_value::MeanValueCoordinates;
 
 /// Why a mesh could not be bound.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -49,6 +52,20 @@ pub struct Binding {
     cage_vertices: usize,
     /// `mesh_vertices * cage_vertices` weights, one row per mesh vertex.
     weights: Vec<f32>,
+    /// The edge-normal terms of Green coordinates, for bindings made with them.
+    green: Option<GreenTerms>,
+}
+
+/// What Green coordinates add to a binding: one `psi` per mesh vertex and cage edge, and what the
+/// posed normals are scaled by.
+#[derive(Debug, Clone, PartialEq)]
+struct GreenTerms {
+    /// `mesh_vertices * cage_vertices` edge weights, one row per mesh vertex.
+    psi: Vec<f32>,
+    /// Rest length of each cage edge.
+    rest_lengths: Vec<f32>,
+    /// Orientation of the rest cage (which side of an edge is outside).
+    counter_clockwise: bool,
 }
 
 impl Binding {
@@ -71,7 +88,53 @@ impl Binding {
         Ok(Self {
             cage_vertices: n,
             weights,
+            green: None,
         })
+    }
+
+    /// Binds `rest` with Green coordinates (vertex weights `phi` and edge-normal weights `psi`).
+    /// Vertices on or outside the cage boundary, where Green coordinates do not reproduce the point,
+    /// follow `outside` like other coordinates do and get mean value weights and no normal terms.
+    pub fn new_green(
+        green: &GreenCoordinates,
+        rest: &[DVec2],
+        outside: Outside,
+    ) -> Result<Self, BindError> {
+        let cage = green.cage();
+        let n = cage.len();
+        let fallback = MeanValueCoordinates::new(cage.clone());
+        let tolerance = 1e-6 * cage.diagonal();
+        let mut weights = Vec::with_capacity(rest.len() * n);
+        let mut psi = Vec::with_capacity(rest.len() * n);
+        let mut row = vec![0.0; n];
+        for (vertex, p) in rest.iter().enumerate() {
+            if cage.locate(*p, tolerance) == Location::Inside {
+                let w = green.evaluate(*p);
+                weights.extend(w.phi.iter().map(|x| *x as f32));
+                psi.extend(w.psi.iter().map(|x| *x as f32));
+            } else {
+                fallback
+                    .coordinates_at(*p, outside, &mut row)
+                    .map_err(|source| BindError { vertex, source })?;
+                weights.extend(row.iter().map(|x| *x as f32));
+                psi.extend(std::iter::repeat_n(0.0, n));
+            }
+        }
+        let rest_lengths = cage.edges().map(|(_, a, b)| a.distance(b) as f32).collect();
+        Ok(Self {
+            cage_vertices: n,
+            weights,
+            green: Some(GreenTerms {
+                psi,
+                rest_lengths,
+                counter_clockwise: cage.is_counter_clockwise(),
+            }),
+        })
+    }
+
+    /// Whether this binding has Green coordinates' edge-normal terms.
+    pub fn is_green(&self) -> bool {
+        self.green.is_some()
     }
 
     /// Builds a binding from a weight table (`mesh_vertices * cage_vertices`, row-major).
@@ -79,6 +142,7 @@ impl Binding {
         (cage_vertices > 0 && weights.len().is_multiple_of(cage_vertices)).then_some(Self {
             cage_vertices,
             weights,
+            green: None,
         })
     }
 
@@ -112,20 +176,32 @@ impl Binding {
     /// [`Binding::deform`] into a caller's buffer (no allocation: for every frame).
     pub fn deform_into(&self, pose: &[Vec2], out: &mut [Vec2]) -> Result<(), DeformError> {
         self.check(pose, out)?;
-        for (row, o) in self
-            .weights
-            .chunks_exact(self.cage_vertices)
-            .zip(out.iter_mut())
-        {
-            *o = deform_row(row, pose);
+        let n = self.cage_vertices;
+        match &self.green {
+            None => {
+                for (row, o) in self.weights.chunks_exact(n).zip(out.iter_mut()) {
+                    *o = deform_row(row, pose);
+                }
+            }
+            Some(green) => {
+                let normals = green.scaled_normals(pose);
+                let rows = self.weights.chunks_exact(n).zip(green.psi.chunks_exact(n));
+                for ((row, psi), o) in rows.zip(out.iter_mut()) {
+                    *o = deform_row(row, pose) + deform_row(psi, &normals);
+                }
+            }
         }
         Ok(())
     }
 
     /// [`Binding::deform_into`] spread over threads (rayon), in blocks of 4096 vertices. The same
-    /// bits as the single-threaded version: each vertex is computed the same way.
+    /// bits as the single-threaded version: each vertex is computed the same way. (Green bindings
+    /// run on one thread.)
     pub fn deform_into_parallel(&self, pose: &[Vec2], out: &mut [Vec2]) -> Result<(), DeformError> {
         use rayon::prelude::*;
+        if self.green.is_some() {
+            return self.deform_into(pose, out);
+        }
         self.check(pose, out)?;
         const BLOCK: usize = 4096;
         let n = self.cage_vertices;
@@ -156,7 +232,7 @@ impl Binding {
     }
 
     /// Keeps only the `k` largest weights of each vertex, renormalised to sum to one (for GPU
-    /// skinning with a fixed number of influences). Returns the truncated binding and the largest
+    /// skinning with a fixed number of influences; a Green binding keeps its normal terms whole). Returns the truncated binding and the largest
     /// displacement it causes at the given pose (typically the rest cage), the error it costs.
     pub fn truncated(&self, k: usize, pose: &[Vec2]) -> Result<(Binding, f32), DeformError> {
         let n = self.cage_vertices;
@@ -184,6 +260,7 @@ impl Binding {
         let truncated = Binding {
             cage_vertices: n,
             weights,
+            green: self.green.clone(),
         };
         let full = self.deform(pose)?;
         let cut = truncated.deform(pose)?;
@@ -193,6 +270,25 @@ impl Binding {
             .map(|(a, b)| a.distance(*b))
             .fold(0.0, f32::max);
         Ok((truncated, error))
+    }
+}
+
+impl GreenTerms {
+    /// The posed cage's outward edge normals, each scaled by its edge's stretch: `|e'| / |e| * n'`,
+    /// which is the outward perpendicular of `e'` divided by the rest length.
+    fn scaled_normals(&self, pose: &[Vec2]) -> Vec<Vec2> {
+        let n = pose.len();
+        (0..n)
+            .map(|j| {
+                let e = pose[(j + 1) % n] - pose[j];
+                let outward = if self.counter_clockwise {
+                    Vec2::new(e.y, -e.x)
+                } else {
+                    Vec2::new(-e.y, e.x)
+                };
+                outward / self.rest_lengths[j]
+            })
+            .collect()
     }
 }
 

@@ -64,6 +64,7 @@ mod green;
 mod grid;
 mod labels;
 mod mean_value;
+mod method;
 mod prototype;
 mod solver;
 
@@ -79,5 +80,6 @@ pub use green::{GreenCoordinates, GreenWeights};
 pub use grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes, human_bytes};
 pub use labels::{Label, Labels};
 pub use mean_value::MeanValueCoordinates;
+pub use method::{BindSettings, Method, RigError, bind};
 pub use prototype::{PrototypeField, PrototypeSolver};
 pub use solver::{SolveReport, Solver};

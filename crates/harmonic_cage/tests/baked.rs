@@ -17,8 +17,20 @@ fn baked() -> (Binding, u64, Vec<u8>, usize, usize) {
     let rest: Vec<DVec2> = case.model.iter().map(|p| DVec2::from(*p)).collect();
     let binding = Binding::new(&coords, &rest, Outside::Error).unwrap();
     let key = bake_key(&cage, &rest, &format!("{solver:?} {grid:?}"));
-    let bytes = write_baked(&binding, key);
+    let bytes = write_baked(&binding, key).unwrap();
     (binding, key, bytes, cage.len(), rest.len())
+}
+
+#[test]
+fn green_bindings_are_not_baked() {
+    let case = common::SeedCase::load("seed_human_s6");
+    let rest: Vec<DVec2> = case.model.iter().map(|p| DVec2::from(*p)).collect();
+    let settings = harmonic_cage::BindSettings {
+        method: harmonic_cage::Method::Green,
+        ..Default::default()
+    };
+    let binding = harmonic_cage::bind(&case.cage(), &rest, &settings).unwrap();
+    assert_eq!(write_baked(&binding, 0), Err(BakeError::NotBakeable));
 }
 
 #[test]

@@ -109,3 +109,74 @@ fn wrong_pose_length_is_an_error() {
         }
     );
 }
+
+mod methods {
+    use super::*;
+    use glam::DMat2;
+    use harmonic_cage::{BindSettings, Method, bind};
+
+    fn rest_model() -> (harmonic_cage::Cage, Vec<DVec2>) {
+        let case = common::SeedCase::load("seed_human_s6");
+        (
+            case.cage(),
+            case.model.iter().map(|p| DVec2::from(*p)).collect(),
+        )
+    }
+
+    #[test]
+    fn every_method_reproduces_the_rest_mesh() {
+        let (cage, model) = rest_model();
+        for method in [Method::Harmonic, Method::MeanValue, Method::Green] {
+            let settings = BindSettings {
+                method,
+                ..BindSettings::default()
+            };
+            let binding = bind(&cage, &model, &settings).unwrap();
+            assert_eq!(binding.is_green(), method == Method::Green);
+            for (a, b) in binding
+                .deform(&rest_pose(&cage))
+                .unwrap()
+                .iter()
+                .zip(&model)
+            {
+                assert!(a.as_dvec2().distance(*b) < 1e-4, "{method:?}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_green_binding_follows_a_similarity_of_the_cage() {
+        let (cage, model) = rest_model();
+        let binding = bind(
+            &cage,
+            &model,
+            &BindSettings {
+                method: Method::Green,
+                ..BindSettings::default()
+            },
+        )
+        .unwrap();
+        let (rotation, shift) = (DMat2::from_angle(-0.4) * 0.6, DVec2::new(1.0, 2.0));
+        let pose: Vec<Vec2> = cage
+            .vertices()
+            .iter()
+            .map(|v| (rotation * *v + shift).as_vec2())
+            .collect();
+        for (a, b) in binding.deform(&pose).unwrap().iter().zip(&model) {
+            assert!(a.as_dvec2().distance(rotation * *b + shift) < 1e-4, "{a}");
+        }
+    }
+
+    #[test]
+    fn bad_settings_are_errors() {
+        let (cage, model) = rest_model();
+        let settings = BindSettings {
+            tolerance: -1.0,
+            ..BindSettings::default()
+        };
+        assert!(matches!(
+            bind(&cage, &model, &settings),
+            Err(harmonic_cage::RigError::Solve(_))
+        ));
+    }
+}

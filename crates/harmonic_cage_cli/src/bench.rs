@@ -254,7 +254,57 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
         out.row(&Row::new("human", tolerance, report, error, *peak))?;
     }
     deform_table(json)?;
+    truncation_table(json)?;
     containment_table(json)?;
+    Ok(())
+}
+
+/// What keeping only the k largest weights costs, on the prototype's human model bound with
+/// harmonic coordinates (128 cells), posed by raising both arms.
+fn truncation_table(json: bool) -> Result<(), Box<dyn Error>> {
+    use glam::Vec2;
+    use harmonic_cage::{BindSettings, Resolution, bind};
+    #[derive(Deserialize)]
+    struct Model {
+        cage: Vec<[f64; 2]>,
+        model: Vec<[f64; 2]>,
+    }
+    let case: Model = serde_json::from_str(SEED_CASES[0].1)?;
+    let cage = Cage::new(case.cage.iter().map(|p| DVec2::from(*p)))?;
+    let rest: Vec<DVec2> = case.model.iter().map(|p| DVec2::from(*p)).collect();
+    let settings = BindSettings {
+        resolution: Resolution::CellsOnLongerSide(128),
+        ..BindSettings::default()
+    };
+    let binding = bind(&cage, &rest, &settings)?;
+    let mut pose: Vec<Vec2> = cage.vertices().iter().map(|v| v.as_vec2()).collect();
+    for hand in [2, 3, 15, 16] {
+        pose[hand].y += 3.0;
+    }
+    if !json {
+        writeln!(
+            stdout(),
+            "\n## Truncating to the k largest weights (human model, 32 vertices, arms raised 3 units)\n"
+        )?;
+        writeln!(
+            stdout(),
+            "| k | largest displacement | as a fraction of the cage diagonal |"
+        )?;
+        writeln!(stdout(), "|---|---|---|")?;
+    }
+    for k in [2, 4, 6, 8] {
+        let (_, error) = binding.truncated(k, &pose)?;
+        let fraction = error as f64 / cage.diagonal();
+        if json {
+            writeln!(
+                stdout(),
+                "{}",
+                serde_json::json!({"case": "truncation", "k": k, "max_displacement": error, "fraction_of_diagonal": fraction})
+            )?;
+        } else {
+            writeln!(stdout(), "| {k} | {error:.4} | {fraction:.1e} |")?;
+        }
+    }
     Ok(())
 }
 
