@@ -27,6 +27,13 @@
 //! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in
 //!    full cells, linear over a constrained triangulation in cells the boundary cuts, the exact edge
 //!    interpolation on the boundary. Points outside follow the caller's [`Outside`] policy.
+//!    [`MeanValueCoordinates`] sit behind the same trait; [`GreenCoordinates`] (which add
+//!    edge-normal terms) have their own evaluate and deform.
+//! 6. [`Binding`] stores one `f32` row of weights per mesh vertex; [`Binding::deform`] is a pure
+//!    function of the cage pose. [`bind`] makes one with the [`Method`] of your choice.
+//! 7. [`check_rest`] and [`PoseCheck`] say when the mesh is not (or no longer) inside its cage,
+//!    naming vertices, edges and triangles; [`write_baked`] / [`read_baked`] store a binding so a
+//!    game can skip the solve.
 //!
 //! ```
 //! use glam::DVec2;
