@@ -1,0 +1,73 @@
+//! The components a user puts on a rig entity, and the ones the plugin keeps there.
+
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use bevy::tasks::Task;
+use harmonic_cage::{Binding, PoseCheck, RigError};
+
+use crate::asset::CageAsset;
+
+/// Makes an entity a rig: a mesh deformed by the cage of a `.cage.ron` asset. The plugin gives the
+/// entity its own mesh (a `Mesh2d` no other rig shares), a [`CagePose`] and a [`RigStatus`].
+#[derive(Component, Reflect, Debug, Clone)]
+#[reflect(Component)]
+#[require(RigStatus, RigState, CagePose)]
+pub struct CageRig {
+    /// The cage file.
+    pub asset: Handle<CageAsset>,
+}
+
+impl CageRig {
+    /// A rig for a loaded or loading cage asset.
+    pub fn new(asset: Handle<CageAsset>) -> Self {
+        Self { asset }
+    }
+}
+
+/// The current cage pose, one point per cage vertex. Game code, clips and the editor write it; the
+/// deform stage reads it. Starts as the rest cage.
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub struct CagePose(pub Vec<Vec2>);
+
+/// Where a rig's binding stands. Readable by game code and inspectors.
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub enum RigStatus {
+    /// Waiting for the cage asset.
+    #[default]
+    Pending,
+    /// A solve runs in the background. `progress` goes from 0 to 1 over the solve's stages; the
+    /// mesh keeps its last good shape meanwhile.
+    Solving {
+        /// Fraction done.
+        progress: f32,
+    },
+    /// Bound: the mesh follows the pose.
+    Ready,
+    /// The binding failed; the message says why.
+    Failed {
+        /// The error.
+        error: String,
+    },
+}
+
+/// The plugin's own state on a rig entity.
+#[derive(Component, Default)]
+pub(crate) struct RigState {
+    /// The binding in use (the last good one during a re-solve).
+    pub binding: Option<Arc<Binding>>,
+    /// Per-frame containment checks for the bound mesh.
+    pub pose_check: Option<Arc<PoseCheck>>,
+    /// The mesh this rig owns.
+    pub mesh: Option<Handle<Mesh>>,
+    /// Which version of the asset the binding (or the running solve) is for.
+    pub generation: u64,
+    /// A solve in flight, tagged with the generation it was started for.
+    pub task: Option<(u64, Task<Result<Binding, RigError>>)>,
+    /// Set when the deform stage must write the mesh even if the pose did not change.
+    pub dirty: bool,
+    /// The mesh positions last written (for the containment checks).
+    pub posed: Vec<Vec2>,
+}

@@ -1,0 +1,88 @@
+//! # bevy_harmonic_cage
+//!
+//! Cage deformation of 2D meshes in Bevy, with harmonic coordinates (and mean value or Green
+//! coordinates, one setting away). The math lives in the Bevy-free [`harmonic_cage`] crate; this
+//! crate schedules it.
+//!
+//! ## Adding it
+//! ```no_run
+//! use bevy::prelude::*;
+//! use bevy_harmonic_cage::prelude::*;
+//!
+//! fn setup(mut commands: Commands, server: Res<AssetServer>) {
+//!     // The rig gets its own Mesh2d, a CagePose (the rest cage) and a RigStatus.
+//!     commands.spawn((CageRig::new(server.load("flag.cage.ron")), ClipPlayer::new("wave")));
+//! }
+//!
+//! App::new()
+//!     .add_plugins((MinimalPlugins, AssetPlugin::default(), bevy::mesh::MeshPlugin))
+//!     .add_plugins(HarmonicCagePlugins)
+//!     .add_systems(Startup, setup)
+//!     .run();
+//! ```
+//!
+//! ## What happens each frame
+//! In `PostUpdate`, four [`CageSystems`] sets run in order (label, solve, deform, validate), all
+//! before Bevy computes 2D bounds. Solves run on Bevy's async compute pool and never stall a frame;
+//! a rig keeps its last good shape while a hot-reloaded cage re-solves, and stale results are
+//! dropped. Deformation writes the rig's own mesh only when its [`CagePose`] or binding changed;
+//! it is a pure function of the rest mesh, the weights and the pose.
+//!
+//! ## Problems
+//! Nothing here panics on user data. A bad cage file fails to load with a [`CageFileError`] naming
+//! the file, the line and column, and the vertex at fault; rigs using it get
+//! [`RigStatus::Failed`] and a [`RigFailed`] message. Mesh vertices or edges outside the cage, and
+//! posed frames with flipped triangles, edges leaving the cage or a tangled cage, are
+//! [`CageProblem`] messages naming the entity and the indices.
+
+#![warn(missing_docs)]
+
+mod asset;
+mod clip;
+mod components;
+mod messages;
+mod rig;
+
+use bevy::app::{PluginGroup, PluginGroupBuilder};
+use bevy::prelude::*;
+
+pub use asset::{
+    CageAsset, CageAssetLoader, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec,
+    SolverSpec, describe,
+};
+pub use clip::{CageClipPlugin, ClipPlayer};
+pub use components::{CagePose, CageRig, RigStatus};
+pub use harmonic_cage;
+pub use messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
+pub use rig::{CageRigPlugin, CageSystems};
+
+/// Registers the `.cage.ron` asset and its loader.
+pub struct CageAssetPlugin;
+
+impl Plugin for CageAssetPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_asset::<CageAsset>()
+            .register_asset_loader(CageAssetLoader);
+    }
+}
+
+/// Everything: assets, rigs, clips. Needs `AssetPlugin` and Bevy's `MeshPlugin` (both in
+/// `DefaultPlugins`).
+pub struct HarmonicCagePlugins;
+
+impl PluginGroup for HarmonicCagePlugins {
+    fn build(self) -> PluginGroupBuilder {
+        PluginGroupBuilder::start::<Self>()
+            .add(CageAssetPlugin)
+            .add(CageRigPlugin)
+            .add(CageClipPlugin)
+    }
+}
+
+/// The names a game needs.
+pub mod prelude {
+    pub use crate::{
+        CageAsset, CagePose, CageProblem, CageRig, CageSystems, ClipPlayer, HarmonicCagePlugins,
+        RigFailed, RigStatus,
+    };
+}

@@ -1,0 +1,288 @@
+//! The rig plugin: the four system sets (label, solve, deform, validate) and their systems.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use bevy::asset::{AssetEvent, LoadState, RenderAssetUsages};
+use bevy::camera::visibility::VisibilitySystems;
+use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology};
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, futures::check_ready};
+use harmonic_cage::{PoseCheck, bind, check_rest};
+
+use crate::asset::CageAsset;
+use crate::components::{CagePose, CageRig, RigState, RigStatus};
+use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
+
+/// The plugin's stages, in `PostUpdate`, in this order, all before Bevy computes 2D bounds
+/// (`VisibilitySystems::CalculateBounds`), so culling sees the deformed mesh:
+///
+/// 1. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
+///    own mesh and a rest [`CagePose`], and starts what must be (re)solved.
+/// 2. [`CageSystems::Solve`]: polls the background solves; a finished one replaces the binding if
+///    it is for the asset's current version (stale results are dropped).
+/// 3. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
+///    changed.
+/// 4. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`] messages.
+///
+/// Game code that writes [`CagePose`] should run before `PostUpdate` (in `Update`, say) to be
+/// seen the same frame.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CageSystems {
+    /// Prepare rigs and start solves.
+    Label,
+    /// Collect finished solves.
+    Solve,
+    /// Deform meshes.
+    Deform,
+    /// Containment checks.
+    Validate,
+}
+
+/// Versions of each cage asset: bumped whenever it is (re)loaded, so rigs know when to re-solve.
+#[derive(Resource, Default)]
+struct CageVersions(HashMap<AssetId<CageAsset>, u64>);
+
+/// Registers the rig components, messages and the four system sets.
+pub struct CageRigPlugin;
+
+impl Plugin for CageRigPlugin {
+    fn build(&self, app: &mut App) {
+        app.register_type::<CageRig>()
+            .register_type::<CagePose>()
+            .register_type::<RigStatus>()
+            .register_type::<CageProblem>()
+            .register_type::<RigFailed>()
+            .add_message::<CageProblem>()
+            .add_message::<RigFailed>()
+            .init_resource::<CageVersions>()
+            .configure_sets(
+                PostUpdate,
+                (
+                    CageSystems::Label,
+                    CageSystems::Solve,
+                    CageSystems::Deform,
+                    CageSystems::Validate,
+                )
+                    .chain()
+                    .before(VisibilitySystems::CalculateBounds),
+            )
+            .add_systems(
+                PostUpdate,
+                (
+                    (track_versions, prepare_rigs)
+                        .chain()
+                        .in_set(CageSystems::Label),
+                    collect_solves.in_set(CageSystems::Solve),
+                    deform_rigs.in_set(CageSystems::Deform),
+                    validate_rigs.in_set(CageSystems::Validate),
+                ),
+            );
+    }
+}
+
+fn track_versions(
+    mut events: MessageReader<AssetEvent<CageAsset>>,
+    mut versions: ResMut<CageVersions>,
+) {
+    for event in events.read() {
+        match event {
+            AssetEvent::Added { id } | AssetEvent::Modified { id } => {
+                *versions.0.entry(*id).or_insert(0) += 1;
+            }
+            AssetEvent::Removed { id } | AssetEvent::Unused { id } => {
+                versions.0.remove(id);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// A mesh for the rig's rest shape, kept in the main world so it can be rewritten every frame.
+fn build_mesh(asset: &CageAsset) -> Mesh {
+    let positions: Vec<[f32; 3]> = asset.positions.iter().map(|p| [p.x, p.y, 0.0]).collect();
+    let count = positions.len();
+    let mut mesh = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::MAIN_WORLD | RenderAssetUsages::RENDER_WORLD,
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, vec![[0.0, 0.0, 1.0]; count])
+    .with_inserted_indices(Indices::U32(
+        asset.triangles.iter().flatten().copied().collect(),
+    ));
+    if let Some(uvs) = &asset.uvs {
+        mesh.insert_attribute(Mesh::ATTRIBUTE_UV_0, uvs.clone());
+    }
+    mesh
+}
+
+#[allow(clippy::type_complexity)]
+fn prepare_rigs(
+    mut commands: Commands,
+    mut rigs: Query<(
+        Entity,
+        &CageRig,
+        &mut RigState,
+        &mut RigStatus,
+        &mut CagePose,
+    )>,
+    assets: Res<Assets<CageAsset>>,
+    server: Res<AssetServer>,
+    versions: Res<CageVersions>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut failed: MessageWriter<RigFailed>,
+) {
+    for (entity, rig, mut state, mut status, mut pose) in &mut rigs {
+        let id = rig.asset.id();
+        let version = versions.0.get(&id).copied().unwrap_or(0);
+        let Some(asset) = assets.get(id) else {
+            if let Some(LoadState::Failed(error)) = server.get_load_state(id) {
+                let error = error.to_string();
+                if !matches!(&*status, RigStatus::Failed { error: e } if *e == error) {
+                    warn!("cage rig {entity}: {error}");
+                    failed.write(RigFailed {
+                        entity,
+                        error: error.clone(),
+                    });
+                    *status = RigStatus::Failed { error };
+                }
+            }
+            continue;
+        };
+        if state.mesh.is_none() {
+            let handle = meshes.add(build_mesh(asset));
+            commands.entity(entity).insert(Mesh2d(handle.clone()));
+            state.mesh = Some(handle);
+        }
+        if pose.0.len() != asset.cage.len() {
+            pose.0 = asset.rest_pose();
+        }
+        let running = state.task.as_ref().map(|(v, _)| *v);
+        if version != state.generation && running != Some(version) {
+            let (cage, settings) = (asset.cage.clone(), asset.settings);
+            let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
+            let task =
+                AsyncComputeTaskPool::get().spawn(async move { bind(&cage, &rest, &settings) });
+            // Replacing a running task drops it: its result would be stale.
+            state.task = Some((version, task));
+            *status = RigStatus::Solving { progress: 0.0 };
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn collect_solves(
+    mut rigs: Query<(Entity, &CageRig, &mut RigState, &mut RigStatus)>,
+    assets: Res<Assets<CageAsset>>,
+    versions: Res<CageVersions>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut failed: MessageWriter<RigFailed>,
+    mut problems: MessageWriter<CageProblem>,
+) {
+    for (entity, rig, mut state, mut status) in &mut rigs {
+        let Some((task_version, task)) = state.task.as_mut() else {
+            continue;
+        };
+        let task_version = *task_version;
+        let Some(result) = check_ready(task) else {
+            continue;
+        };
+        state.task = None;
+        let current = versions.0.get(&rig.asset.id()).copied().unwrap_or(0);
+        let Some(asset) = assets
+            .get(rig.asset.id())
+            .filter(|_| task_version == current)
+        else {
+            continue; // stale: a newer version is on its way
+        };
+        state.generation = task_version;
+        match result {
+            Ok(binding) => {
+                let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
+                for problem in check_rest(&asset.cage, &rest, &asset.triangles) {
+                    problems.write(CageProblem {
+                        entity,
+                        stage: ProblemStage::Bind,
+                        kind: ProblemKind::from(&problem),
+                    });
+                }
+                // A hot reload may change the mesh itself: rebuild the rig's own mesh then.
+                if let Some(handle) = &state.mesh
+                    && meshes
+                        .get(handle)
+                        .is_some_and(|m| m.count_vertices() != asset.positions.len())
+                {
+                    meshes.insert(handle.id(), build_mesh(asset)).ok();
+                }
+                state.pose_check = Some(Arc::new(PoseCheck::new(&rest, &asset.triangles)));
+                state.binding = Some(Arc::new(binding));
+                state.dirty = true;
+                *status = RigStatus::Ready;
+            }
+            Err(error) => {
+                let error = error.to_string();
+                warn!("cage rig {entity}: {error}");
+                failed.write(RigFailed {
+                    entity,
+                    error: error.clone(),
+                });
+                *status = RigStatus::Failed { error };
+            }
+        }
+    }
+}
+
+fn deform_rigs(
+    mut rigs: Query<(Entity, Ref<CagePose>, &mut RigState)>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut failed: MessageWriter<RigFailed>,
+) {
+    for (entity, pose, mut state) in &mut rigs {
+        if !(pose.is_changed() || state.dirty) {
+            continue;
+        }
+        let (Some(binding), Some(handle)) = (state.binding.clone(), state.mesh.clone()) else {
+            continue;
+        };
+        state.dirty = false;
+        let positions = match binding.deform(&pose.0) {
+            Ok(positions) => positions,
+            Err(error) => {
+                failed.write(RigFailed {
+                    entity,
+                    error: error.to_string(),
+                });
+                continue;
+            }
+        };
+        if let Some(mut mesh) = meshes.get_mut(&handle) {
+            let values: Vec<[f32; 3]> = positions.iter().map(|p| [p.x, p.y, 0.0]).collect();
+            if values.len() == mesh.count_vertices() {
+                mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, values);
+            }
+        }
+        state.posed = positions;
+    }
+}
+
+fn validate_rigs(
+    rigs: Query<(Entity, Ref<CagePose>, &RigState)>,
+    mut problems: MessageWriter<CageProblem>,
+) {
+    for (entity, pose, state) in &rigs {
+        let Some(check) = &state.pose_check else {
+            continue;
+        };
+        if !pose.is_changed() || state.posed.is_empty() {
+            continue;
+        }
+        for problem in check.check(&pose.0, &state.posed) {
+            problems.write(CageProblem {
+                entity,
+                stage: ProblemStage::Pose,
+                kind: ProblemKind::from(&problem),
+            });
+        }
+    }
+}

@@ -1,0 +1,85 @@
+//! A headless app and cage files for the plugin's tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use bevy::prelude::*;
+use bevy_harmonic_cage::prelude::*;
+
+/// A fresh asset folder for one test.
+pub fn asset_dir(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("bevy_harmonic_cage_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A headless app: MinimalPlugins, assets from `dir`, meshes, and the plugin.
+pub fn app(dir: &Path) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        AssetPlugin {
+            file_path: dir.to_string_lossy().into_owned(),
+            ..default()
+        },
+        bevy::mesh::MeshPlugin,
+        HarmonicCagePlugins,
+    ));
+    app
+}
+
+/// Runs frames until `done` or a frame limit; returns whether `done` became true.
+pub fn run_until(app: &mut App, mut done: impl FnMut(&mut App) -> bool) -> bool {
+    for _ in 0..2000 {
+        app.update();
+        if done(app) {
+            return true;
+        }
+        std::thread::yield_now();
+    }
+    false
+}
+
+/// A U-shaped cage with a small strip mesh in its left leg, and one clip.
+pub fn u_file(cells: u32, right_leg_top: f32) -> String {
+    format!(
+        r#"(
+    cage: [(0.0, 0.0), (2.4, 0.0), (2.4, {right_leg_top}), (1.4, {right_leg_top}), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)],
+    mesh: (
+        positions: [(0.2, 0.2), (0.8, 0.2), (0.2, 4.0), (0.8, 4.0), (0.2, 7.5), (0.8, 7.5)],
+        triangles: [(0, 1, 3), (0, 3, 2), (2, 3, 5), (2, 5, 4)],
+    ),
+    solver: (method: Harmonic, cells: {cells}, tolerance: 1e-10),
+    clips: {{
+        "sway": (looping: true, keys: [
+            (time: 0.0, pose: [(0.0, 0.0), (2.4, 0.0), (2.4, {right_leg_top}), (1.4, {right_leg_top}), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)]),
+            (time: 1.0, pose: [(0.0, 0.0), (2.4, 0.0), (2.4, {right_leg_top}), (1.4, {right_leg_top}), (1.4, 1.0), (1.0, 1.0), (0.5, 8.0), (-0.5, 8.0)]),
+        ]),
+    }},
+)"#
+    )
+}
+
+/// The rig's mesh positions.
+pub fn mesh_positions(app: &mut App, entity: Entity) -> Vec<Vec2> {
+    let handle = app
+        .world()
+        .get::<bevy::mesh::Mesh2d>(entity)
+        .unwrap()
+        .0
+        .clone();
+    let meshes = app.world().resource::<Assets<Mesh>>();
+    let mesh = meshes.get(&handle).unwrap();
+    match mesh.attribute(Mesh::ATTRIBUTE_POSITION).unwrap() {
+        bevy::mesh::VertexAttributeValues::Float32x3(v) => {
+            v.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+        }
+        _ => panic!("positions are Float32x3"),
+    }
+}
+
+pub fn status(app: &App, entity: Entity) -> RigStatus {
+    app.world().get::<RigStatus>(entity).unwrap().clone()
+}

@@ -1,0 +1,122 @@
+//! Cage files: a broken file is an error message and the app keeps running; hot reload re-solves.
+
+mod common;
+
+use bevy::prelude::*;
+use bevy_harmonic_cage::prelude::*;
+use bevy_harmonic_cage::{CageAsset as Asset_, CageFileError};
+use common::*;
+
+#[test]
+fn bad_files_name_the_file_the_position_and_the_vertex() {
+    let err = Asset_::from_ron(
+        "bad.cage.ron",
+        "(cage: [(0.0, 0.0), (1.0, 0.0)], mesh: (positions: [], triangles: [])",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, CageFileError::Syntax { line: 1, .. }),
+        "{err}"
+    );
+    assert!(err.to_string().starts_with("bad.cage.ron:1:"), "{err}");
+
+    let err = Asset_::from_ron(
+        "few.cage.ron",
+        "(cage: [(0.0, 0.0), (1.0, 0.0)], mesh: (positions: [], triangles: []))",
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains("few.cage.ron") && err.to_string().contains("at least 3"),
+        "{err}"
+    );
+
+    let bowtie = "(cage: [(0.0, 0.0), (2.0, 2.0), (2.0, 0.0), (0.0, 2.0)], mesh: (positions: [], triangles: []))";
+    let err = Asset_::from_ron("bowtie.cage.ron", bowtie).unwrap_err();
+    assert!(
+        err.to_string().contains("edge 0") && err.to_string().contains("edge 2"),
+        "{err}"
+    );
+
+    let outside = "(cage: [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], mesh: (positions: [(0.9, 0.1), (5.0, 5.0), (0.8, 0.1)], triangles: [(0, 1, 2)]))";
+    let err = Asset_::from_ron("outside.cage.ron", outside).unwrap_err();
+    assert!(err.to_string().contains("vertex 1"), "{err}");
+}
+
+#[test]
+fn a_broken_file_is_a_message_and_the_app_keeps_running() {
+    let dir = asset_dir("broken");
+    std::fs::write(
+        dir.join("bad.cage.ron"),
+        "(cage: [(0.0, 0.0)], mesh: (positions: [], triangles: []))",
+    )
+    .unwrap();
+    let mut app = app(&dir);
+    #[derive(Resource, Default)]
+    struct Seen(Vec<RigFailed>);
+    app.init_resource::<Seen>().add_systems(
+        Last,
+        |mut reader: MessageReader<RigFailed>, mut seen: ResMut<Seen>| {
+            seen.0.extend(reader.read().cloned());
+        },
+    );
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("bad.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
+    assert!(run_until(&mut app, |app| matches!(
+        status(app, rig),
+        RigStatus::Failed { .. }
+    )));
+    let RigStatus::Failed { error } = status(&app, rig) else {
+        unreachable!()
+    };
+    assert!(
+        error.contains("bad.cage.ron") && error.contains("at least 3"),
+        "{error}"
+    );
+    for _ in 0..10 {
+        app.update();
+    }
+    let seen = &app.world().resource::<Seen>().0;
+    assert_eq!(seen.len(), 1, "one message, not one a frame: {seen:?}");
+    assert_eq!(seen[0].entity, rig);
+}
+
+#[test]
+fn hot_reload_resolves_and_keeps_the_last_good_version() {
+    let dir = asset_dir("reload");
+    let path = dir.join("u.cage.ron");
+    std::fs::write(&path, u_file(32, 8.0)).unwrap();
+    let mut app = app(&dir);
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
+    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let cage_top = |app: &App| {
+        app.world()
+            .resource::<Assets<CageAsset>>()
+            .get(&handle)
+            .unwrap()
+            .cage
+            .vertices()[2]
+            .y
+    };
+    assert_eq!(cage_top(&app), 8.0);
+
+    // A changed file (shorter right leg) re-solves.
+    std::fs::write(&path, u_file(32, 6.0)).unwrap();
+    app.world().resource::<AssetServer>().reload("u.cage.ron");
+    assert!(run_until(&mut app, |app| cage_top(app) == 6.0
+        && status(app, rig) == RigStatus::Ready));
+    assert_eq!(
+        app.world().get::<CagePose>(rig).unwrap().0[2].y,
+        8.0,
+        "the pose is the user's: kept"
+    );
+
+    // A broken file keeps the last good version in use.
+    std::fs::write(&path, "(cage: [").unwrap();
+    app.world().resource::<AssetServer>().reload("u.cage.ron");
+    for _ in 0..50 {
+        app.update();
+    }
+    assert_eq!(cage_top(&app), 6.0);
+    assert_eq!(status(&app, rig), RigStatus::Ready);
+}
