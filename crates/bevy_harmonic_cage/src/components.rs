@@ -3,8 +3,7 @@
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use bevy::tasks::Task;
-use harmonic_cage::{Binding, PoseCheck, RigError};
+use harmonic_cage::{Binding, PoseCheck};
 
 use crate::asset::CageAsset;
 
@@ -62,10 +61,8 @@ pub(crate) struct RigState {
     pub pose_check: Option<Arc<PoseCheck>>,
     /// The mesh this rig owns.
     pub mesh: Option<Handle<Mesh>>,
-    /// Which version of the asset the binding (or the running solve) is for.
+    /// Which version of the asset the binding is for (0: none yet).
     pub generation: u64,
-    /// A solve in flight, tagged with the generation it was started for.
-    pub task: Option<(u64, Task<Result<Binding, RigError>>)>,
     /// Set when the deform stage must write the mesh even if the pose did not change.
     pub dirty: bool,
     /// The mesh positions last written (for the containment checks).

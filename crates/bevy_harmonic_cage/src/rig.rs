@@ -7,8 +7,8 @@ use bevy::asset::{AssetEvent, LoadState, RenderAssetUsages};
 use bevy::camera::visibility::VisibilitySystems;
 use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::tasks::{AsyncComputeTaskPool, futures::check_ready};
-use harmonic_cage::{PoseCheck, bind, check_rest};
+use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
+use harmonic_cage::{Binding, PoseCheck, RigError, bind, check_rest};
 
 use crate::asset::CageAsset;
 use crate::components::{CagePose, CageRig, RigState, RigStatus};
@@ -19,8 +19,9 @@ use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 ///
 /// 1. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
 ///    own mesh and a rest [`CagePose`], and starts what must be (re)solved.
-/// 2. [`CageSystems::Solve`]: polls the background solves; a finished one replaces the binding if
-///    it is for the asset's current version (stale results are dropped).
+/// 2. [`CageSystems::Solve`]: polls the background solves (one per cage asset version, shared by
+///    every rig of that asset); a finished one replaces the rigs' binding if it is for the asset's
+///    current version (stale results are dropped).
 /// 3. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
 ///    changed.
 /// 4. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`] messages.
@@ -43,6 +44,21 @@ pub enum CageSystems {
 #[derive(Resource, Default)]
 struct CageVersions(HashMap<AssetId<CageAsset>, u64>);
 
+/// What a finished solve gives every rig of one asset version: rigs sharing a cage file share one
+/// solve and one weight table.
+#[derive(Clone)]
+struct Solved {
+    version: u64,
+    result: Result<(Arc<Binding>, Arc<PoseCheck>), String>,
+}
+
+/// Solves per cage asset: at most one running (for the newest version seen), and the last result.
+#[derive(Resource, Default)]
+struct Solves {
+    running: HashMap<AssetId<CageAsset>, (u64, Task<Result<Binding, RigError>>)>,
+    done: HashMap<AssetId<CageAsset>, Solved>,
+}
+
 /// Registers the rig components, messages and the four system sets.
 pub struct CageRigPlugin;
 
@@ -56,6 +72,7 @@ impl Plugin for CageRigPlugin {
             .add_message::<CageProblem>()
             .add_message::<RigFailed>()
             .init_resource::<CageVersions>()
+            .init_resource::<Solves>()
             .configure_sets(
                 PostUpdate,
                 (
@@ -73,7 +90,9 @@ impl Plugin for CageRigPlugin {
                     (track_versions, prepare_rigs)
                         .chain()
                         .in_set(CageSystems::Label),
-                    collect_solves.in_set(CageSystems::Solve),
+                    (collect_solves, apply_solves)
+                        .chain()
+                        .in_set(CageSystems::Solve),
                     deform_rigs.in_set(CageSystems::Deform),
                     validate_rigs.in_set(CageSystems::Validate),
                 ),
@@ -130,6 +149,7 @@ fn prepare_rigs(
     assets: Res<Assets<CageAsset>>,
     server: Res<AssetServer>,
     versions: Res<CageVersions>,
+    mut solves: ResMut<Solves>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
 ) {
@@ -158,47 +178,74 @@ fn prepare_rigs(
         if pose.0.len() != asset.cage.len() {
             pose.0 = asset.rest_pose();
         }
-        let running = state.task.as_ref().map(|(v, _)| *v);
-        if version != state.generation && running != Some(version) {
-            let (cage, settings) = (asset.cage.clone(), asset.settings);
-            let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
-            let task =
-                AsyncComputeTaskPool::get().spawn(async move { bind(&cage, &rest, &settings) });
-            // Replacing a running task drops it: its result would be stale.
-            state.task = Some((version, task));
-            *status = RigStatus::Solving { progress: 0.0 };
+        let solved = solves.done.get(&id).is_some_and(|d| d.version == version);
+        let running = solves.running.get(&id).map(|(v, _)| *v);
+        if version != state.generation {
+            if !matches!(*status, RigStatus::Solving { .. }) {
+                *status = RigStatus::Solving { progress: 0.0 };
+            }
+            if !solved && running != Some(version) {
+                let (cage, settings) = (asset.cage.clone(), asset.settings);
+                let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
+                let task =
+                    AsyncComputeTaskPool::get().spawn(async move { bind(&cage, &rest, &settings) });
+                // Replacing a running task drops it: its result would be stale.
+                solves.running.insert(id, (version, task));
+            }
         }
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Polls running solves; a finished one becomes the asset's result if it is still current.
 fn collect_solves(
-    mut rigs: Query<(Entity, &CageRig, &mut RigState, &mut RigStatus)>,
+    mut solves: ResMut<Solves>,
     assets: Res<Assets<CageAsset>>,
     versions: Res<CageVersions>,
+) {
+    let solves = &mut *solves;
+    let mut finished = Vec::new();
+    for (id, (version, task)) in solves.running.iter_mut() {
+        if let Some(result) = check_ready(task) {
+            finished.push((*id, *version, result));
+        }
+    }
+    for (id, version, result) in finished {
+        solves.running.remove(&id);
+        let current = versions.0.get(&id).copied().unwrap_or(0);
+        let Some(asset) = assets.get(id).filter(|_| version == current) else {
+            continue; // stale: a newer version is on its way
+        };
+        let result = result.map_err(|e| e.to_string()).map(|binding| {
+            let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
+            (
+                Arc::new(binding),
+                Arc::new(PoseCheck::new(&rest, &asset.triangles)),
+            )
+        });
+        solves.done.insert(id, Solved { version, result });
+    }
+}
+
+/// Gives each rig whose binding is out of date its asset's finished result.
+fn apply_solves(
+    mut rigs: Query<(Entity, &CageRig, &mut RigState, &mut RigStatus)>,
+    assets: Res<Assets<CageAsset>>,
+    solves: Res<Solves>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
     mut problems: MessageWriter<CageProblem>,
 ) {
     for (entity, rig, mut state, mut status) in &mut rigs {
-        let Some((task_version, task)) = state.task.as_mut() else {
+        let id = rig.asset.id();
+        let (Some(solved), Some(asset)) = (solves.done.get(&id), assets.get(id)) else {
             continue;
         };
-        let task_version = *task_version;
-        let Some(result) = check_ready(task) else {
+        if solved.version == state.generation {
             continue;
-        };
-        state.task = None;
-        let current = versions.0.get(&rig.asset.id()).copied().unwrap_or(0);
-        let Some(asset) = assets
-            .get(rig.asset.id())
-            .filter(|_| task_version == current)
-        else {
-            continue; // stale: a newer version is on its way
-        };
-        state.generation = task_version;
-        match result {
-            Ok(binding) => {
+        }
+        state.generation = solved.version;
+        match &solved.result {
+            Ok((binding, check)) => {
                 let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
                 for problem in check_rest(&asset.cage, &rest, &asset.triangles) {
                     problems.write(CageProblem {
@@ -215,19 +262,20 @@ fn collect_solves(
                 {
                     meshes.insert(handle.id(), build_mesh(asset)).ok();
                 }
-                state.pose_check = Some(Arc::new(PoseCheck::new(&rest, &asset.triangles)));
-                state.binding = Some(Arc::new(binding));
+                state.pose_check = Some(check.clone());
+                state.binding = Some(binding.clone());
                 state.dirty = true;
                 *status = RigStatus::Ready;
             }
             Err(error) => {
-                let error = error.to_string();
                 warn!("cage rig {entity}: {error}");
                 failed.write(RigFailed {
                     entity,
                     error: error.clone(),
                 });
-                *status = RigStatus::Failed { error };
+                *status = RigStatus::Failed {
+                    error: error.clone(),
+                };
             }
         }
     }
