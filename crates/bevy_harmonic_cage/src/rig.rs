@@ -52,10 +52,13 @@ struct Solved {
     result: Result<(Arc<Binding>, Arc<PoseCheck>), String>,
 }
 
+/// A background solve.
+type SolveTask = Task<Result<Binding, RigError>>;
+
 /// Solves per cage asset: at most one running (for the newest version seen), and the last result.
 #[derive(Resource, Default)]
 struct Solves {
-    running: HashMap<AssetId<CageAsset>, (u64, Task<Result<Binding, RigError>>)>,
+    running: HashMap<AssetId<CageAsset>, (u64, SolveTask)>,
     done: HashMap<AssetId<CageAsset>, Solved>,
 }
 
@@ -136,7 +139,8 @@ fn build_mesh(asset: &CageAsset) -> Mesh {
     mesh
 }
 
-#[allow(clippy::type_complexity)]
+// A Bevy system's parameters are its data dependencies; grouping them would only hide them.
+#[allow(clippy::too_many_arguments)]
 fn prepare_rigs(
     mut commands: Commands,
     mut rigs: Query<(
