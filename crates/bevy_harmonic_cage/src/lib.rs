@@ -54,7 +54,7 @@ pub use clip::{CageClipPlugin, ClipPlayer};
 pub use components::{CagePose, CageRig, RigStatus};
 pub use harmonic_cage;
 pub use messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
-pub use rig::{CageRigPlugin, CageSystems};
+pub use rig::{CageRigPlugin, CageSettings, CageSystems};
 
 /// Registers the `.cage.ron` asset and its loader.
 pub struct CageAssetPlugin;
@@ -82,7 +82,7 @@ impl PluginGroup for HarmonicCagePlugins {
 /// The names a game needs.
 pub mod prelude {
     pub use crate::{
-        CageAsset, CagePose, CageProblem, CageRig, CageSystems, ClipPlayer, HarmonicCagePlugins,
-        RigFailed, RigStatus,
+        CageAsset, CagePose, CageProblem, CageRig, CageSettings, CageSystems, ClipPlayer,
+        HarmonicCagePlugins, RigFailed, RigStatus,
     };
 }

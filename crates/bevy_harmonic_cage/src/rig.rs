@@ -40,6 +40,24 @@ pub enum CageSystems {
     Validate,
 }
 
+/// Plugin-wide settings.
+#[derive(Resource, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Resource)]
+pub struct CageSettings {
+    /// Check every posed frame for flipped triangles, mesh edges leaving the cage and a tangled
+    /// cage (the [`CageSystems::Validate`] stage). On by default; a game with many rigs whose clips
+    /// are known to be clean can turn it off and keep the bind-time checks.
+    pub validate_poses: bool,
+}
+
+impl Default for CageSettings {
+    fn default() -> Self {
+        Self {
+            validate_poses: true,
+        }
+    }
+}
+
 /// Versions of each cage asset: bumped whenever it is (re)loaded, so rigs know when to re-solve.
 #[derive(Resource, Default)]
 struct CageVersions(HashMap<AssetId<CageAsset>, u64>);
@@ -74,6 +92,8 @@ impl Plugin for CageRigPlugin {
             .register_type::<RigFailed>()
             .add_message::<CageProblem>()
             .add_message::<RigFailed>()
+            .register_type::<CageSettings>()
+            .init_resource::<CageSettings>()
             .init_resource::<CageVersions>()
             .init_resource::<Solves>()
             .configure_sets(
@@ -97,7 +117,9 @@ impl Plugin for CageRigPlugin {
                         .chain()
                         .in_set(CageSystems::Solve),
                     deform_rigs.in_set(CageSystems::Deform),
-                    validate_rigs.in_set(CageSystems::Validate),
+                    validate_rigs
+                        .run_if(|settings: Res<CageSettings>| settings.validate_poses)
+                        .in_set(CageSystems::Validate),
                 ),
             );
     }
