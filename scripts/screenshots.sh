@@ -1,16 +1,33 @@
 #!/usr/bin/env bash
 # Renders the examples in a real window under Xvfb with Mesa's software Vulkan (no GPU needed) and
-# writes their screenshots as PNG files into DIR.
+# writes their screenshots as PNG files into DIR:
+#   minimal.png    the minimal example (the flag)
+#   game.png       the character example, the game
+#   editor.png     the character example, the editor open on a prepared pose, overlays on
+#   crowd.png      16 characters on screen; the frame time is printed
 #   scripts/screenshots.sh DIR
-# Needs: xvfb xauth mesa-vulkan-drivers (Debian packages; .ci/run installs them).
+# Time advances 1/60 s per frame in this mode, so the pictures are the same on every machine.
+# Needs: xvfb xauth mesa-vulkan-drivers (Debian packages; .ci/run installs them). The check of the
+# pictures: HARMONIC_CAGE_SCREENSHOTS=DIR cargo test -p harmonic_cage_examples --test screenshots
 set -euo pipefail
 out=${1:?usage: scripts/screenshots.sh DIR}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 cd "$(dirname "$0")/.."
-cargo build --locked -p harmonic_cage_examples --examples
-for example in minimal; do
-  HARMONIC_CAGE_FRAMES=60 HARMONIC_CAGE_SCREENSHOT="$out/$example.png" \
-    xvfb-run -a -s "-screen 0 1280x720x24" "target/debug/examples/$example"
-  echo "wrote $out/$example.png"
-done
+# The whole workspace's examples, so the features match `cargo test --workspace` and nothing rebuilds.
+cargo build --locked --workspace --examples
+
+shoot() { # NAME EXAMPLE FRAMES [VAR=VALUE...]
+  local name=$1 example=$2 frames=$3
+  shift 3
+  env "$@" HARMONIC_CAGE_FRAMES="$frames" HARMONIC_CAGE_SCREENSHOT="$out/$name.png" \
+    xvfb-run -a -s "-screen 0 1280x720x24" "target/debug/examples/$example" 2>"$out/$name.log" \
+    | tee "$out/$name.txt"
+  test -s "$out/$name.png" || { echo "no screenshot for $name; log:" >&2; tail -n 30 "$out/$name.log" >&2; exit 1; }
+  echo "wrote $out/$name.png"
+}
+
+shoot minimal minimal 60
+shoot game character 90
+shoot editor character 90 HARMONIC_CAGE_EDITOR=demo
+shoot crowd character 150 HARMONIC_CAGE_CHARACTERS=16

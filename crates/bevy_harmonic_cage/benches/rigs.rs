@@ -58,11 +58,13 @@ fn cage_file() -> CageFile {
     ];
     CageFile {
         cage: ring(1.0, 0.0),
-        mesh: MeshSpec {
+        mesh: Some(MeshSpec {
             positions,
             triangles,
             uvs: None,
-        },
+        }),
+        sprite: None,
+        texture: None,
         solver: SolverSpec {
             cells: 64,
             ..SolverSpec::default()
@@ -86,8 +88,9 @@ fn app(rigs: usize) -> App {
         bevy::mesh::MeshPlugin,
         HarmonicCagePlugins,
     ));
-    let asset =
-        bevy_harmonic_cage::CageAsset::from_file("bench", cage_file()).expect("valid bench cage");
+    let rig =
+        bevy_harmonic_cage::Rig::from_file("bench", cage_file(), None).expect("valid bench cage");
+    let asset = bevy_harmonic_cage::CageAsset::from_rig(rig);
     let handle = app
         .world_mut()
         .resource_mut::<Assets<CageAsset>>()

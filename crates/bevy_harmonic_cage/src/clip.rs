@@ -17,7 +17,8 @@ pub struct ClipPlayer {
     pub time: f32,
     /// Playback speed (1 = real time).
     pub speed: f32,
-    /// Whether time advances.
+    /// Whether time advances. A paused player stops writing the pose (so an editor can pose the
+    /// cage by hand) until it is changed again (seeking a paused clip shows that time's pose).
     pub playing: bool,
     /// A clip being faded out: `(name, its time)`.
     pub fading_from: Option<(String, f32)>,
@@ -86,10 +87,12 @@ impl Plugin for CageClipPlugin {
 fn play_clips(
     time: Res<Time>,
     assets: Res<Assets<CageAsset>>,
-    mut players: Query<(&CageRig, &mut ClipPlayer, &mut CagePose)>,
+    mut players: Query<(Entity, &CageRig, &mut ClipPlayer, &mut CagePose)>,
+    // Paused players changed before their cage file loaded: their pose is still to be written.
+    mut unshown: Local<bevy::platform::collections::HashSet<Entity>>,
 ) {
     let dt = time.delta_secs();
-    for (rig, mut player, mut pose) in &mut players {
+    for (entity, rig, mut player, mut pose) in &mut players {
         if player.playing {
             let step = dt * player.speed;
             player.time += step;
@@ -101,9 +104,18 @@ fn play_clips(
                 player.fading_from = None;
             }
         }
+        // A paused player leaves the pose to others (an editor posing by hand), unless it was
+        // just changed (seeking a paused clip shows that time's pose).
+        if player.is_changed() {
+            unshown.insert(entity);
+        }
+        if !(player.playing || unshown.contains(&entity)) {
+            continue;
+        }
         let Some(asset) = assets.get(&rig.asset) else {
             continue;
         };
+        unshown.remove(&entity);
         if let Some(new) = player.pose(asset)
             && new.len() == asset.cage.len()
         {

@@ -52,6 +52,30 @@ pub enum RigStatus {
     },
 }
 
+/// The rig's binding in use and what made it: inserted (and replaced) by the solve stage whenever a
+/// binding becomes ready. Editors read the weights from it and show the figures.
+#[derive(Component, Reflect, Debug, Clone, Default)]
+#[reflect(Component)]
+pub struct RigBinding {
+    /// The weights: one row per mesh vertex, one column per cage vertex.
+    #[reflect(ignore)]
+    pub binding: Option<Arc<Binding>>,
+    /// `"Harmonic"`, `"MeanValue"` or `"Green"`.
+    pub method: String,
+    /// Whether the weights came from a baked file next to the cage file (no solve).
+    pub baked: bool,
+    /// Grid cells along x and y of the solve (harmonic only; zero otherwise).
+    pub cells: (u32, u32),
+    /// Interior nodes (unknowns) of the solve.
+    pub interior: usize,
+    /// Relative residual the solve reached.
+    pub residual: f64,
+    /// Seconds of the grid solve.
+    pub solve_seconds: f64,
+    /// Seconds of the whole bind (solve and look-up of every mesh vertex).
+    pub bind_seconds: f64,
+}
+
 /// The plugin's own state on a rig entity.
 #[derive(Component, Default)]
 pub(crate) struct RigState {

@@ -40,19 +40,23 @@
 mod asset;
 mod clip;
 mod components;
+#[cfg(feature = "debug")]
+mod debug;
 mod messages;
 mod rig;
 
 use bevy::app::{PluginGroup, PluginGroupBuilder};
 use bevy::prelude::*;
 
-pub use asset::{
-    CageAsset, CageAssetLoader, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec,
-    SolverSpec, describe,
-};
+pub use asset::{CageAsset, CageAssetLoader};
 pub use clip::{CageClipPlugin, ClipPlayer};
-pub use components::{CagePose, CageRig, RigStatus};
+pub use components::{CagePose, CageRig, RigBinding, RigStatus};
+#[cfg(feature = "debug")]
+pub use debug::{CageDebug, CageDebugPlugin, RigProblems};
 pub use harmonic_cage;
+pub use harmonic_cage_rig::{
+    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
+};
 pub use messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 pub use rig::{CageRigPlugin, CageSettings, CageSystems};
 
@@ -83,6 +87,6 @@ impl PluginGroup for HarmonicCagePlugins {
 pub mod prelude {
     pub use crate::{
         CageAsset, CagePose, CageProblem, CageRig, CageSettings, CageSystems, ClipPlayer,
-        HarmonicCagePlugins, RigFailed, RigStatus,
+        HarmonicCagePlugins, RigBinding, RigFailed, RigStatus,
     };
 }

@@ -5,13 +5,13 @@ use std::sync::Arc;
 
 use bevy::asset::{AssetEvent, LoadState, RenderAssetUsages};
 use bevy::camera::visibility::VisibilitySystems;
-use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology};
+use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
-use harmonic_cage::{Binding, PoseCheck, RigError, bind, check_rest};
+use harmonic_cage::{BindReport, Binding, PoseCheck, Progress, RigError, bind_with_progress};
 
 use crate::asset::CageAsset;
-use crate::components::{CagePose, CageRig, RigState, RigStatus};
+use crate::components::{CagePose, CageRig, RigBinding, RigState, RigStatus};
 use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 
 /// The plugin's stages, in `PostUpdate`, in this order, all before Bevy computes 2D bounds
@@ -67,16 +67,20 @@ struct CageVersions(HashMap<AssetId<CageAsset>, u64>);
 #[derive(Clone)]
 struct Solved {
     version: u64,
-    result: Result<(Arc<Binding>, Arc<PoseCheck>), String>,
+    result: Result<(Arc<Binding>, Arc<PoseCheck>, RigBinding), String>,
 }
 
-/// A background solve.
-type SolveTask = Task<Result<Binding, RigError>>;
+/// A background solve of one asset version, with the progress it reports.
+struct Running {
+    version: u64,
+    task: Task<Result<(Binding, Option<BindReport>), RigError>>,
+    progress: Progress,
+}
 
 /// Solves per cage asset: at most one running (for the newest version seen), and the last result.
 #[derive(Resource, Default)]
 struct Solves {
-    running: HashMap<AssetId<CageAsset>, (u64, SolveTask)>,
+    running: HashMap<AssetId<CageAsset>, Running>,
     done: HashMap<AssetId<CageAsset>, Solved>,
 }
 
@@ -88,6 +92,7 @@ impl Plugin for CageRigPlugin {
         app.register_type::<CageRig>()
             .register_type::<CagePose>()
             .register_type::<RigStatus>()
+            .register_type::<RigBinding>()
             .register_type::<CageProblem>()
             .register_type::<RigFailed>()
             .add_message::<CageProblem>()
@@ -161,8 +166,6 @@ fn build_mesh(asset: &CageAsset) -> Mesh {
     mesh
 }
 
-// A Bevy system's parameters are its data dependencies; grouping them would only hide them.
-#[allow(clippy::too_many_arguments)]
 fn prepare_rigs(
     mut commands: Commands,
     mut rigs: Query<(
@@ -205,18 +208,42 @@ fn prepare_rigs(
             pose.0 = asset.rest_pose();
         }
         let solved = solves.done.get(&id).is_some_and(|d| d.version == version);
-        let running = solves.running.get(&id).map(|(v, _)| *v);
+        let running = solves.running.get(&id).map(|r| r.version);
         if version != state.generation {
             if !matches!(*status, RigStatus::Solving { .. }) {
                 *status = RigStatus::Solving { progress: 0.0 };
             }
             if !solved && running != Some(version) {
                 let (cage, settings) = (asset.cage.clone(), asset.settings);
-                let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
-                let task =
-                    AsyncComputeTaskPool::get().spawn(async move { bind(&cage, &rest, &settings) });
+                let rest = asset.rest_mesh();
+                let baked = asset.baked.clone();
+                let progress = Progress::new();
+                let shared = progress.clone();
+                // Baked weights that match the file skip the solve; the task only hands them over.
+                let task = AsyncComputeTaskPool::get().spawn(async move {
+                    match baked {
+                        Some(binding) => Ok((Arc::unwrap_or_clone(binding), None)),
+                        None => bind_with_progress(&cage, &rest, &settings, &shared)
+                            .map(|(binding, report)| (binding, Some(report))),
+                    }
+                });
                 // Replacing a running task drops it: its result would be stale.
-                solves.running.insert(id, (version, task));
+                solves.running.insert(
+                    id,
+                    Running {
+                        version,
+                        task,
+                        progress,
+                    },
+                );
+            }
+            if let Some(running) = solves.running.get(&id)
+                && running.version == version
+            {
+                let progress = running.progress.get();
+                if !matches!(*status, RigStatus::Solving { progress: p } if p == progress) {
+                    *status = RigStatus::Solving { progress };
+                }
             }
         }
     }
@@ -230,9 +257,9 @@ fn collect_solves(
 ) {
     let solves = &mut *solves;
     let mut finished = Vec::new();
-    for (id, (version, task)) in solves.running.iter_mut() {
-        if let Some(result) = check_ready(task) {
-            finished.push((*id, *version, result));
+    for (id, running) in solves.running.iter_mut() {
+        if let Some(result) = check_ready(&mut running.task) {
+            finished.push((*id, running.version, result));
         }
     }
     for (id, version, result) in finished {
@@ -241,19 +268,34 @@ fn collect_solves(
         let Some(asset) = assets.get(id).filter(|_| version == current) else {
             continue; // stale: a newer version is on its way
         };
-        let result = result.map_err(|e| e.to_string()).map(|binding| {
-            let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
-            (
-                Arc::new(binding),
-                Arc::new(PoseCheck::new(&rest, &asset.triangles)),
-            )
-        });
+        let result = result
+            .map_err(|e| format!("{}: {e}", asset.name))
+            .map(|(binding, report)| {
+                let binding = Arc::new(binding);
+                let solve = report.as_ref().and_then(|r| r.solve.as_ref());
+                let info = RigBinding {
+                    binding: Some(binding.clone()),
+                    method: format!("{:?}", asset.settings.method),
+                    baked: report.is_none(),
+                    cells: solve.map_or((0, 0), |s| s.cells),
+                    interior: solve.map_or(0, |s| s.interior),
+                    residual: solve.map_or(0.0, |s| s.residual),
+                    solve_seconds: solve.map_or(0.0, |s| s.seconds),
+                    bind_seconds: report.map_or(0.0, |r| r.seconds),
+                };
+                (
+                    binding,
+                    Arc::new(PoseCheck::new(&asset.rest_mesh(), &asset.triangles)),
+                    info,
+                )
+            });
         solves.done.insert(id, Solved { version, result });
     }
 }
 
 /// Gives each rig whose binding is out of date its asset's finished result.
 fn apply_solves(
+    mut commands: Commands,
     mut rigs: Query<(Entity, &CageRig, &mut RigState, &mut RigStatus)>,
     assets: Res<Assets<CageAsset>>,
     solves: Res<Solves>,
@@ -271,13 +313,13 @@ fn apply_solves(
         }
         state.generation = solved.version;
         match &solved.result {
-            Ok((binding, check)) => {
-                let rest: Vec<_> = asset.positions.iter().map(|p| p.as_dvec2()).collect();
-                for problem in check_rest(&asset.cage, &rest, &asset.triangles) {
+            Ok((binding, check, info)) => {
+                commands.entity(entity).insert(info.clone());
+                for problem in &asset.warnings {
                     problems.write(CageProblem {
                         entity,
                         stage: ProblemStage::Bind,
-                        kind: ProblemKind::from(&problem),
+                        kind: ProblemKind::from(problem),
                     });
                 }
                 // A hot reload may change the mesh itself: rebuild the rig's own mesh then.
@@ -320,23 +362,27 @@ fn deform_rigs(
             continue;
         };
         state.dirty = false;
-        let positions = match binding.deform(&pose.0) {
-            Ok(positions) => positions,
-            Err(error) => {
-                failed.write(RigFailed {
-                    entity,
-                    error: error.to_string(),
-                });
-                continue;
-            }
-        };
-        if let Some(mut mesh) = meshes.get_mut(&handle) {
-            let values: Vec<[f32; 3]> = positions.iter().map(|p| [p.x, p.y, 0.0]).collect();
-            if values.len() == mesh.count_vertices() {
-                mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, values);
+        // Deform into the rig's own buffer and copy into the mesh's position attribute in place:
+        // no allocation per frame once the buffers exist.
+        let mut posed = std::mem::take(&mut state.posed);
+        posed.resize(binding.mesh_vertices(), Vec2::ZERO);
+        if let Err(error) = binding.deform_into(&pose.0, &mut posed) {
+            failed.write(RigFailed {
+                entity,
+                error: error.to_string(),
+            });
+            continue;
+        }
+        if let Some(mut mesh) = meshes.get_mut(&handle)
+            && let Some(VertexAttributeValues::Float32x3(values)) =
+                mesh.attribute_mut(Mesh::ATTRIBUTE_POSITION)
+            && values.len() == posed.len()
+        {
+            for (value, p) in values.iter_mut().zip(&posed) {
+                *value = [p.x, p.y, 0.0];
             }
         }
-        state.posed = positions;
+        state.posed = posed;
     }
 }
 

@@ -38,9 +38,14 @@ use crate::error::SolveError;
 use crate::field::HarmonicCoordinates;
 use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid};
 use crate::labels::{Crossing, Label, Labels};
+use crate::progress::Progress;
 use crate::solver::{SolveReport, Solver, check_tolerance};
 
 const NONE: u32 = u32::MAX;
+
+/// The share of a whole bind the grid solve takes in [`Progress`]; binding the mesh's vertices
+/// takes the rest.
+pub const SOLVED: f32 = 0.9;
 
 /// Sparse Cholesky solve of the cut-cell Laplacian for all cage vertices at once.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -341,11 +346,26 @@ impl Solver for CholeskySolver {
         cage: &Cage,
         grid: &Grid,
     ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
+        self.solve_with_progress(cage, grid, &Progress::new())
+    }
+}
+
+impl CholeskySolver {
+    /// [`Solver::solve`], moving `progress` from 0 to [`SOLVED`] through its stages (labels,
+    /// numbering, assembly, factorisation, solves, copy-out). The factorisation is one call into
+    /// faer, so progress jumps across it rather than creeping.
+    pub fn solve_with_progress(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+        progress: &Progress,
+    ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
         check_tolerance(self.tolerance)?;
         grid.check_covers(cage)?;
         grid.check_budget(cage.len(), self.memory_budget)?;
         let started = Instant::now();
         let labels = Labels::new(cage, grid);
+        progress.set(0.05 * SOLVED);
         // Border nodes are exterior (the grid covers the cage strictly), so every unknown has four
         // neighbours.
         let (ids, count) = nested_dissection(grid, &labels);
@@ -354,12 +374,16 @@ impl Solver for CholeskySolver {
                 spacing: grid.spacing,
             });
         }
+        progress.set(0.1 * SOLVED);
         let system = System::assemble(cage, grid, &labels, &ids, count);
+        progress.set(0.2 * SOLVED);
         let llt = Factor::new(&system.matrix()?)?;
+        progress.set(0.7 * SOLVED);
         let factor_bytes = llt.bytes();
         let mut x = system.rhs.clone();
         llt.solve_in_place(x.as_mut());
         let mut rounds = 1;
+        progress.set(0.85 * SOLVED);
         let (mut r, mut residual) = system.residual(&x);
         while residual > self.tolerance && rounds <= self.max_refinements {
             llt.solve_in_place(r.as_mut());
@@ -375,7 +399,9 @@ impl Solver for CholeskySolver {
                 rounds,
             });
         }
+        progress.set(0.9 * SOLVED);
         let field = HarmonicCoordinates::from_solution(cage.clone(), labels, &ids, &x);
+        progress.set(SOLVED);
         let report = SolveReport {
             solver: "cholesky",
             cells: (grid.cells_x, grid.cells_y),

@@ -56,6 +56,32 @@ pub enum Problem {
     },
 }
 
+impl std::fmt::Display for Problem {
+    /// One line naming the indices at fault, as tools print it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Problem::VertexOutside { vertex, distance } => {
+                write!(f, "vertex {vertex} is outside the cage by {distance:.3e}")
+            }
+            Problem::EdgeCrossesCage { edge, cage_edge } => {
+                write!(
+                    f,
+                    "edge {}-{} crosses cage edge {cage_edge}",
+                    edge[0], edge[1]
+                )
+            }
+            Problem::FlippedTriangle { triangle } => write!(f, "triangle {triangle} is flipped"),
+            Problem::CageSelfIntersection { first, second } => {
+                write!(f, "the cage intersects itself: edges {first} and {second}")
+            }
+            Problem::CageDegenerate { reason } => write!(f, "the cage is degenerate: {reason}"),
+            Problem::BadTriangle { triangle, vertex } => {
+                write!(f, "triangle {triangle} names missing vertex {vertex}")
+            }
+        }
+    }
+}
+
 /// The unique edges of a triangle list, each as `[smaller, larger]`, sorted.
 pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
     let mut edges: Vec<[u32; 2]> = triangles
@@ -145,12 +171,22 @@ fn edge_crossings(
 }
 
 /// Per-frame checks of a posed mesh, with what they need from the rest pose computed once.
+///
+/// Only the mesh's *boundary* (edges of one triangle, and their vertices) is tested against the
+/// posed cage, which makes the check an order of magnitude cheaper than testing every edge. That
+/// is enough: when no triangle is flipped the deformation is locally injective, so every point of
+/// the posed mesh has winding number one about the posed boundary; a point enclosed by a curve
+/// that lies in the (simply connected) cage lies in the cage too. Flipped triangles are reported
+/// on their own, so a fold is never missed either.
 #[derive(Debug, Clone)]
 pub struct PoseCheck {
     triangles: Vec<[u32; 3]>,
     /// Sign of each triangle's rest area (-1, 0, 1); degenerate rest triangles are not checked.
     rest_signs: Vec<f64>,
-    edges: Vec<[u32; 2]>,
+    /// Edges of exactly one triangle.
+    boundary_edges: Vec<[u32; 2]>,
+    /// Their vertices.
+    boundary_vertices: Vec<u32>,
 }
 
 impl PoseCheck {
@@ -166,12 +202,31 @@ impl PoseCheck {
             .iter()
             .map(|t| signed_area(rest, t).signum() * f64::from(signed_area(rest, t) != 0.0))
             .collect();
-        let edges = mesh_edges(&triangles);
+        let mut all: Vec<[u32; 2]> = triangles
+            .iter()
+            .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+            .map(|[a, b]| [a.min(b), a.max(b)])
+            .collect();
+        all.sort_unstable();
+        let boundary_edges: Vec<[u32; 2]> = all
+            .chunk_by(|a, b| a == b)
+            .filter(|run| run.len() == 1)
+            .map(|run| run[0])
+            .collect();
+        let mut boundary_vertices: Vec<u32> = boundary_edges.iter().flatten().copied().collect();
+        boundary_vertices.sort_unstable();
+        boundary_vertices.dedup();
         Self {
             triangles,
             rest_signs,
-            edges,
+            boundary_edges,
+            boundary_vertices,
         }
+    }
+
+    /// How many mesh edges the per-frame check tests against the cage (the boundary's).
+    pub fn checked_edges(&self) -> usize {
+        self.boundary_edges.len()
     }
 
     /// Checks one frame: the posed cage (simple?), the posed mesh (triangles flipped? edges
@@ -203,9 +258,45 @@ impl PoseCheck {
                 problems.push(Problem::FlippedTriangle { triangle: t as u32 });
             }
         }
-        edge_crossings(&cage, &positions, &self.edges, &mut problems);
+        for &v in &self.boundary_vertices {
+            let p = positions[v as usize];
+            if !inside_polygon(&cage, p) {
+                problems.push(Problem::VertexOutside {
+                    vertex: v,
+                    distance: distance_to_polygon(&cage, p),
+                });
+            }
+        }
+        edge_crossings(&cage, &positions, &self.boundary_edges, &mut problems);
         problems
     }
+}
+
+/// Even-odd test against a polygon that may not be simple (a posed cage); points on the boundary
+/// count as inside.
+fn inside_polygon(polygon: &[DVec2], p: DVec2) -> bool {
+    let mut inside = false;
+    for k in 0..polygon.len() {
+        let (a, b) = (polygon[k], polygon[(k + 1) % polygon.len()]);
+        if orient(a, b, p) == 0.0 && p.cmpge(a.min(b)).all() && p.cmple(a.max(b)).all() {
+            return true;
+        }
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+fn distance_to_polygon(polygon: &[DVec2], p: DVec2) -> f64 {
+    (0..polygon.len())
+        .map(|k| {
+            let (a, b) = (polygon[k], polygon[(k + 1) % polygon.len()]);
+            let d = b - a;
+            let t = ((p - a).dot(d) / d.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+            p.distance(a + d * t)
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn signed_area(positions: &[DVec2], t: &[u32; 3]) -> f64 {

@@ -7,12 +7,14 @@ use thiserror::Error;
 use crate::binding::{BindError, Binding};
 use crate::cage::Cage;
 use crate::cholesky::CholeskySolver;
+use crate::coordinates::Coordinates;
 use crate::coordinates::Outside;
 use crate::error::{SettingsError, SolveError};
 use crate::green::GreenCoordinates;
 use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution};
 use crate::mean_value::MeanValueCoordinates;
-use crate::solver::Solver;
+use crate::progress::Progress;
+use crate::solver::SolveReport;
 
 /// Which coordinates a binding uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -67,9 +69,34 @@ pub enum RigError {
     Bind(#[from] BindError),
 }
 
+/// What a bind did: the figures an editor shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BindReport {
+    /// The method used.
+    pub method: Method,
+    /// The grid solve (harmonic only): cells, interior nodes, residual, seconds.
+    pub solve: Option<SolveReport>,
+    /// Wall-clock seconds of the whole bind (solve and look-up of every mesh vertex).
+    pub seconds: f64,
+}
+
 /// Binds `rest` to `cage` with the coordinates and settings chosen.
 pub fn bind(cage: &Cage, rest: &[DVec2], settings: &BindSettings) -> Result<Binding, RigError> {
-    Ok(match settings.method {
+    bind_with_progress(cage, rest, settings, &Progress::new()).map(|(binding, _)| binding)
+}
+
+/// [`bind`], reporting how far it got in `progress` (which another thread may read): the grid
+/// solve up to [`SOLVED`](crate::SOLVED), then the mesh's vertices in chunks up to 1. Also returns
+/// what the bind did.
+pub fn bind_with_progress(
+    cage: &Cage,
+    rest: &[DVec2],
+    settings: &BindSettings,
+    progress: &Progress,
+) -> Result<(Binding, BindReport), RigError> {
+    let started = std::time::Instant::now();
+    let mut solve = None;
+    let binding = match settings.method {
         Method::Harmonic => {
             let grid = Grid::fit(cage, settings.resolution, settings.memory_budget)?;
             let solver = CholeskySolver {
@@ -77,16 +104,48 @@ pub fn bind(cage: &Cage, rest: &[DVec2], settings: &BindSettings) -> Result<Bind
                 memory_budget: settings.memory_budget,
                 ..CholeskySolver::default()
             };
-            let (coordinates, _) = solver.solve(cage, &grid)?;
-            Binding::new(&coordinates, rest, settings.outside)?
+            let (coordinates, report) = solver.solve_with_progress(cage, &grid, progress)?;
+            solve = Some(report);
+            bind_in_chunks(&coordinates, rest, settings.outside, progress)?
         }
-        Method::MeanValue => Binding::new(
+        Method::MeanValue => bind_in_chunks(
             &MeanValueCoordinates::new(cage.clone()),
             rest,
             settings.outside,
+            progress,
         )?,
         Method::Green => {
             Binding::new_green(&GreenCoordinates::new(cage.clone()), rest, settings.outside)?
         }
-    })
+    };
+    progress.set(1.0);
+    let report = BindReport {
+        method: settings.method,
+        solve,
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok((binding, report))
+}
+
+/// Looks the weights up a chunk of vertices at a time, so progress moves while a big mesh binds.
+fn bind_in_chunks(
+    coordinates: &dyn Coordinates,
+    rest: &[DVec2],
+    outside: Outside,
+    progress: &Progress,
+) -> Result<Binding, BindError> {
+    const CHUNK: usize = 4096;
+    let start = progress.get();
+    let mut weights = Vec::with_capacity(rest.len() * coordinates.vertex_count());
+    for (c, chunk) in rest.chunks(CHUNK).enumerate() {
+        let part = Binding::new(coordinates, chunk, outside).map_err(|mut e| {
+            e.vertex += c * CHUNK;
+            e
+        })?;
+        weights.extend_from_slice(part.weights());
+        let done = ((c + 1) * CHUNK).min(rest.len()) as f32 / rest.len() as f32;
+        progress.set(start + (1.0 - start) * done);
+    }
+    Ok(Binding::from_weights(coordinates.vertex_count(), weights)
+        .expect("rows of the coordinates' length"))
 }

@@ -180,3 +180,51 @@ mod methods {
         ));
     }
 }
+
+#[test]
+fn progress_moves_forward_to_one_while_another_thread_watches() {
+    let case = common::SeedCase::load("seed_human_s6");
+    let cage = case.cage();
+    let rest: Vec<DVec2> = common::sample_points(&cage, 20_000, 0.05);
+    let settings = harmonic_cage::BindSettings {
+        resolution: Resolution::CellsOnLongerSide(256),
+        outside: Outside::Clamp,
+        ..Default::default()
+    };
+    let progress = harmonic_cage::Progress::new();
+    let (binding, seen) = std::thread::scope(|scope| {
+        let watcher = scope.spawn(|| {
+            let mut seen = vec![progress.get()];
+            while progress.get() < 1.0 {
+                seen.push(progress.get());
+                std::thread::yield_now();
+            }
+            seen
+        });
+        let binding = harmonic_cage::bind_with_progress(&cage, &rest, &settings, &progress);
+        (binding, watcher.join().unwrap())
+    });
+    let (binding, report) = binding.unwrap();
+    assert_eq!(binding.mesh_vertices(), rest.len());
+    let solve = report.solve.expect("a harmonic bind solves");
+    assert!(
+        solve.residual <= settings.tolerance && solve.interior > 10_000,
+        "{solve:?}"
+    );
+    assert!(report.seconds >= solve.seconds);
+    assert_eq!(progress.get(), 1.0);
+    assert!(seen.windows(2).all(|w| w[0] <= w[1]), "never backwards");
+    // The watcher saw the solve part way (the grid stages, then the vertex chunks).
+    assert!(
+        seen.iter().any(|p| *p > 0.0 && *p < 1.0),
+        "{:?}",
+        &seen[..seen.len().min(10)]
+    );
+    // Binding in chunks gives the same rows as binding at once.
+    let grid = Grid::fit(&cage, settings.resolution, u64::MAX).unwrap();
+    let (coords, _) = CholeskySolver::default().solve(&cage, &grid).unwrap();
+    assert_eq!(
+        binding,
+        Binding::new(&coords, &rest, Outside::Clamp).unwrap()
+    );
+}

@@ -114,3 +114,77 @@ fn posed_frames_report_flips_crossings_and_a_tangled_cage() {
         "{problems:?}"
     );
 }
+
+/// An `n x n` grid mesh over `[lo, hi]^2`.
+fn grid_mesh(n: u32, lo: f64, hi: f64) -> (Vec<DVec2>, Vec<[u32; 3]>) {
+    let h = (hi - lo) / n as f64;
+    let positions = (0..=n)
+        .flat_map(|j| (0..=n).map(move |i| DVec2::new(lo + i as f64 * h, lo + j as f64 * h)))
+        .collect();
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    let triangles = (0..n)
+        .flat_map(|j| (0..n).map(move |i| (i, j)))
+        .flat_map(|(i, j)| {
+            [
+                [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+            ]
+        })
+        .collect();
+    (positions, triangles)
+}
+
+fn uniform(rng: &mut common::Lcg, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * rng.next()
+}
+
+#[test]
+fn checking_the_boundary_finds_every_mesh_that_leaves_the_cage() {
+    let (rest, triangles) = grid_mesh(20, 0.5, 3.5);
+    let check = PoseCheck::new(&rest, &triangles);
+    let all_edges = harmonic_cage::mesh_edges(&triangles).len();
+    assert_eq!(check.checked_edges(), 80, "the boundary of a 20 x 20 grid");
+    assert!(check.checked_edges() * 10 < all_edges);
+    let mut rng = common::Lcg(7);
+    let (mut left, mut agreed) = (0, 0);
+    for _ in 0..300 {
+        // A smooth, injective warp of the mesh (a shift, a stretch and a gentle wave) and a cage
+        // that is the unit square scaled about its centre: sometimes the mesh fits, sometimes not.
+        let shift = DVec2::new(uniform(&mut rng, -1.0, 1.0), uniform(&mut rng, -1.0, 1.0));
+        let stretch = uniform(&mut rng, 0.8, 1.3);
+        let wave = uniform(&mut rng, 0.0, 0.3);
+        let posed: Vec<Vec2> = rest
+            .iter()
+            .map(|p| {
+                let q = (*p - 2.0) * stretch + 2.0 + shift;
+                (q + DVec2::new(0.0, wave * (q.x * 1.7).sin())).as_vec2()
+            })
+            .collect();
+        let s = uniform(&mut rng, 1.8, 2.4);
+        let cage_pose: Vec<Vec2> = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
+            .map(|[x, y]| Vec2::new((2.0 + x * s) as f32, (2.0 + y * s) as f32))
+            .to_vec();
+        let posed_cage = harmonic_cage::Cage::from_vec2(&cage_pose).unwrap();
+        let posed_f64: Vec<DVec2> = posed.iter().map(|p| p.as_dvec2()).collect();
+        // The full check: every vertex and every edge against the posed cage.
+        let outside = !check_rest(&posed_cage, &posed_f64, &triangles).is_empty();
+        let found = check.check(&cage_pose, &posed);
+        assert!(
+            found
+                .iter()
+                .all(|p| !matches!(p, Problem::FlippedTriangle { .. })),
+            "the warp does not fold"
+        );
+        assert_eq!(
+            outside,
+            !found.is_empty(),
+            "shift {shift}, stretch {stretch}, cage {s}"
+        );
+        left += outside as usize;
+        agreed += 1;
+    }
+    assert!(
+        left > 30 && left < 270,
+        "both cases occur: {left} of {agreed}"
+    );
+}

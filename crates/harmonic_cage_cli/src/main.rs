@@ -1,11 +1,29 @@
-//! `harmonic-cage`: the command-line tool of the harmonic_cage workspace.
+//! `harmonic-cage`: the command-line tool of the harmonic_cage workspace, for the work done outside
+//! the game: compute coordinates, bake rigs, check cage files, draw pictures, benchmark.
 //!
 //! ```text
+//! harmonic-cage weights CAGE --at POINTS.csv [--method harmonic|mvc|green] [--cells N | --s S]
+//!                            [--tolerance T] [--outside error|clamp|extrapolate] --out W.csv
+//! harmonic-cage bake RIG.cage.ron [--out FILE]
+//! harmonic-cage validate FILE...
+//! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh]
+//!                      --out PNG
 //! harmonic-cage bench [--json] [--quick]
 //! ```
+//!
+//! Exit status: 0 on success; `validate` exits 1 when it found problems; 2 when an input cannot
+//! be read or parsed (or any other failure).
 
 mod alloc;
+mod bake;
 mod bench;
+mod input;
+mod render;
+mod validate;
+mod weights;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -16,7 +34,7 @@ static ALLOCATOR: alloc::Counting = alloc::Counting;
 #[command(
     name = "harmonic-cage",
     version,
-    about = "Harmonic coordinates for 2D cages: benchmarks and tools"
+    about = "Harmonic coordinates for 2D cages: weights, baking, validation, pictures, benchmarks"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -25,6 +43,24 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Coordinates at points from a CSV file, written as CSV (full f64 precision).
+    Weights(weights::WeightsArgs),
+    /// Solve a rig file and write its baked weights next to it (`x.cage.ron` -> `x.cage.weights`).
+    Bake {
+        /// The rig file.
+        rig: PathBuf,
+        /// Where to write (default: next to the rig file).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Check cage files: one line per problem. Exit 0 clean, 1 problems, 2 unreadable.
+    Validate {
+        /// The files to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Draw the (posed) mesh, its cage and overlays to a PNG, on the CPU.
+    Render(render::RenderArgs),
     /// Benchmark tables: the prototype's table rerun beside the real solver, and a scaling table.
     Bench {
         /// One JSON object per line instead of tables.
@@ -36,23 +72,27 @@ enum Command {
     },
 }
 
-fn main() -> std::process::ExitCode {
+fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Weights(args) => weights::run(args),
+        Command::Bake { rig, out } => bake::run(&rig, out),
+        Command::Validate { files } => return ExitCode::from(validate::run(&files) as u8),
+        Command::Render(args) => render::run(args),
         Command::Bench { json, quick } => bench::run(json, quick),
     };
     match result {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+        Ok(()) => ExitCode::SUCCESS,
         // A reader that stops early (`| head`) is not a failure.
         Err(e)
             if e.downcast_ref::<std::io::Error>()
                 .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
         {
-            std::process::ExitCode::SUCCESS
+            ExitCode::SUCCESS
         }
         Err(e) => {
             eprintln!("harmonic-cage: {e}");
-            std::process::ExitCode::from(2)
+            ExitCode::from(2)
         }
     }
 }

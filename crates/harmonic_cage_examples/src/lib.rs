@@ -1,11 +1,21 @@
-//! Helpers the examples share: where the assets are, and a headless-friendly "render N frames,
-//! save a screenshot, exit" mode driven by environment variables.
+//! What the examples share: the game and the rigging editor of `examples/character.rs`, where the
+//! assets are, and a headless-friendly "render N frames, save a screenshot, exit" mode driven by
+//! environment variables:
 //!
-//! - `HARMONIC_CAGE_FRAMES=N`: exit after N frames.
+//! - `HARMONIC_CAGE_FRAMES=N`: exit after N frames. Time then advances 1/60 s per frame, so the
+//!   animation (and a screenshot) is the same on every machine, however slow its renderer.
 //! - `HARMONIC_CAGE_SCREENSHOT=path.png`: save a screenshot of the primary window first.
+//!
+//! At exit the mode prints the mean wall-clock frame time of the frames after the first 30.
+
+pub mod editor;
+pub mod game;
+
+use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, save_to_disk};
+use bevy::time::TimeUpdateStrategy;
 
 /// The workspace's `assets/` folder, wherever the example is run from.
 pub fn asset_root() -> String {
@@ -21,7 +31,14 @@ struct Capture {
     frames: u32,
     path: Option<String>,
     seen: u32,
+    /// Wall-clock seconds of each frame after the warm-up.
+    frame_times: Vec<f64>,
+    /// When the previous frame ended (wall clock: `Time` is stepped by hand in this mode).
+    last: Option<std::time::Instant>,
 }
+
+/// Frames not counted in the frame-time figure (asset loading, the first solves, shader setup).
+const WARM_UP: u32 = 30;
 
 impl Plugin for CaptureAndExitPlugin {
     fn build(&self, app: &mut App) {
@@ -35,7 +52,12 @@ impl Plugin for CaptureAndExitPlugin {
             frames,
             path: std::env::var("HARMONIC_CAGE_SCREENSHOT").ok(),
             seen: 0,
+            frame_times: Vec::new(),
+            last: None,
         })
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / 60.0,
+        )))
         .add_systems(Last, capture_and_exit);
     }
 }
@@ -46,17 +68,42 @@ fn capture_and_exit(
     mut exit: MessageWriter<AppExit>,
 ) {
     capture.seen += 1;
+    let now = std::time::Instant::now();
+    if let Some(last) = capture.last.replace(now)
+        && capture.seen > WARM_UP
+        && capture.seen <= capture.frames
+    {
+        capture.frame_times.push((now - last).as_secs_f64());
+    }
     if capture.seen == capture.frames {
         if let Some(path) = capture.path.clone() {
             commands
                 .spawn(Screenshot::primary_window())
                 .observe(save_to_disk(path));
         } else {
+            report(&capture.frame_times);
             exit.write(AppExit::Success);
         }
     }
     // Give the screenshot a few frames to reach the disk.
-    if capture.seen >= capture.frames + 10 {
+    if capture.path.is_some() && capture.seen == capture.frames + 10 {
+        report(&capture.frame_times);
         exit.write(AppExit::Success);
     }
+}
+
+fn report(frame_times: &[f64]) {
+    if frame_times.is_empty() {
+        return;
+    }
+    let mean = frame_times.iter().sum::<f64>() / frame_times.len() as f64;
+    let mut sorted = frame_times.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let p95 = sorted[(sorted.len() * 95 / 100).min(sorted.len() - 1)];
+    println!(
+        "frame time over {} frames: mean {:.2} ms, 95th percentile {:.2} ms",
+        frame_times.len(),
+        mean * 1e3,
+        p95 * 1e3
+    );
 }

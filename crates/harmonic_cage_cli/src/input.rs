@@ -1,0 +1,72 @@
+//! Reading what the commands take: a cage from a `.cage.ron` rig file or from a JSON file with a
+//! `"cage"` key (the seed cases), and points from a CSV file.
+
+use std::path::Path;
+
+use glam::DVec2;
+use harmonic_cage::Cage;
+use harmonic_cage_rig::Rig;
+
+/// A cage, and the rig file it came from when it came from one.
+pub struct CageInput {
+    pub cage: Cage,
+    pub rig: Option<Rig>,
+}
+
+/// An input error: what the exit-code-2 path prints.
+pub type InputError = Box<dyn std::error::Error>;
+
+/// Reads a cage from `path`: a rig file when the name ends in `.ron`, JSON otherwise.
+pub fn read_cage(path: &Path) -> Result<CageInput, InputError> {
+    let name = path.display().to_string();
+    if name.ends_with(".ron") {
+        let rig = Rig::load(path)?;
+        return Ok(CageInput {
+            cage: rig.cage.clone(),
+            rig: Some(rig),
+        });
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| format!("{name}:{}:{}: {e}", e.line(), e.column()))?;
+    let points = value
+        .get("cage")
+        .ok_or_else(|| format!("{name}: no \"cage\" key"))?;
+    let points: Vec<[f64; 2]> = serde_json::from_value(points.clone())
+        .map_err(|e| format!("{name}: \"cage\" is not a list of [x, y] pairs: {e}"))?;
+    let cage =
+        Cage::new(points.into_iter().map(DVec2::from)).map_err(|e| format!("{name}: cage: {e}"))?;
+    Ok(CageInput { cage, rig: None })
+}
+
+/// Reads `x,y` points, one per line; a first line that is not two numbers is taken as a header.
+pub fn read_points(path: &Path) -> Result<Vec<DVec2>, InputError> {
+    let name = path.display().to_string();
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_path(path)
+        .map_err(|e| format!("{name}: {e}"))?;
+    let mut points = Vec::new();
+    for (line, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| format!("{name}:{}: {e}", line + 1))?;
+        if record.iter().all(|f| f.is_empty()) {
+            continue;
+        }
+        let parsed: Option<Vec<f64>> = record.iter().map(|f| f.parse().ok()).collect();
+        match parsed.as_deref() {
+            Some([x, y]) if x.is_finite() && y.is_finite() => points.push(DVec2::new(*x, *y)),
+            None if line == 0 => continue, // the header
+            _ => {
+                return Err(format!(
+                    "{name}:{}: expected two finite numbers `x,y`, got `{}`",
+                    line + 1,
+                    record.iter().collect::<Vec<_>>().join(",")
+                )
+                .into());
+            }
+        }
+    }
+    Ok(points)
+}

@@ -1,0 +1,346 @@
+//! `harmonic-cage render`: the (deformed) mesh, its cage and overlays drawn to a PNG on the CPU
+//! with tiny-skia; no GPU needed. The README's pictures and the image tests come from here.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use glam::{DVec2, Vec2};
+use harmonic_cage::{Grid, Label, Labels};
+use harmonic_cage_rig::{Rig, sibling};
+use tiny_skia::{
+    Color, FillRule, FilterQuality, Paint, PathBuilder, Pattern, Pixmap, Rect, SpreadMode, Stroke,
+    Transform,
+};
+
+use crate::input::InputError;
+
+/// `render` arguments.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The rig file.
+    pub rig: PathBuf,
+    /// Pose the cage with this clip (default: the rest pose).
+    #[arg(long)]
+    pub clip: Option<String>,
+    /// Seconds into the clip.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f32,
+    /// Overlays, any of: `labels` (grid cells on the rest cage), `weights:I` (vertex I's weight
+    /// as a heat map), `mesh` (wireframe). Repeat the flag for several.
+    #[arg(long)]
+    pub overlay: Vec<String>,
+    /// The PNG to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Size of the longer side of the image, in pixels.
+    #[arg(long, default_value_t = 800)]
+    pub size: u32,
+}
+
+/// The overlays asked for.
+#[derive(Debug, Default, PartialEq)]
+struct Overlays {
+    labels: bool,
+    weights: Option<usize>,
+    mesh: bool,
+}
+
+fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
+    let mut o = Overlays::default();
+    for item in list {
+        match item.as_str() {
+            "labels" => o.labels = true,
+            "mesh" => o.mesh = true,
+            other => {
+                let index = other.strip_prefix("weights:").ok_or_else(|| {
+                    format!("unknown overlay `{other}`: use labels, weights:I or mesh")
+                })?;
+                let i: usize = index
+                    .parse()
+                    .map_err(|_| format!("overlay `{other}`: `{index}` is not a vertex index"))?;
+                if i >= cage_len {
+                    return Err(format!(
+                        "overlay `{other}`: the cage has {cage_len} vertices (0 to {})",
+                        cage_len - 1
+                    )
+                    .into());
+                }
+                o.weights = Some(i);
+            }
+        }
+    }
+    Ok(o)
+}
+
+/// World to pixel: y up in the world, down in the image.
+struct View {
+    min: DVec2,
+    scale: f64,
+    height: f64,
+}
+
+impl View {
+    fn fit(points: impl Iterator<Item = DVec2>, size: u32) -> (Self, u32, u32) {
+        let (mut min, mut max) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for p in points {
+            min = min.min(p);
+            max = max.max(p);
+        }
+        let margin = (max - min).max_element() * 0.05;
+        let (min, max) = (min - margin, max + margin);
+        let extent = max - min;
+        let scale = size as f64 / extent.max_element();
+        let (w, h) = (
+            (extent.x * scale).ceil() as u32,
+            (extent.y * scale).ceil() as u32,
+        );
+        (
+            Self {
+                min,
+                scale,
+                height: h as f64,
+            },
+            w.max(1),
+            h.max(1),
+        )
+    }
+
+    fn px(&self, p: DVec2) -> (f32, f32) {
+        let q = (p - self.min) * self.scale;
+        (q.x as f32, (self.height - q.y) as f32)
+    }
+}
+
+fn rgb(r: u8, g: u8, b: u8) -> Paint<'static> {
+    let mut paint = Paint::default();
+    paint.set_color_rgba8(r, g, b, 255);
+    paint.anti_alias = false;
+    paint
+}
+
+/// Heat map: 0 dark blue, 1 yellow; negative weights magenta, so they stand out.
+fn heat(w: f32) -> (u8, u8, u8) {
+    if w < -1e-4 {
+        return (220, 0, 200);
+    }
+    let t = w.clamp(0.0, 1.0);
+    let lerp = |a: f32, b: f32| (a + (b - a) * t) as u8;
+    (lerp(30.0, 255.0), lerp(40.0, 220.0), lerp(120.0, 40.0))
+}
+
+pub fn run(args: RenderArgs) -> Result<(), InputError> {
+    let rig = Rig::load(&args.rig)?;
+    let overlays = overlays(&args.overlay, rig.cage.len())?;
+    let binding = rig
+        .bind()
+        .map_err(|e| format!("{}: {e}", args.rig.display()))?;
+    let mut pose = rig.rest_pose();
+    if let Some(name) = &args.clip {
+        let clip = rig.clips.get(name).ok_or_else(|| {
+            let known: Vec<_> = rig.clips.keys().cloned().collect();
+            format!(
+                "{}: no clip `{name}` (clips: {})",
+                args.rig.display(),
+                known.join(", ")
+            )
+        })?;
+        clip.sample(args.time, &mut pose);
+    }
+    let posed = binding.deform(&pose)?;
+    let all = rig
+        .cage
+        .vertices()
+        .iter()
+        .copied()
+        .chain(pose.iter().chain(&posed).map(|p| p.as_dvec2()));
+    let (view, width, height) = View::fit(all, args.size.clamp(16, 8192));
+    let mut pixmap = Pixmap::new(width, height).ok_or("image size out of range")?;
+    pixmap.fill(Color::from_rgba8(244, 241, 234, 255));
+
+    if overlays.labels {
+        draw_labels(&mut pixmap, &view, &rig)?;
+    }
+    let texture = match rig.file.image() {
+        Some(image) => {
+            let path = sibling(&args.rig.to_string_lossy(), image);
+            Some(Pixmap::load_png(Path::new(&path)).map_err(|e| format!("{path}: {e}"))?)
+        }
+        None => None,
+    };
+    for tri in &rig.triangles {
+        let corners = tri.map(|v| posed[v as usize]);
+        match (overlays.weights, &texture, &rig.uvs) {
+            (Some(i), _, _) => {
+                let w = tri.iter().map(|&v| binding.row(v as usize)[i]).sum::<f32>() / 3.0;
+                let (r, g, b) = heat(w);
+                fill_triangle(&mut pixmap, &view, corners, &rgb(r, g, b));
+            }
+            (None, Some(texture), Some(uvs)) => {
+                let uv = tri.map(|v| Vec2::from(uvs[v as usize]));
+                if let Some(paint) = textured(texture, &view, uv, corners) {
+                    fill_triangle(&mut pixmap, &view, corners, &paint);
+                }
+            }
+            _ => fill_triangle(&mut pixmap, &view, corners, &rgb(157, 180, 216)),
+        }
+    }
+    if overlays.mesh {
+        let mut paint = Paint::default();
+        paint.set_color_rgba8(70, 70, 80, 170);
+        paint.anti_alias = true;
+        let stroke = Stroke {
+            width: 0.6,
+            ..Stroke::default()
+        };
+        for [a, b] in harmonic_cage::mesh_edges(&rig.triangles) {
+            line(
+                &mut pixmap,
+                &view,
+                posed[a as usize],
+                posed[b as usize],
+                &paint,
+                &stroke,
+            );
+        }
+    }
+    draw_cage(&mut pixmap, &view, &pose, overlays.weights);
+    pixmap
+        .save_png(&args.out)
+        .map_err(|e| format!("{}: {e}", args.out.display()))?;
+    println!("{}: {width}x{height} pixels", args.out.display());
+    Ok(())
+}
+
+/// A paint that maps the texture onto one posed triangle: the affine map taking the triangle's
+/// texture-pixel corners to its screen corners, so the texture deforms with the mesh. `None` for a
+/// triangle with no area in texture space.
+fn textured<'a>(
+    texture: &'a Pixmap,
+    view: &View,
+    uv: [Vec2; 3],
+    corners: [Vec2; 3],
+) -> Option<Paint<'a>> {
+    let size = Vec2::new(texture.width() as f32, texture.height() as f32);
+    let t = uv.map(|c| (c * size).as_dvec2());
+    let s = corners.map(|c| {
+        let (x, y) = view.px(c.as_dvec2());
+        DVec2::new(x as f64, y as f64)
+    });
+    let texture_basis = glam::DMat2::from_cols(t[1] - t[0], t[2] - t[0]);
+    if texture_basis.determinant().abs() < 1e-12 {
+        return None;
+    }
+    let linear = glam::DMat2::from_cols(s[1] - s[0], s[2] - s[0]) * texture_basis.inverse();
+    let offset = s[0] - linear * t[0];
+    let transform = Transform::from_row(
+        linear.x_axis.x as f32,
+        linear.x_axis.y as f32,
+        linear.y_axis.x as f32,
+        linear.y_axis.y as f32,
+        offset.x as f32,
+        offset.y as f32,
+    );
+    Some(Paint {
+        anti_alias: false,
+        shader: Pattern::new(
+            texture.as_ref(),
+            SpreadMode::Pad,
+            FilterQuality::Bilinear,
+            1.0,
+            transform,
+        ),
+        ..Paint::default()
+    })
+}
+
+fn fill_triangle(pixmap: &mut Pixmap, view: &View, [a, b, c]: [Vec2; 3], paint: &Paint) {
+    let mut path = PathBuilder::new();
+    let (ax, ay) = view.px(a.as_dvec2());
+    path.move_to(ax, ay);
+    for p in [b, c] {
+        let (x, y) = view.px(p.as_dvec2());
+        path.line_to(x, y);
+    }
+    path.close();
+    if let Some(path) = path.finish() {
+        pixmap.fill_path(&path, paint, FillRule::Winding, Transform::identity(), None);
+        // A hairline of the same colour closes the seams between neighbouring triangles.
+        let stroke = Stroke {
+            width: 0.8,
+            ..Stroke::default()
+        };
+        pixmap.stroke_path(&path, paint, &stroke, Transform::identity(), None);
+    }
+}
+
+fn line(pixmap: &mut Pixmap, view: &View, a: Vec2, b: Vec2, paint: &Paint, stroke: &Stroke) {
+    let mut path = PathBuilder::new();
+    let (ax, ay) = view.px(a.as_dvec2());
+    let (bx, by) = view.px(b.as_dvec2());
+    path.move_to(ax, ay);
+    path.line_to(bx, by);
+    if let Some(path) = path.finish() {
+        pixmap.stroke_path(&path, paint, stroke, Transform::identity(), None);
+    }
+}
+
+/// Grid cells on the rest cage: interior green, boundary orange, exterior grey.
+fn draw_labels(pixmap: &mut Pixmap, view: &View, rig: &Rig) -> Result<(), InputError> {
+    let grid = Grid::fit(
+        &rig.cage,
+        rig.settings.resolution,
+        rig.settings.memory_budget,
+    )?;
+    let labels = Labels::new(&rig.cage, &grid);
+    let side = (grid.spacing * view.scale) as f32;
+    for j in 0..grid.cells_y as usize {
+        for i in 0..grid.cells_x as usize {
+            let paint = match labels.cell(i, j) {
+                Label::Interior => rgb(200, 230, 200),
+                Label::Boundary => rgb(245, 200, 140),
+                Label::Exterior => rgb(228, 226, 222),
+            };
+            let (x, y) = view.px(grid.node_position(i, j + 1));
+            if let Some(rect) = Rect::from_xywh(x, y, side.max(1.0), side.max(1.0)) {
+                pixmap.fill_rect(rect, &paint, Transform::identity(), None);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn draw_cage(pixmap: &mut Pixmap, view: &View, pose: &[Vec2], selected: Option<usize>) {
+    let mut paint = rgb(192, 57, 43);
+    paint.anti_alias = true;
+    let stroke = Stroke {
+        width: 2.0,
+        ..Stroke::default()
+    };
+    for k in 0..pose.len() {
+        line(
+            pixmap,
+            view,
+            pose[k],
+            pose[(k + 1) % pose.len()],
+            &paint,
+            &stroke,
+        );
+    }
+    for (k, p) in pose.iter().enumerate() {
+        let (x, y) = view.px(p.as_dvec2());
+        let (r, dot) = if Some(k) == selected {
+            (6.0, rgb(255, 220, 0))
+        } else {
+            (3.5, paint.clone())
+        };
+        if let Some(circle) = PathBuilder::from_circle(x, y, r) {
+            pixmap.fill_path(
+                &circle,
+                &dot,
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
+        }
+    }
+}

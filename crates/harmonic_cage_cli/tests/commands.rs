@@ -1,0 +1,426 @@
+//! End to end: `weights`, `bake`, `validate` and `render`, run as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_harmonic-cage"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("harmonic-cage-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The seed case's cage, read back from its JSON.
+fn seed_cage(file: &str) -> Vec<[f64; 2]> {
+    let text = std::fs::read_to_string(root().join("assets/seed-cases").join(file)).unwrap();
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    serde_json::from_value(value["cage"].clone()).unwrap()
+}
+
+fn read_rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(|w| w.parse().expect("a number")).collect())
+        .collect()
+}
+
+/// Points strictly inside a cage: a lattice over its bounding box, kept by a parity test.
+fn points_inside(cage: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let inside = |p: [f64; 2]| {
+        let mut odd = false;
+        for k in 0..cage.len() {
+            let (a, b) = (cage[k], cage[(k + 1) % cage.len()]);
+            if (a[1] > p[1]) != (b[1] > p[1])
+                && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+            {
+                odd = !odd;
+            }
+        }
+        odd
+    };
+    let (lo, hi) = cage
+        .iter()
+        .fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1])],
+                [hi[0].max(p[0]), hi[1].max(p[1])],
+            )
+        });
+    let mut points = Vec::new();
+    for i in 1..40 {
+        for j in 1..40 {
+            let p = [
+                lo[0] + (hi[0] - lo[0]) * i as f64 / 40.0 + 1e-3,
+                lo[1] + (hi[1] - lo[1]) * j as f64 / 40.0 + 1e-3,
+            ];
+            if inside(p) {
+                points.push(p);
+            }
+        }
+    }
+    points
+}
+
+#[test]
+fn weights_on_the_seed_cases_are_coordinates() {
+    let dir = scratch("weights");
+    for case in ["seed_human_s6.json", "seed_square_s10.json"] {
+        let cage = seed_cage(case);
+        let points = points_inside(&cage);
+        assert!(points.len() > 200, "{case}: {} points", points.len());
+        let csv: String = std::iter::once("x,y".to_string())
+            .chain(points.iter().map(|p| format!("{},{}", p[0], p[1])))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let at = dir.join(format!("{case}.points.csv"));
+        std::fs::write(&at, csv).unwrap();
+        let diag = {
+            let xs = cage.iter().map(|p| p[0]);
+            let ys = cage.iter().map(|p| p[1]);
+            let w = xs.clone().fold(f64::MIN, f64::max) - xs.fold(f64::MAX, f64::min);
+            let h = ys.clone().fold(f64::MIN, f64::max) - ys.fold(f64::MAX, f64::min);
+            w.hypot(h)
+        };
+        for method in ["harmonic", "mvc"] {
+            let out_file = dir.join(format!("{case}.{method}.csv"));
+            let out = run(&[
+                "weights",
+                &format!("assets/seed-cases/{case}"),
+                "--at",
+                at.to_str().unwrap(),
+                "--method",
+                method,
+                "--cells",
+                "96",
+                "--out",
+                out_file.to_str().unwrap(),
+            ]);
+            assert!(out.status.success(), "{case} {method}: {}", stderr(&out));
+            let rows = read_rows(&out_file);
+            assert_eq!(rows.len(), points.len(), "one row per point");
+            for (row, p) in rows.iter().zip(&points) {
+                assert_eq!(row.len(), cage.len(), "one column per cage vertex");
+                let sum: f64 = row.iter().sum();
+                assert!(
+                    (sum - 1.0).abs() < 1e-12,
+                    "{case} {method}: sum {sum} at {p:?}"
+                );
+                let (x, y) = row
+                    .iter()
+                    .zip(&cage)
+                    .fold((0.0, 0.0), |(x, y), (w, c)| (x + w * c[0], y + w * c[1]));
+                let error = (x - p[0]).hypot(y - p[1]);
+                assert!(
+                    error < 1e-9 * diag,
+                    "{case} {method}: reproduces {p:?} to {error}"
+                );
+                if method == "harmonic" {
+                    let min = row.iter().copied().fold(f64::MAX, f64::min);
+                    assert!(min >= -1e-12, "{case}: negative weight {min} at {p:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn weights_outside_policy_is_the_callers() {
+    let dir = scratch("outside");
+    let at = dir.join("points.csv");
+    std::fs::write(&at, "0,0\n100,100\n").unwrap();
+    let out_file = dir.join("w.csv");
+    let args = |policy: &'static str| {
+        vec![
+            "weights".to_string(),
+            "assets/seed-cases/seed_human_s6.json".into(),
+            "--at".into(),
+            at.to_str().unwrap().into(),
+            "--method".into(),
+            "mvc".into(),
+            "--outside".into(),
+            policy.into(),
+            "--out".into(),
+            out_file.to_str().unwrap().into(),
+        ]
+    };
+    let refused = run(&args("error").iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("point 2 (100, 100)"),
+        "{}",
+        stderr(&refused)
+    );
+    let clamped = run(&args("clamp").iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(clamped.status.success(), "{}", stderr(&clamped));
+    let rows = read_rows(&out_file);
+    // The clamped point gets the coordinates of a boundary point: at most two non-zero weights.
+    let nonzero = rows[1].iter().filter(|w| **w != 0.0).count();
+    assert!((1..=2).contains(&nonzero), "{:?}", rows[1]);
+}
+
+#[test]
+fn green_weights_have_a_column_per_vertex_and_per_edge() {
+    let dir = scratch("green");
+    let at = dir.join("points.csv");
+    std::fs::write(&at, "0,0\n0.5,3\n").unwrap();
+    let out_file = dir.join("w.csv");
+    let out = run(&[
+        "weights",
+        "assets/seed-cases/seed_human_s6.json",
+        "--at",
+        at.to_str().unwrap(),
+        "--method",
+        "green",
+        "--out",
+        out_file.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let n = seed_cage("seed_human_s6.json").len();
+    let rows = read_rows(&out_file);
+    assert!(rows.iter().all(|r| r.len() == 2 * n));
+    // The phi part sums to one (Green coordinates reproduce constants).
+    let sum: f64 = rows[0][..n].iter().sum();
+    assert!((sum - 1.0).abs() < 1e-9, "{sum}");
+}
+
+#[test]
+fn validate_names_what_is_wrong_in_each_broken_file() {
+    let expected = [
+        (
+            "self_intersecting",
+            1,
+            "cage: the cage intersects itself: edge 0 (0-1) meets edge 2 (2-3)",
+        ),
+        (
+            "too_few_vertices",
+            1,
+            "cage: a cage needs at least 3 vertices, got 2",
+        ),
+        ("vertex_outside", 1, "mesh: vertex 1 is outside the cage"),
+        ("edge_crosses_cage", 1, "mesh: edge 0-1 crosses cage edge 1"),
+        (
+            "missing_vertex",
+            1,
+            "mesh: triangle 1 names missing vertex 7",
+        ),
+        ("mixed_orientation", 1, "mesh: triangle 1 is clockwise"),
+        (
+            "clip_folds_cage",
+            1,
+            "clip `fold` key 1 (t = 1): posed cage: the cage intersects itself",
+        ),
+        (
+            "syntax_error",
+            2,
+            "syntax_error.cage.ron:4:36: Expected comma",
+        ),
+    ];
+    for (name, code, message) in expected {
+        let file = format!("tests/broken/{name}.cage.ron");
+        let out = run(&["validate", &file]);
+        assert_eq!(out.status.code(), Some(code), "{name}: {}", stdout(&out));
+        let text = stdout(&out);
+        assert!(
+            text.lines()
+                .any(|l| l.starts_with(&file) && l.contains(message)),
+            "{name}: expected `{message}` in\n{text}"
+        );
+    }
+    // Vertex 3 is outside too: every one is listed, not only the first.
+    let out = run(&["validate", "tests/broken/vertex_outside.cage.ron"]);
+    assert!(
+        stdout(&out).contains("vertex 3 is outside"),
+        "{}",
+        stdout(&out)
+    );
+    // A missing file cannot be read: 2, and the worst code wins over clean files.
+    let out = run(&[
+        "validate",
+        "assets/flag.cage.ron",
+        "tests/broken/no_such_file.cage.ron",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stdout(&out).contains("no_such_file.cage.ron: cannot read"));
+}
+
+#[test]
+fn validate_passes_the_shipped_assets() {
+    let out = run(&[
+        "validate",
+        "assets/flag.cage.ron",
+        "assets/character.cage.ron",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stdout(&out));
+    assert_eq!(
+        stdout(&out)
+            .lines()
+            .filter(|l| l.contains(": ok: "))
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn validate_survives_garbage() {
+    let dir = scratch("garbage");
+    let garbage: [&[u8]; 5] = [
+        b"",
+        b"\xff\xfe\x00garbage",
+        b"(cage: [(1e40, 0.0), (0.0, 1.0), (1.0, 1.0)], mesh: (positions: [], triangles: []))",
+        b"(cage: [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], mesh: (positions: [(0.5, 0.2)], triangles: [(0, 0, 4294967295)]))",
+        b"(cage: [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], sprite: (image: \"missing.png\", size: (1.0, 1.0), spacing: 0.1))",
+    ];
+    for (k, bytes) in garbage.iter().enumerate() {
+        let file = dir.join(format!("g{k}.cage.ron"));
+        std::fs::write(&file, bytes).unwrap();
+        let out = run(&["validate", file.to_str().unwrap()]);
+        let code = out.status.code();
+        assert!(
+            matches!(code, Some(1) | Some(2)),
+            "file {k}: {code:?} {}",
+            stderr(&out)
+        );
+        assert!(
+            !stderr(&out).contains("panicked"),
+            "file {k}: {}",
+            stderr(&out)
+        );
+    }
+}
+
+#[test]
+fn bake_writes_weights_the_rig_accepts() {
+    let dir = scratch("bake");
+    let rig = dir.join("flag.cage.ron");
+    std::fs::copy(root().join("assets/flag.cage.ron"), &rig).unwrap();
+    let out = run(&["bake", rig.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // Not a terminal: plain progress lines, ending at 100 %.
+    assert!(
+        stderr(&out).lines().any(|l| l == "progress 100%"),
+        "{}",
+        stderr(&out)
+    );
+    let baked = std::fs::read(dir.join("flag.cage.weights")).expect("written next to the rig");
+    let loaded = harmonic_cage_rig::Rig::load(&rig).expect("a valid rig");
+    let binding = loaded.read_baked(&baked).expect("the key matches");
+    let solved = loaded.bind().unwrap();
+    assert_eq!(binding.weights(), solved.weights());
+}
+
+/// Decodes an RGBA PNG written by `render`.
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buffer).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    (info.width, info.height, buffer)
+}
+
+#[test]
+fn render_draws_the_mesh_where_the_mesh_is() {
+    let dir = scratch("render");
+    let png = dir.join("flag.png");
+    let out = run(&[
+        "render",
+        "assets/flag.cage.ron",
+        "--size",
+        "400",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (w, h, pixels) = read_png(&png);
+    let at = |x: u32, y: u32| {
+        let k = 4 * (y * w + x) as usize;
+        [pixels[k], pixels[k + 1], pixels[k + 2]]
+    };
+    // The flag (no texture) is drawn in its flat mesh colour; the view frames the cage with a 5 %
+    // margin, so the image centre is on the mesh and the corners are background.
+    assert_eq!(at(w / 2, h / 2), [157, 180, 216], "centre");
+    assert_eq!(at(1, 1), [244, 241, 234], "corner");
+    let mesh = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| at(x, y) == [157, 180, 216])
+        .count();
+    let share = mesh as f64 / (w * h) as f64;
+    assert!(
+        (0.4..0.9).contains(&share),
+        "mesh covers {share} of the image"
+    );
+}
+
+#[test]
+fn render_overlays_and_a_posed_textured_character() {
+    let dir = scratch("render2");
+    let png = dir.join("character.png");
+    let out = run(&[
+        "render",
+        "assets/character.cage.ron",
+        "--clip",
+        "jump",
+        "--time",
+        "0.3",
+        "--overlay",
+        "weights:4",
+        "--overlay",
+        "labels",
+        "--overlay",
+        "mesh",
+        "--size",
+        "300",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (w, h, _) = read_png(&png);
+    assert!(w > 100 && h > 100);
+    let bad = run(&[
+        "render",
+        "assets/character.cage.ron",
+        "--overlay",
+        "weights:99",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("the cage has 22 vertices"),
+        "{}",
+        stderr(&bad)
+    );
+    let bad = run(&[
+        "render",
+        "assets/character.cage.ron",
+        "--clip",
+        "dance",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&bad).contains("no clip `dance` (clips: idle, jump, walk)"),
+        "{}",
+        stderr(&bad)
+    );
+}

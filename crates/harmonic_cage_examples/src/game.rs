@@ -1,0 +1,230 @@
+//! The example game: a level, the player character (walk, jump, cross-faded clips), a flag that
+//! waves in the wind (a second kind of rig), an optional crowd of characters for measuring, and
+//! the on-screen help.
+
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, egui};
+use bevy_harmonic_cage::prelude::*;
+
+use crate::editor::Editor;
+
+/// Level, player, flag, crowd and help.
+pub struct GamePlugin {
+    /// Characters on screen in all (the player included); more than one adds a crowd.
+    pub characters: usize,
+}
+
+impl Plugin for GamePlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(ClearColor(Color::srgb(0.62, 0.80, 0.93)))
+            .insert_resource(Crowd(self.characters.saturating_sub(1)))
+            .add_systems(
+                Startup,
+                (spawn_level, spawn_player, spawn_flag, spawn_crowd),
+            )
+            .add_systems(Update, (control_player, texture_rigs))
+            .add_systems(bevy_egui::EguiPrimaryContextPass, help);
+    }
+}
+
+/// The character's file; the player, the crowd and the editor's comparison rig use it.
+pub const CHARACTER: &str = "character.cage.ron";
+/// World y of the ground's top.
+pub const GROUND: f32 = -250.0;
+/// The character file's feet are this far below its origin.
+const FEET: f32 = 148.0;
+const LEVEL_HALF_WIDTH: f32 = 560.0;
+const WALK_SPEED: f32 = 230.0;
+const JUMP_SPEED: f32 = 760.0;
+const GRAVITY: f32 = 1900.0;
+
+/// The character the keys drive.
+#[derive(Component, Debug, Default)]
+pub struct Player {
+    velocity: Vec2,
+    airborne: bool,
+}
+
+/// A rig that should get its cage file's texture as its material once the file is loaded.
+#[derive(Component)]
+pub struct Textured;
+
+#[derive(Resource)]
+struct Crowd(usize);
+
+fn spawn_level(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+) {
+    commands.spawn(Camera2d);
+    let mut block = |size: Vec2, at: Vec3, color: Color| {
+        commands.spawn((
+            Mesh2d(meshes.add(Rectangle::new(size.x, size.y))),
+            MeshMaterial2d(materials.add(color)),
+            Transform::from_translation(at),
+        ));
+    };
+    // Hills far away, the ground, a strip of grass, the flag's pole.
+    block(
+        Vec2::new(900.0, 260.0),
+        Vec3::new(-420.0, GROUND + 40.0, -5.0),
+        Color::srgb(0.55, 0.74, 0.55),
+    );
+    block(
+        Vec2::new(700.0, 200.0),
+        Vec3::new(380.0, GROUND + 30.0, -5.0),
+        Color::srgb(0.50, 0.70, 0.52),
+    );
+    block(
+        Vec2::new(2400.0, 300.0),
+        Vec3::new(0.0, GROUND - 150.0, -1.0),
+        Color::srgb(0.45, 0.33, 0.22),
+    );
+    block(
+        Vec2::new(2400.0, 16.0),
+        Vec3::new(0.0, GROUND - 8.0, -0.5),
+        Color::srgb(0.30, 0.62, 0.25),
+    );
+    block(
+        Vec2::new(8.0, 330.0),
+        Vec3::new(430.0, GROUND + 165.0, -0.4),
+        Color::srgb(0.35, 0.35, 0.38),
+    );
+}
+
+fn spawn_player(mut commands: Commands, server: Res<AssetServer>) {
+    commands.spawn((
+        Name::new("player"),
+        Player::default(),
+        Textured,
+        CageRig::new(server.load(CHARACTER)),
+        ClipPlayer::new("idle"),
+        Transform::from_xyz(-300.0, GROUND + FEET, 1.0),
+    ));
+}
+
+fn spawn_flag(
+    mut commands: Commands,
+    server: Res<AssetServer>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+) {
+    commands.spawn((
+        Name::new("flag"),
+        CageRig::new(server.load("flag.cage.ron")),
+        ClipPlayer::new("wave"),
+        MeshMaterial2d(materials.add(Color::srgb(0.86, 0.18, 0.24))),
+        Transform::from_xyz(434.0, GROUND + 210.0, 0.5).with_scale(Vec3::splat(40.0)),
+    ));
+}
+
+/// Extra characters in two rows behind the player, each at its own phase and speed.
+fn spawn_crowd(mut commands: Commands, server: Res<AssetServer>, crowd: Res<Crowd>) {
+    let handle = server.load(CHARACTER);
+    for k in 0..crowd.0 {
+        let (row, column) = (k / 8, k % 8);
+        let mut clip = ClipPlayer::new(if k % 3 == 0 { "idle" } else { "walk" });
+        clip.time = k as f32 * 0.13;
+        clip.speed = 0.8 + 0.05 * (k % 5) as f32;
+        commands.spawn((
+            Textured,
+            CageRig::new(handle.clone()),
+            clip,
+            Transform::from_xyz(
+                -560.0 + 160.0 * column as f32,
+                40.0 + 150.0 * row as f32,
+                -2.0 - row as f32,
+            )
+            .with_scale(Vec3::splat(0.45)),
+        ));
+    }
+}
+
+/// Gives textured rigs their cage file's texture once the file has loaded.
+fn texture_rigs(
+    mut commands: Commands,
+    rigs: Query<(Entity, &CageRig), (With<Textured>, Without<MeshMaterial2d<ColorMaterial>>)>,
+    assets: Res<Assets<CageAsset>>,
+    server: Res<AssetServer>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+    mut cache: Local<Option<(AssetId<CageAsset>, Handle<ColorMaterial>)>>,
+) {
+    for (entity, rig) in &rigs {
+        let Some(asset) = assets.get(&rig.asset) else {
+            continue;
+        };
+        let material = match &*cache {
+            Some((id, material)) if *id == rig.asset.id() => material.clone(),
+            _ => {
+                let material = materials.add(ColorMaterial {
+                    texture: asset.texture.clone().map(|path| server.load(path)),
+                    ..default()
+                });
+                *cache = Some((rig.asset.id(), material.clone()));
+                material
+            }
+        };
+        commands.entity(entity).insert(MeshMaterial2d(material));
+    }
+}
+
+/// Left/right (A/D) walk, Space jumps; the clip follows the motion with crossfades. The editor,
+/// when open, owns the pose instead.
+fn control_player(
+    keys: Res<ButtonInput<KeyCode>>,
+    time: Res<Time>,
+    editor: Res<Editor>,
+    mut players: Query<(&mut Player, &mut Transform, &mut ClipPlayer)>,
+) {
+    if editor.open {
+        return;
+    }
+    let dt = time.delta_secs();
+    for (mut player, mut transform, mut clip) in &mut players {
+        let left = keys.any_pressed([KeyCode::ArrowLeft, KeyCode::KeyA]);
+        let right = keys.any_pressed([KeyCode::ArrowRight, KeyCode::KeyD]);
+        let direction = right as i32 as f32 - left as i32 as f32;
+        player.velocity.x = direction * WALK_SPEED;
+        if keys.just_pressed(KeyCode::Space) && !player.airborne {
+            player.velocity.y = JUMP_SPEED;
+            player.airborne = true;
+            clip.crossfade("jump", 0.06);
+            clip.time = 0.0;
+        }
+        if player.airborne {
+            player.velocity.y -= GRAVITY * dt;
+        }
+        let mut at = transform.translation + player.velocity.extend(0.0) * dt;
+        at.x = at.x.clamp(-LEVEL_HALF_WIDTH, LEVEL_HALF_WIDTH);
+        if at.y <= GROUND + FEET {
+            at.y = GROUND + FEET;
+            player.velocity.y = 0.0;
+            player.airborne = false;
+        }
+        transform.translation = at;
+        if direction != 0.0 {
+            transform.scale.x = direction.signum();
+        }
+        if !player.airborne {
+            let wanted = if direction != 0.0 { "walk" } else { "idle" };
+            if clip.clip != wanted {
+                clip.crossfade(wanted, 0.15);
+            }
+        }
+    }
+}
+
+fn help(mut contexts: EguiContexts, editor: Res<Editor>) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    egui::Area::new(egui::Id::new("help"))
+        .fixed_pos(egui::pos2(12.0, 10.0))
+        .show(ctx, |ui| {
+            let text = if editor.open {
+                "Editor: drag cage vertices · [ ] select · arrows nudge (Shift: more) · R reset pose · Tab: back to the game"
+            } else {
+                "Left/Right or A/D: walk · Space: jump · Tab: rigging editor"
+            };
+            ui.label(egui::RichText::new(text).size(16.0).color(egui::Color32::from_rgb(20, 30, 45)));
+        });
+    Ok(())
+}

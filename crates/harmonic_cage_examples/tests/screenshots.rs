@@ -1,0 +1,142 @@
+//! Looks at the screenshots `scripts/screenshots.sh DIR` rendered (a real window, Xvfb, Mesa's
+//! software Vulkan): not blank, the character's colours where the character stands, the editor's
+//! panel and heat map present.
+//!
+//! Needs the pictures, so it is ignored by default; run it after the script:
+//! `HARMONIC_CAGE_SCREENSHOTS=DIR cargo test -p harmonic_cage_examples --test screenshots -- --ignored`
+
+use std::path::PathBuf;
+
+struct Picture {
+    width: u32,
+    height: u32,
+    rgb: Vec<[u8; 3]>,
+}
+
+impl Picture {
+    fn load(name: &str) -> Self {
+        let dir = std::env::var("HARMONIC_CAGE_SCREENSHOTS")
+            .expect("set HARMONIC_CAGE_SCREENSHOTS to the folder scripts/screenshots.sh wrote");
+        let path = PathBuf::from(dir).join(name);
+        let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap();
+        let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buffer).unwrap();
+        let channels = info.color_type.samples();
+        let rgb = buffer[..info.buffer_size()]
+            .chunks_exact(channels)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect();
+        Self {
+            width: info.width,
+            height: info.height,
+            rgb,
+        }
+    }
+
+    fn at(&self, x: u32, y: u32) -> [u8; 3] {
+        self.rgb[(y * self.width + x) as usize]
+    }
+
+    /// Pixels of the rectangle `[x0, x1) x [y0, y1)` close to `colour`.
+    fn count(
+        &self,
+        (x0, x1): (u32, u32),
+        (y0, y1): (u32, u32),
+        colour: [u8; 3],
+        tolerance: i32,
+    ) -> usize {
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| close(self.at(x, y), colour, tolerance))
+            .count()
+    }
+
+    fn everywhere(&self, colour: [u8; 3], tolerance: i32) -> usize {
+        self.count((0, self.width), (0, self.height), colour, tolerance)
+    }
+}
+
+fn close(a: [u8; 3], b: [u8; 3], tolerance: i32) -> bool {
+    a.iter()
+        .zip(&b)
+        .all(|(x, y)| (*x as i32 - *y as i32).abs() <= tolerance)
+}
+
+const SHIRT: [u8; 3] = [47, 127, 216];
+const SKIN: [u8; 3] = [242, 194, 155];
+const SKY: [u8; 3] = [158, 204, 237];
+
+/// The player stands at world (-300, -102): screen x 340; its torso centre (local y 30) is at
+/// screen y 432 and its head (local y 100) at 362, the window being 1280 x 720 around the origin.
+const PLAYER_BOX: ((u32, u32), (u32, u32)) = ((250, 430), (210, 615));
+
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_game_shows_the_character_where_it_stands() {
+    let game = Picture::load("game.png");
+    assert_eq!((game.width, game.height), (1280, 720));
+    // Not blank: sky at the top, and many colours.
+    assert!(game.count((0, 1280), (60, 120), SKY, 12) > 1280 * 50, "sky");
+    let mut colours: Vec<[u8; 3]> = game.rgb.clone();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 200, "{} colours", colours.len());
+    // The shirt fills the torso; the face is skin; and the shirt's blue is nowhere else.
+    let torso = game.count((320, 360), (412, 452), SHIRT, 30);
+    assert!(
+        torso > 40 * 40 * 7 / 10,
+        "torso: {torso} shirt pixels of 1600"
+    );
+    let face = game.count((330, 350), (355, 372), SKIN, 30);
+    assert!(face > 20 * 17 / 2, "face: {face} skin pixels");
+    let (xs, ys) = PLAYER_BOX;
+    let inside = game.count(xs, ys, SHIRT, 30);
+    let all = game.everywhere(SHIRT, 30);
+    assert!(
+        inside as f64 >= 0.98 * all as f64,
+        "{inside} of {all} shirt pixels on the character"
+    );
+}
+
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_editor_shows_its_panel_the_twin_and_the_heat_map() {
+    let editor = Picture::load("editor.png");
+    let game = Picture::load("game.png");
+    // The side panel (egui's dark theme) on the right.
+    let dark = (1000..1280)
+        .flat_map(|x| (200..700).map(move |y| (x, y)))
+        .filter(|&(x, y)| editor.at(x, y).iter().all(|c| *c < 70))
+        .count();
+    assert!(dark > 280 * 500 / 2, "panel: {dark} dark pixels");
+    // The heat map's bright end (the selected vertex, the left foot) shows.
+    let hot = editor
+        .rgb
+        .iter()
+        .filter(|p| p[0] > 180 && p[1] > 150 && p[2] < 110)
+        .count();
+    assert!(hot > 30, "{hot} hot pixels");
+    // The mean value twin stands beside the player (x 610): the character's pixels are there in the
+    // editor and not in the game.
+    let twin_area = ((540, 680), (300, 600));
+    let differs = (twin_area.0.0..twin_area.0.1)
+        .flat_map(|x| (twin_area.1.0..twin_area.1.1).map(move |y| (x, y)))
+        .filter(|&(x, y)| !close(editor.at(x, y), game.at(x, y), 20))
+        .count();
+    assert!(
+        differs > 3000,
+        "twin: {differs} pixels differ from the game"
+    );
+}
+
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn sixteen_characters_are_on_screen() {
+    let crowd = Picture::load("crowd.png");
+    let game = Picture::load("game.png");
+    // Far more shirt than one character has.
+    assert!(crowd.everywhere(SHIRT, 30) > 3 * game.everywhere(SHIRT, 30));
+}

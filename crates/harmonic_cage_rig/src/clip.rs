@@ -1,0 +1,48 @@
+//! Validated clips: keys sorted by time, each pose as long as the cage, sampled as a pure function
+//! of time.
+
+use glam::Vec2;
+
+/// A validated clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clip {
+    /// Whether the clip repeats.
+    pub looping: bool,
+    /// `(time, pose)` keys in non-decreasing time.
+    pub keys: Vec<(f32, Vec<Vec2>)>,
+}
+
+impl Clip {
+    /// Length in seconds (time of the last key).
+    pub fn duration(&self) -> f32 {
+        self.keys.last().map_or(0.0, |k| k.0)
+    }
+
+    /// The pose at time `t`: linear interpolation between the keys around `t`, wrapped for looping
+    /// clips and held at the ends otherwise. A pure function of `t`.
+    pub fn sample(&self, t: f32, out: &mut Vec<Vec2>) {
+        let Some(first) = self.keys.first() else {
+            return;
+        };
+        let duration = self.duration();
+        let t = if self.looping && duration > 0.0 {
+            t.rem_euclid(duration)
+        } else {
+            t.clamp(first.0, duration)
+        };
+        let next = self.keys.partition_point(|k| k.0 <= t);
+        out.clear();
+        if next == 0 || next >= self.keys.len() {
+            let key = &self.keys[next.min(self.keys.len() - 1)];
+            out.extend_from_slice(&key.1);
+            return;
+        }
+        let (a, b) = (&self.keys[next - 1], &self.keys[next]);
+        let f = if b.0 > a.0 {
+            (t - a.0) / (b.0 - a.0)
+        } else {
+            0.0
+        };
+        out.extend(a.1.iter().zip(&b.1).map(|(p, q)| p.lerp(*q, f)));
+    }
+}

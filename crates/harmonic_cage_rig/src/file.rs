@@ -1,0 +1,128 @@
+//! The file as written on disk: plain serde types, with defaults for everything but the cage and
+//! the mesh. [`crate::Rig::from_file`] turns one into a validated rig.
+
+use std::collections::BTreeMap;
+
+use harmonic_cage::{Method, Outside};
+use serde::{Deserialize, Serialize};
+
+/// A `.cage.ron` file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CageFile {
+    /// Rest cage vertices, in order (either orientation).
+    pub cage: Vec<(f32, f32)>,
+    /// An explicit triangle mesh. Exactly one of `mesh` and `sprite` is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<MeshSpec>,
+    /// A mesh tessellated from the opaque part of a sprite image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sprite: Option<SpriteSpec>,
+    /// The image an explicit mesh's uvs refer to, relative to the cage file (optional). A sprite
+    /// mesh uses its sprite's image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture: Option<String>,
+    /// How to compute the coordinates.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// What to do with mesh vertices outside the rest cage.
+    #[serde(default)]
+    pub outside: Outside,
+    /// Named animation clips.
+    #[serde(default)]
+    pub clips: BTreeMap<String, ClipSpec>,
+}
+
+/// An explicit triangle mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MeshSpec {
+    /// Vertex positions in the rest pose.
+    pub positions: Vec<(f32, f32)>,
+    /// Triangles, as vertex indices.
+    pub triangles: Vec<(u32, u32, u32)>,
+    /// Texture coordinates, one per vertex (optional).
+    #[serde(default)]
+    pub uvs: Option<Vec<(f32, f32)>>,
+}
+
+/// A mesh made from a sprite: a regular grid of `spacing` over the image, keeping the cells that
+/// hold opaque pixels and lie inside the cage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpriteSpec {
+    /// A PNG file, relative to the cage file.
+    pub image: String,
+    /// The image's size in world units (the cage's units).
+    pub size: (f32, f32),
+    /// Where the image's centre sits, in world units.
+    #[serde(default)]
+    pub center: (f32, f32),
+    /// Grid spacing of the tessellation, in world units.
+    pub spacing: f32,
+    /// Alpha (0 to 1) from which a pixel counts as opaque.
+    #[serde(default = "default_threshold")]
+    pub threshold: f32,
+}
+
+fn default_threshold() -> f32 {
+    0.5
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SolverSpec {
+    /// Harmonic (default), MeanValue or Green.
+    pub method: Method,
+    /// Grid cells along the cage's longer side (harmonic only).
+    pub cells: u32,
+    /// Relative residual of the solve (harmonic only).
+    pub tolerance: f64,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        Self {
+            method: Method::Harmonic,
+            cells: 128,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// A keyframed cage animation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClipSpec {
+    /// Whether the clip repeats.
+    #[serde(default)]
+    pub looping: bool,
+    /// Keyframes, in increasing time.
+    pub keys: Vec<KeySpec>,
+}
+
+/// One keyframe: a full cage pose at a time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KeySpec {
+    /// Seconds from the clip's start.
+    pub time: f32,
+    /// The cage's vertices at that time.
+    pub pose: Vec<(f32, f32)>,
+}
+
+impl CageFile {
+    /// The image the file refers to (sprite image or texture), relative to the file.
+    pub fn image(&self) -> Option<&str> {
+        self.sprite
+            .as_ref()
+            .map(|s| s.image.as_str())
+            .or(self.texture.as_deref())
+    }
+
+    /// The file as RON text, in the layout the examples use (one field per line).
+    pub fn to_ron(&self) -> String {
+        let config = ron::ser::PrettyConfig::new()
+            .depth_limit(3)
+            .separate_tuple_members(false)
+            .compact_arrays(true)
+            .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+        ron::ser::to_string_pretty(self, config).expect("a cage file always serialises")
+    }
+}

@@ -1,0 +1,230 @@
+//! A mesh from a sprite: the opaque part of an image, tessellated on a regular grid and cut to the
+//! cage.
+//!
+//! A grid of the requested spacing covers the image; a cell is kept when some pixel under it is
+//! opaque, its four corners lie in the closed cage, and none of its two triangles' edges crosses the
+//! cage (a concave cage, like the gap between two legs, can pass between two inside corners). Every
+//! kept vertex is therefore bindable, and every mesh edge stays inside the rest cage: what
+//! `harmonic_cage::check_rest` checks.
+
+use glam::{DVec2, Vec2};
+use harmonic_cage::{Cage, Location, Problem, check_rest};
+use thiserror::Error;
+
+use crate::file::SpriteSpec;
+
+/// Most grid nodes a tessellation may have (a guard against a tiny spacing).
+pub const MAX_SPRITE_NODES: usize = 1 << 22;
+
+/// The alpha channel of an image, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlphaMask {
+    width: u32,
+    height: u32,
+    alpha: Vec<u8>,
+}
+
+/// Why a sprite could not be made into a mesh.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SpriteError {
+    /// The image is not a PNG this crate can read.
+    #[error("cannot decode the image: {0}")]
+    Decode(String),
+    /// A setting is not a positive finite number.
+    #[error("sprite `{setting}` must be a positive finite number, got {value}")]
+    BadSetting {
+        /// The setting's name.
+        setting: &'static str,
+        /// Its value.
+        value: f32,
+    },
+    /// The spacing would make too many vertices.
+    #[error("sprite spacing {spacing} gives {nodes} grid nodes, more than {MAX_SPRITE_NODES}")]
+    TooFine {
+        /// The spacing asked for.
+        spacing: f32,
+        /// Nodes it would need.
+        nodes: usize,
+    },
+    /// No opaque pixel lies inside the cage.
+    #[error("no opaque part of the sprite lies inside the cage")]
+    Empty,
+}
+
+impl AlphaMask {
+    /// A mask of `width x height` alpha values, row-major from the top. `None` if the sizes disagree.
+    pub fn new(width: u32, height: u32, alpha: Vec<u8>) -> Option<Self> {
+        (alpha.len() == width as usize * height as usize && width > 0 && height > 0).then_some(
+            Self {
+                width,
+                height,
+                alpha,
+            },
+        )
+    }
+
+    /// Decodes a PNG's alpha (an image without alpha is fully opaque).
+    pub fn from_png(bytes: &[u8]) -> Result<Self, SpriteError> {
+        let fail = |e: png::DecodingError| SpriteError::Decode(e.to_string());
+        let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+        let mut reader = decoder.read_info().map_err(fail)?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| SpriteError::Decode("image too large".into()))?;
+        let mut buffer = vec![0; size];
+        let info = reader.next_frame(&mut buffer).map_err(fail)?;
+        let channels = info.color_type.samples();
+        let has_alpha = matches!(
+            info.color_type,
+            png::ColorType::Rgba | png::ColorType::GrayscaleAlpha
+        );
+        let alpha = buffer[..info.buffer_size()]
+            .chunks_exact(channels)
+            .map(|px| if has_alpha { px[channels - 1] } else { 255 })
+            .collect();
+        Self::new(info.width, info.height, alpha)
+            .ok_or_else(|| SpriteError::Decode("image has no pixels".into()))
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Alpha at pixel `(x, y)`, `y` from the top.
+    pub fn alpha(&self, x: u32, y: u32) -> u8 {
+        self.alpha[y as usize * self.width as usize + x as usize]
+    }
+
+    /// Whether any pixel in the half-open rectangle `[x0, x1) x [y0, y1)` reaches `threshold`.
+    fn any_at_least(&self, (x0, x1): (u32, u32), (y0, y1): (u32, u32), threshold: u8) -> bool {
+        (y0..y1).any(|y| (x0..x1).any(|x| self.alpha(x, y) >= threshold))
+    }
+}
+
+/// A tessellated sprite: positions in world units, counter-clockwise triangles, uvs with `(0, 0)`
+/// at the image's top-left.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpriteMesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec2>,
+    /// Triangles (counter-clockwise in a y-up world).
+    pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates, one per vertex.
+    pub uvs: Vec<[f32; 2]>,
+}
+
+/// Tessellates the opaque part of `mask` that lies inside `cage`, as `spec` places and spaces it.
+pub fn tessellate(
+    cage: &Cage,
+    mask: &AlphaMask,
+    spec: &SpriteSpec,
+) -> Result<SpriteMesh, SpriteError> {
+    for (setting, value) in [
+        ("size.0", spec.size.0),
+        ("size.1", spec.size.1),
+        ("spacing", spec.spacing),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(SpriteError::BadSetting { setting, value });
+        }
+    }
+    let (w, h) = (spec.size.0 as f64, spec.size.1 as f64);
+    let s = spec.spacing as f64;
+    let cells_x = (w / s).ceil() as usize;
+    let cells_y = (h / s).ceil() as usize;
+    let nodes = (cells_x + 1).saturating_mul(cells_y + 1);
+    if nodes > MAX_SPRITE_NODES {
+        return Err(SpriteError::TooFine {
+            spacing: spec.spacing,
+            nodes,
+        });
+    }
+    let left = spec.center.0 as f64 - w / 2.0;
+    let top = spec.center.1 as f64 + h / 2.0;
+    let node = |i: usize, j: usize| DVec2::new(left + i as f64 * s, top - j as f64 * s);
+    let tolerance = harmonic_cage::BOUNDARY_TOLERANCE * cage.diagonal();
+    let inside: Vec<bool> = (0..=cells_y)
+        .flat_map(|j| (0..=cells_x).map(move |i| (i, j)))
+        .map(|(i, j)| !matches!(cage.locate(node(i, j), tolerance), Location::Outside(_)))
+        .collect();
+    let index = |i: usize, j: usize| j * (cells_x + 1) + i;
+    let pixel_span = |from: f64, to: f64, extent: f64, pixels: u32| {
+        let a = ((from / extent) * pixels as f64)
+            .floor()
+            .clamp(0.0, pixels as f64) as u32;
+        let b = ((to / extent) * pixels as f64)
+            .ceil()
+            .clamp(0.0, pixels as f64) as u32;
+        (a, b)
+    };
+    let threshold = (spec.threshold.clamp(0.0, 1.0) * 255.0).round() as u8;
+    let mut triangles = Vec::new();
+    for j in 0..cells_y {
+        for i in 0..cells_x {
+            let corners = [
+                index(i, j + 1),
+                index(i + 1, j + 1),
+                index(i + 1, j),
+                index(i, j),
+            ];
+            if !corners.iter().all(|&c| inside[c]) {
+                continue;
+            }
+            let xs = pixel_span(i as f64 * s, (i + 1) as f64 * s, w, mask.width);
+            let ys = pixel_span(j as f64 * s, (j + 1) as f64 * s, h, mask.height);
+            if mask.any_at_least(xs, ys, threshold.max(1)) {
+                let [a, b, c, d] = corners.map(|c| c as u32);
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+    }
+    // Drop the triangles with an edge that leaves a concave cage between two inside corners.
+    let all: Vec<DVec2> = (0..=cells_y)
+        .flat_map(|j| (0..=cells_x).map(move |i| (i, j)))
+        .map(|(i, j)| node(i, j))
+        .collect();
+    let crossing: std::collections::HashSet<[u32; 2]> = check_rest(cage, &all, &triangles)
+        .into_iter()
+        .filter_map(|p| match p {
+            Problem::EdgeCrossesCage { edge, .. } => Some(edge),
+            _ => None,
+        })
+        .collect();
+    triangles.retain(|t| {
+        [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]
+            .iter()
+            .all(|&[a, b]| !crossing.contains(&[a.min(b), a.max(b)]))
+    });
+    if triangles.is_empty() {
+        return Err(SpriteError::Empty);
+    }
+    // Keep only the nodes the triangles use, in grid order.
+    let mut remap = vec![u32::MAX; all.len()];
+    let mut used: Vec<usize> = triangles.iter().flatten().map(|&v| v as usize).collect();
+    used.sort_unstable();
+    used.dedup();
+    let mut mesh = SpriteMesh {
+        positions: Vec::with_capacity(used.len()),
+        triangles,
+        uvs: Vec::with_capacity(used.len()),
+    };
+    for (new, &old) in used.iter().enumerate() {
+        remap[old] = new as u32;
+        let p = all[old];
+        mesh.positions.push(p.as_vec2());
+        mesh.uvs
+            .push([((p.x - left) / w) as f32, ((top - p.y) / h) as f32]);
+    }
+    for t in &mut mesh.triangles {
+        *t = t.map(|v| remap[v as usize]);
+    }
+    Ok(mesh)
+}

@@ -1,0 +1,133 @@
+//! Sprite meshes: the opaque part of an image, tessellated inside the cage.
+
+use glam::{DVec2, Vec2};
+use harmonic_cage::{Cage, check_rest};
+use harmonic_cage_rig::{AlphaMask, SpriteError, SpriteSpec, tessellate};
+
+/// An `n x n` image, opaque inside a disc of radius `n / 3` around the centre.
+fn disc(n: u32) -> AlphaMask {
+    let alpha = (0..n * n)
+        .map(|k| {
+            let (x, y) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
+            let d = Vec2::new(x, y).distance(Vec2::splat(n as f32 / 2.0));
+            if d < n as f32 / 3.0 { 255 } else { 0 }
+        })
+        .collect();
+    AlphaMask::new(n, n, alpha).unwrap()
+}
+
+fn spec(spacing: f32) -> SpriteSpec {
+    SpriteSpec {
+        image: "disc.png".into(),
+        size: (2.0, 2.0),
+        center: (0.0, 0.0),
+        spacing,
+        threshold: 0.5,
+    }
+}
+
+/// A U-shaped cage over the image: the gap between its legs cuts through the disc.
+fn u_cage() -> Cage {
+    Cage::new(
+        [
+            [-1.0, -1.0],
+            [-0.1, -1.0],
+            [-0.1, 0.5],
+            [0.1, 0.5],
+            [0.1, -1.0],
+            [1.0, -1.0],
+            [1.0, 1.0],
+            [-1.0, 1.0],
+        ]
+        .map(DVec2::from),
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_mesh_covers_the_opaque_part_and_stays_inside_the_cage() {
+    let cage = u_cage();
+    let mask = disc(64);
+    let mesh = tessellate(&cage, &mask, &spec(0.05)).unwrap();
+    let rest: Vec<DVec2> = mesh.positions.iter().map(|p| p.as_dvec2()).collect();
+    assert!(
+        check_rest(&cage, &rest, &mesh.triangles).is_empty(),
+        "inside, no edge leaves"
+    );
+    assert_eq!(mesh.uvs.len(), mesh.positions.len());
+    assert!(mesh.uvs.iter().flatten().all(|c| (0.0..=1.0).contains(c)));
+    // Counter-clockwise triangles, none degenerate.
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        assert!((b - a).perp_dot(c - a) > 0.0);
+    }
+    // Every opaque pixel well inside the cage (farther than two cells from its boundary) is covered.
+    let covered = |p: Vec2| {
+        mesh.triangles.iter().any(|t| {
+            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+            [(a, b), (b, c), (c, a)]
+                .iter()
+                .all(|(u, v)| (*v - *u).perp_dot(p - *u) >= -1e-6)
+        })
+    };
+    let mut checked = 0;
+    for y in 0..64 {
+        for x in 0..64 {
+            if mask.alpha(x, y) < 128 {
+                continue;
+            }
+            let p = Vec2::new((x as f32 + 0.5) / 32.0 - 1.0, 1.0 - (y as f32 + 0.5) / 32.0);
+            let boundary = cage.closest_boundary_point(p.as_dvec2()).distance;
+            if cage.contains(p.as_dvec2()) && boundary > 0.1 {
+                assert!(covered(p), "opaque pixel ({x}, {y}) at {p} is not covered");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 500, "{checked}");
+    // Nothing is meshed where the image is transparent (beyond a cell of the disc).
+    for p in &mesh.positions {
+        assert!(p.length() < 2.0 / 3.0 + 0.1, "{p} is far outside the disc");
+    }
+}
+
+#[test]
+fn bad_sprites_are_typed_errors() {
+    let cage = u_cage();
+    let mask = disc(16);
+    assert!(matches!(
+        tessellate(&cage, &mask, &spec(0.0)),
+        Err(SpriteError::BadSetting {
+            setting: "spacing",
+            ..
+        })
+    ));
+    assert!(matches!(
+        tessellate(&cage, &mask, &spec(1e-5)),
+        Err(SpriteError::TooFine { .. })
+    ));
+    let clear = AlphaMask::new(4, 4, vec![0; 16]).unwrap();
+    assert_eq!(
+        tessellate(&cage, &clear, &spec(0.1)),
+        Err(SpriteError::Empty)
+    );
+    assert!(matches!(
+        AlphaMask::from_png(b"not a png"),
+        Err(SpriteError::Decode(_))
+    ));
+    assert!(AlphaMask::new(2, 2, vec![0; 3]).is_none());
+}
+
+#[test]
+fn the_shipped_character_png_decodes() {
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/character.png"
+    ))
+    .unwrap();
+    let mask = AlphaMask::from_png(&bytes).unwrap();
+    assert_eq!((mask.width(), mask.height()), (200, 300));
+    // Transparent corner, opaque torso (the image centre).
+    assert_eq!(mask.alpha(0, 0), 0);
+    assert_eq!(mask.alpha(100, 110), 255);
+}

@@ -1,0 +1,54 @@
+//! The example game: a character drawn by `make-character` walks and jumps through a small level,
+//! its body deformed by its 22-vertex cage with harmonic coordinates; a flag waves beside it (a
+//! second kind of rig). Tab opens the rigging editor: drag cage vertices, see the selected vertex's
+//! weight as a heat map, the grid labels, the wireframe and containment problems, re-solve with
+//! other settings in the background, compare with mean value coordinates side by side, and save
+//! the pose as a keyframe into `assets/character.cage.ron`.
+//!
+//! Run: `cargo run --release -p harmonic_cage_examples --example character`.
+//! Keys: Left/Right or A/D walk, Space jumps, Tab toggles the editor ([ ] select a vertex, arrows
+//! nudge it, R resets the pose; drag vertices with the mouse).
+//!
+//! Environment: `HARMONIC_CAGE_CHARACTERS=16` puts 16 characters on screen;
+//! `HARMONIC_CAGE_EDITOR=demo` opens the editor on a prepared pose; `HARMONIC_CAGE_FRAMES` and
+//! `HARMONIC_CAGE_SCREENSHOT` render N frames, save a screenshot and exit (see the
+//! `harmonic_cage_examples` crate).
+
+use bevy::prelude::*;
+use bevy_egui::EguiPlugin;
+use bevy_harmonic_cage::CageDebugPlugin;
+use bevy_harmonic_cage::prelude::*;
+use harmonic_cage_examples::editor::EditorPlugin;
+use harmonic_cage_examples::game::GamePlugin;
+use harmonic_cage_examples::{CaptureAndExitPlugin, asset_root};
+
+fn main() {
+    let characters = std::env::var("HARMONIC_CAGE_CHARACTERS")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(1);
+    let demo = std::env::var("HARMONIC_CAGE_EDITOR").is_ok_and(|v| v == "demo");
+    App::new()
+        .add_plugins(
+            DefaultPlugins
+                .set(AssetPlugin {
+                    file_path: asset_root(),
+                    ..default()
+                })
+                .set(WindowPlugin {
+                    primary_window: Some(Window {
+                        title: "bevy_harmonic_cage: character".into(),
+                        resolution: (1280, 720).into(),
+                        ..default()
+                    }),
+                    ..default()
+                }),
+        )
+        .add_plugins((EguiPlugin::default(), HarmonicCagePlugins, CageDebugPlugin))
+        .add_plugins((
+            GamePlugin { characters },
+            EditorPlugin { demo },
+            CaptureAndExitPlugin,
+        ))
+        .run();
+}
