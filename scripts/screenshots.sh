@@ -14,8 +14,10 @@ out=${1:?usage: scripts/screenshots.sh DIR}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 cd "$(dirname "$0")/.."
-# The whole workspace's examples, so the features match `cargo test --workspace` and nothing rebuilds.
-cargo build --locked --workspace --examples
+# Build exactly what the test command builds (examples included, uplifted to target/debug/examples):
+# Cargo unifies features over the targets it builds, so a narrower `cargo build --examples` would
+# pick a different feature set and rebuild Bevy (15 minutes here) right after the tests.
+cargo test --locked --workspace --no-run
 
 shoot() { # NAME EXAMPLE FRAMES [VAR=VALUE...]
   local name=$1 example=$2 frames=$3

@@ -89,6 +89,8 @@ pub(crate) struct RigState {
     pub generation: u64,
     /// Set when the deform stage must write the mesh even if the pose did not change.
     pub dirty: bool,
+    /// Set when the validate stage must check the pose even if it did not change (new binding).
+    pub revalidate: bool,
     /// The mesh positions last written (for the containment checks).
     pub posed: Vec<Vec2>,
 }

@@ -69,10 +69,12 @@ fn collect_problems(
     mut rigs: Query<(Ref<CagePose>, Option<Ref<RigBinding>>, &mut RigProblems)>,
 ) {
     for (pose, binding, mut problems) in &mut rigs {
-        if pose.is_changed() && !problems.pose.is_empty() {
+        let rebound = binding.is_some_and(|b| b.is_changed());
+        // A new pose, or a new binding of the same pose, is validated afresh.
+        if (pose.is_changed() || rebound) && !problems.pose.is_empty() {
             problems.pose.clear();
         }
-        if binding.is_some_and(|b| b.is_changed()) && !problems.bind.is_empty() {
+        if rebound && !problems.bind.is_empty() {
             problems.bind.clear();
         }
     }

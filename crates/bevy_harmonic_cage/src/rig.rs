@@ -333,6 +333,7 @@ fn apply_solves(
                 state.pose_check = Some(check.clone());
                 state.binding = Some(binding.clone());
                 state.dirty = true;
+                state.revalidate = true;
                 *status = RigStatus::Ready;
             }
             Err(error) => {
@@ -387,14 +388,16 @@ fn deform_rigs(
 }
 
 fn validate_rigs(
-    rigs: Query<(Entity, Ref<CagePose>, &RigState)>,
+    mut rigs: Query<(Entity, Ref<CagePose>, &mut RigState)>,
     mut problems: MessageWriter<CageProblem>,
 ) {
-    for (entity, pose, state) in &rigs {
+    for (entity, pose, mut state) in &mut rigs {
+        // A new binding deforms the same pose differently: check it again.
+        let revalidate = std::mem::take(&mut state.revalidate);
         let Some(check) = &state.pose_check else {
             continue;
         };
-        if !pose.is_changed() || state.posed.is_empty() {
+        if !(pose.is_changed() || revalidate) || state.posed.is_empty() {
             continue;
         }
         for problem in check.check(&pose.0, &state.posed) {

@@ -84,13 +84,20 @@ impl std::fmt::Display for Problem {
 
 /// The unique edges of a triangle list, each as `[smaller, larger]`, sorted.
 pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
+    let mut edges = edges_with_repeats(triangles);
+    edges.dedup();
+    edges
+}
+
+/// Every triangle's three edges as `[smaller, larger]`, sorted, an edge shared by two triangles
+/// appearing twice.
+fn edges_with_repeats(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
     let mut edges: Vec<[u32; 2]> = triangles
         .iter()
         .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
         .map(|[a, b]| [a.min(b), a.max(b)])
         .collect();
     edges.sort_unstable();
-    edges.dedup();
     edges
 }
 
@@ -181,6 +188,8 @@ fn edge_crossings(
 #[derive(Debug, Clone)]
 pub struct PoseCheck {
     triangles: Vec<[u32; 3]>,
+    /// Each kept triangle's index in the caller's list (problems name those).
+    indices: Vec<u32>,
     /// Sign of each triangle's rest area (-1, 0, 1); degenerate rest triangles are not checked.
     rest_signs: Vec<f64>,
     /// Edges of exactly one triangle.
@@ -193,31 +202,37 @@ impl PoseCheck {
     /// Prepares the checks for a mesh (its rest positions give each triangle's orientation).
     /// Triangles naming missing vertices are reported by [`check_rest`]; here they are dropped.
     pub fn new(rest: &[DVec2], triangles: &[[u32; 3]]) -> Self {
-        let triangles: Vec<[u32; 3]> = triangles
+        let (indices, triangles): (Vec<u32>, Vec<[u32; 3]>) = triangles
             .iter()
-            .copied()
-            .filter(|t| t.iter().all(|&v| (v as usize) < rest.len()))
-            .collect();
-        let rest_signs = triangles
+            .enumerate()
+            .filter(|(_, t)| t.iter().all(|&v| (v as usize) < rest.len()))
+            .map(|(i, t)| (i as u32, *t))
+            .unzip();
+        let rest_signs: Vec<f64> = triangles
             .iter()
             .map(|t| signed_area(rest, t).signum() * f64::from(signed_area(rest, t) != 0.0))
             .collect();
-        let mut all: Vec<[u32; 2]> = triangles
-            .iter()
-            .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
-            .map(|[a, b]| [a.min(b), a.max(b)])
-            .collect();
-        all.sort_unstable();
-        let boundary_edges: Vec<[u32; 2]> = all
-            .chunk_by(|a, b| a == b)
-            .filter(|run| run.len() == 1)
-            .map(|run| run[0])
-            .collect();
+        let edges = edges_with_repeats(&triangles);
+        let manifold = edges.chunk_by(|a, b| a == b).all(|run| run.len() <= 2);
+        let boundary_edges = if manifold {
+            boundary(&triangles, &rest_signs)
+        } else {
+            // An edge of three or more triangles: the winding argument does not hold; check all.
+            mesh_edges(&triangles)
+        };
         let mut boundary_vertices: Vec<u32> = boundary_edges.iter().flatten().copied().collect();
+        // Vertices of no triangle are checked on their own.
+        let mut used = vec![false; rest.len()];
+        triangles
+            .iter()
+            .flatten()
+            .for_each(|&v| used[v as usize] = true);
+        boundary_vertices.extend((0..rest.len() as u32).filter(|&v| !used[v as usize]));
         boundary_vertices.sort_unstable();
         boundary_vertices.dedup();
         Self {
             triangles,
+            indices,
             rest_signs,
             boundary_edges,
             boundary_vertices,
@@ -255,7 +270,9 @@ impl PoseCheck {
         for (t, (tri, rest_sign)) in self.triangles.iter().zip(&self.rest_signs).enumerate() {
             let area = signed_area(&positions, tri);
             if *rest_sign != 0.0 && area * rest_sign <= 0.0 {
-                problems.push(Problem::FlippedTriangle { triangle: t as u32 });
+                problems.push(Problem::FlippedTriangle {
+                    triangle: self.indices[t],
+                });
             }
         }
         for &v in &self.boundary_vertices {
@@ -270,6 +287,29 @@ impl PoseCheck {
         edge_crossings(&cage, &positions, &self.boundary_edges, &mut problems);
         problems
     }
+}
+
+/// The boundary of a mesh: each triangle's directed edges, turned counter-clockwise by its rest
+/// orientation, summed per edge; an edge whose sum is not zero is on the boundary. Interior edges
+/// cancel even where triangles are wound differently, and a doubled (two-sided or stacked)
+/// triangle keeps its edges, since its two copies add rather than cancel.
+fn boundary(triangles: &[[u32; 3]], rest_signs: &[f64]) -> Vec<[u32; 2]> {
+    let mut directed: Vec<([u32; 2], i32)> = Vec::with_capacity(3 * triangles.len());
+    for (t, sign) in triangles.iter().zip(rest_signs) {
+        if *sign == 0.0 {
+            continue;
+        }
+        for [a, b] in [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]] {
+            let along = if a < b { 1 } else { -1 };
+            directed.push(([a.min(b), a.max(b)], along * *sign as i32));
+        }
+    }
+    directed.sort_unstable_by_key(|(edge, _)| *edge);
+    directed
+        .chunk_by(|a, b| a.0 == b.0)
+        .filter(|run| run.iter().map(|(_, d)| d).sum::<i32>() != 0)
+        .map(|run| run[0].0)
+        .collect()
 }
 
 /// Even-odd test against a polygon that may not be simple (a posed cage); points on the boundary

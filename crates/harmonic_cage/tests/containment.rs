@@ -188,3 +188,48 @@ fn checking_the_boundary_finds_every_mesh_that_leaves_the_cage() {
         "both cases occur: {left} of {agreed}"
     );
 }
+
+#[test]
+fn pose_checks_see_lone_vertices_two_sided_meshes_and_keep_triangle_indices() {
+    let square: Vec<Vec2> = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]
+        .map(|[x, y]| Vec2::new(x, y))
+        .to_vec();
+    // Vertices in no triangle are checked on their own.
+    let rest = [DVec2::new(1.0, 1.0), DVec2::new(2.0, 2.0)];
+    let check = PoseCheck::new(&rest, &[]);
+    let problems = check.check(&square, &[Vec2::new(1.0, 1.0), Vec2::new(9.0, 2.0)]);
+    assert!(
+        matches!(problems[..], [Problem::VertexOutside { vertex: 1, .. }]),
+        "{problems:?}"
+    );
+
+    // A two-sided mesh (every triangle twice, once each way) has no edge of a single triangle,
+    // yet a vertex pulled outside is still found.
+    let (rest, one_side) = grid_mesh(4, 1.0, 3.0);
+    let two_sided: Vec<[u32; 3]> = one_side
+        .iter()
+        .flat_map(|t| [*t, [t[0], t[2], t[1]]])
+        .collect();
+    let check = PoseCheck::new(&rest, &two_sided);
+    let mut posed: Vec<Vec2> = rest.iter().map(|p| p.as_vec2()).collect();
+    posed[4] = Vec2::new(6.0, posed[4].y); // the bottom-right corner, dragged out
+    assert!(!check.check(&square, &posed).is_empty());
+
+    // Problems name triangles by their index in the caller's list, even when a bad one is dropped.
+    let rest = [
+        DVec2::new(1.0, 1.0),
+        DVec2::new(3.0, 1.0),
+        DVec2::new(2.0, 3.0),
+    ];
+    let check = PoseCheck::new(&rest, &[[0, 1, 7], [0, 1, 2]]);
+    let folded = [
+        Vec2::new(1.0, 1.0),
+        Vec2::new(3.0, 1.0),
+        Vec2::new(2.0, 0.5),
+    ];
+    assert!(
+        check
+            .check(&square, &folded)
+            .contains(&Problem::FlippedTriangle { triangle: 1 })
+    );
+}

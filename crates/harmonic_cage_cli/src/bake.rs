@@ -1,7 +1,7 @@
 //! `harmonic-cage bake`: solves a rig file's binding and writes the baked weights next to it, where
 //! the Bevy plugin picks them up instead of solving.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -26,7 +26,8 @@ pub fn run(rig_path: &Path, out: Option<PathBuf>) -> Result<(), InputError> {
     let bytes = write_baked(&binding, rig.bake_key())
         .map_err(|e| format!("{}: {e}", rig_path.display()))?;
     std::fs::write(&out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
-    println!(
+    writeln!(
+        std::io::stdout(),
         "{}: {} mesh vertices x {} cage vertices, {:?} in {:.2} s -> {} ({} bytes)",
         rig_path.display(),
         binding.mesh_vertices(),
@@ -35,7 +36,7 @@ pub fn run(rig_path: &Path, out: Option<PathBuf>) -> Result<(), InputError> {
         started.elapsed().as_secs_f64(),
         out.display(),
         bytes.len()
-    );
+    )?;
     Ok(())
 }
 

@@ -42,26 +42,34 @@ pub fn read_cage(path: &Path) -> Result<CageInput, InputError> {
 /// Reads `x,y` points, one per line; a first line that is not two numbers is taken as a header.
 pub fn read_points(path: &Path) -> Result<Vec<DVec2>, InputError> {
     let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .trim(csv::Trim::All)
         .flexible(true)
-        .from_path(path)
-        .map_err(|e| format!("{name}: {e}"))?;
+        .from_reader(text.as_bytes());
     let mut points = Vec::new();
-    for (line, record) in reader.records().enumerate() {
-        let record = record.map_err(|e| format!("{name}:{}: {e}", line + 1))?;
+    for (index, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| format!("{name}: {e}"))?;
+        // The line in the file: csv's own count skips blank lines, and a record's position may
+        // be the end of the line before it, so skip line breaks first.
+        let line = record.position().map_or(index + 1, |p| {
+            let start = (p.byte() as usize).min(text.len());
+            let skipped =
+                text[start..].len() - text[start..].trim_start_matches(['\r', '\n']).len();
+            text[..start + skipped].matches('\n').count() + 1
+        });
         if record.iter().all(|f| f.is_empty()) {
             continue;
         }
-        let parsed: Option<Vec<f64>> = record.iter().map(|f| f.parse().ok()).collect();
-        match parsed.as_deref() {
-            Some([x, y]) if x.is_finite() && y.is_finite() => points.push(DVec2::new(*x, *y)),
-            None if line == 0 => continue, // the header
+        let numbers: Vec<Option<f64>> = record.iter().map(|f| f.parse().ok()).collect();
+        match numbers.as_slice() {
+            [Some(x), Some(y)] if x.is_finite() && y.is_finite() => points.push(DVec2::new(*x, *y)),
+            // A header is a first line with no number in it; a mistyped first point is an error.
+            fields if index == 0 && fields.iter().all(Option::is_none) => continue,
             _ => {
                 return Err(format!(
-                    "{name}:{}: expected two finite numbers `x,y`, got `{}`",
-                    line + 1,
+                    "{name}:{line}: expected two finite numbers `x,y`, got `{}`",
                     record.iter().collect::<Vec<_>>().join(",")
                 )
                 .into());

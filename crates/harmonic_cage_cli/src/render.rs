@@ -1,6 +1,7 @@
 //! `harmonic-cage render`: the (deformed) mesh, its cage and overlays drawn to a PNG on the CPU
 //! with tiny-skia; no GPU needed. The README's pictures and the image tests come from here.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
@@ -207,7 +208,11 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
     pixmap
         .save_png(&args.out)
         .map_err(|e| format!("{}: {e}", args.out.display()))?;
-    println!("{}: {width}x{height} pixels", args.out.display());
+    writeln!(
+        std::io::stdout(),
+        "{}: {width}x{height} pixels",
+        args.out.display()
+    )?;
     Ok(())
 }
 

@@ -1,9 +1,10 @@
 //! `harmonic-cage validate`: one line per problem in each file; exit 0 clean, 1 problems, 2 unreadable.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use harmonic_cage::{Outside, Problem};
-use harmonic_cage_rig::{CageFileError, Rig, parse, sibling};
+use harmonic_cage_rig::{CageFileError, Rig, SpriteError, parse, sibling};
 
 /// What one file's check found.
 #[derive(Debug, PartialEq, Eq, PartialOrd, Ord, Clone, Copy)]
@@ -13,13 +14,16 @@ pub enum Verdict {
     Unreadable = 2,
 }
 
-/// Checks every file and prints its problems; returns the worst verdict.
+/// Checks every file and prints its problems; returns the worst verdict. A reader that stops
+/// early (`| head`) ends the printing, not the checking.
 pub fn run(files: &[PathBuf]) -> Verdict {
     let mut worst = Verdict::Clean;
+    let mut out = std::io::stdout().lock();
+    let mut printing = true;
     for file in files {
         let (verdict, lines) = check(file);
         for line in lines {
-            println!("{line}");
+            printing = printing && writeln!(out, "{line}").is_ok();
         }
         worst = worst.max(verdict);
     }
@@ -60,7 +64,14 @@ pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
     };
     let rig = match Rig::from_file(&name, parsed, image.as_deref()) {
         Ok(rig) => rig,
-        Err(e @ (CageFileError::Io { .. } | CageFileError::Syntax { .. })) => {
+        Err(
+            e @ (CageFileError::Io { .. }
+            | CageFileError::Syntax { .. }
+            | CageFileError::Sprite {
+                source: SpriteError::Decode(_),
+                ..
+            }),
+        ) => {
             return (Verdict::Unreadable, vec![e.to_string()]);
         }
         Err(e) => return (Verdict::Problems, vec![e.to_string()]),

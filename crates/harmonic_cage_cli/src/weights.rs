@@ -103,6 +103,13 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
         }
         MethodArg::Mvc => lookup(&MeanValueCoordinates::new(cage.clone()), &points, outside)?,
         MethodArg::Green => {
+            if outside != Outside::Error {
+                return Err(
+                    "--outside clamp and extrapolate are not available with --method green: \
+                    Green coordinates are defined strictly inside the cage"
+                        .into(),
+                );
+            }
             let green = GreenCoordinates::new(cage.clone());
             let tolerance = harmonic_cage::BOUNDARY_TOLERANCE * cage.diagonal();
             points

@@ -179,6 +179,78 @@ fn weights_outside_policy_is_the_callers() {
 }
 
 #[test]
+fn a_mistyped_first_point_is_an_error_not_a_header() {
+    let dir = scratch("typo");
+    let at = dir.join("points.csv");
+    let out_file = dir.join("w.csv");
+    let weights = |csv: &str| {
+        std::fs::write(&at, csv).unwrap();
+        run(&[
+            "weights",
+            "assets/seed-cases/seed_human_s6.json",
+            "--at",
+            at.to_str().unwrap(),
+            "--method",
+            "mvc",
+            "--out",
+            out_file.to_str().unwrap(),
+        ])
+    };
+    let out = weights("0.5,O.5\n0,0\n");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("points.csv:1: expected two finite numbers"),
+        "{}",
+        stderr(&out)
+    );
+    let out = weights("x,y\n0,0\n\n0.5,x\n");
+    assert!(
+        stderr(&out).contains("points.csv:4:"),
+        "line numbers count file lines: {}",
+        stderr(&out)
+    );
+    assert!(weights("x,y\n0,0\n").status.success());
+    // Green coordinates have no outside policy to offer.
+    let out = run(&[
+        "weights",
+        "assets/seed-cases/seed_human_s6.json",
+        "--at",
+        at.to_str().unwrap(),
+        "--method",
+        "green",
+        "--outside",
+        "clamp",
+        "--out",
+        out_file.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("not available with --method green"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn a_corrupt_sprite_image_is_unreadable() {
+    let dir = scratch("corrupt");
+    std::fs::write(dir.join("bad.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    let file = dir.join("s.cage.ron");
+    std::fs::write(
+        &file,
+        "(cage: [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], sprite: (image: \"bad.png\", size: (1.0, 1.0), spacing: 0.1))",
+    )
+    .unwrap();
+    let out = run(&["validate", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("sprite `bad.png`: cannot decode"),
+        "{}",
+        stdout(&out)
+    );
+}
+
+#[test]
 fn green_weights_have_a_column_per_vertex_and_per_edge() {
     let dir = scratch("green");
     let at = dir.join("points.csv");

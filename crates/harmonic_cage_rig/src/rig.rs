@@ -367,7 +367,12 @@ impl Rig {
                     );
                 }
                 for (t, key) in times {
-                    clip.sample(t, &mut pose);
+                    // Keys are checked as written: sampling a looping clip at its last key's
+                    // time would wrap to the first key.
+                    match key {
+                        Some(k) => pose.clone_from(&clip.keys[k].1),
+                        None => clip.sample(t, &mut pose),
+                    }
                     if let Err(problem) = Cage::from_vec2(&pose) {
                         problems.push(ClipProblem {
                             clip: name.clone(),

@@ -137,18 +137,21 @@ pub fn tessellate(
     }
     let (w, h) = (spec.size.0 as f64, spec.size.1 as f64);
     let s = spec.spacing as f64;
-    let cells_x = (w / s).ceil() as usize;
-    let cells_y = (h / s).ceil() as usize;
-    let nodes = (cells_x + 1).saturating_mul(cells_y + 1);
-    if nodes > MAX_SPRITE_NODES {
+    // Count in floating point first: a huge size or a tiny spacing must not overflow a cast.
+    let nodes = ((w / s).ceil() + 1.0) * ((h / s).ceil() + 1.0);
+    if nodes > MAX_SPRITE_NODES as f64 {
         return Err(SpriteError::TooFine {
             spacing: spec.spacing,
-            nodes,
+            nodes: nodes.min(usize::MAX as f64) as usize,
         });
     }
+    let cells_x = (w / s).ceil() as usize;
+    let cells_y = (h / s).ceil() as usize;
     let left = spec.center.0 as f64 - w / 2.0;
     let top = spec.center.1 as f64 + h / 2.0;
-    let node = |i: usize, j: usize| DVec2::new(left + i as f64 * s, top - j as f64 * s);
+    // The last column and row are clamped to the image, so no vertex overhangs it (uvs <= 1).
+    let node =
+        |i: usize, j: usize| DVec2::new(left + (i as f64 * s).min(w), top - (j as f64 * s).min(h));
     let tolerance = harmonic_cage::BOUNDARY_TOLERANCE * cage.diagonal();
     let inside: Vec<bool> = (0..=cells_y)
         .flat_map(|j| (0..=cells_x).map(move |i| (i, j)))
@@ -177,8 +180,8 @@ pub fn tessellate(
             if !corners.iter().all(|&c| inside[c]) {
                 continue;
             }
-            let xs = pixel_span(i as f64 * s, (i + 1) as f64 * s, w, mask.width);
-            let ys = pixel_span(j as f64 * s, (j + 1) as f64 * s, h, mask.height);
+            let xs = pixel_span(i as f64 * s, ((i + 1) as f64 * s).min(w), w, mask.width);
+            let ys = pixel_span(j as f64 * s, ((j + 1) as f64 * s).min(h), h, mask.height);
             if mask.any_at_least(xs, ys, threshold.max(1)) {
                 let [a, b, c, d] = corners.map(|c| c as u32);
                 triangles.push([a, b, c]);
@@ -198,10 +201,22 @@ pub fn tessellate(
             _ => None,
         })
         .collect();
+    // The crossing test is strict, so an edge that leaves through one cage vertex and comes back
+    // through another slips past it; its midpoint (or the triangle's centroid) is then outside.
+    let outside = |p: DVec2| matches!(cage.locate(p, tolerance), Location::Outside(_));
     triangles.retain(|t| {
+        let [a, b, c] = t.map(|v| all[v as usize]);
         [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]
             .iter()
             .all(|&[a, b]| !crossing.contains(&[a.min(b), a.max(b)]))
+            && ![
+                (a + b) / 2.0,
+                (b + c) / 2.0,
+                (c + a) / 2.0,
+                (a + b + c) / 3.0,
+            ]
+            .into_iter()
+            .any(outside)
     });
     if triangles.is_empty() {
         return Err(SpriteError::Empty);

@@ -114,6 +114,20 @@ fn clip_sampling_interpolates_wraps_and_holds() {
 }
 
 #[test]
+fn the_last_key_of_a_looping_clip_is_checked_as_written() {
+    // Looping: sampling at the last key's time would wrap to key 0 and hide the folded key.
+    let text = format!(
+        "({SQUARE}, {MESH}, clips: {{\"fold\": (looping: true, keys: [
+            (time: 0.0, pose: [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)]),
+            (time: 1.0, pose: [(0.0, 0.0), (2.0, 0.0), (1.0, -1.0), (0.0, 2.0)]),
+        ])}})"
+    );
+    let rig = load(&text).unwrap();
+    let problems = rig.clip_problems(4);
+    assert!(problems.iter().any(|p| p.key == Some(1)), "{problems:?}");
+}
+
+#[test]
 fn baked_weights_live_next_to_the_file_and_must_match() {
     assert_eq!(
         baked_path("assets/hero.cage.ron"),

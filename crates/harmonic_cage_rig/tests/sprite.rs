@@ -92,6 +92,38 @@ fn the_mesh_covers_the_opaque_part_and_stays_inside_the_cage() {
 }
 
 #[test]
+fn a_spacing_that_does_not_divide_the_image_keeps_the_mesh_on_it() {
+    let mesh = tessellate(&u_cage(), &disc(64), &spec(0.3)).unwrap();
+    assert!(mesh.uvs.iter().flatten().all(|c| (0.0..=1.0).contains(c)));
+    assert!(
+        mesh.positions
+            .iter()
+            .all(|p| p.x.abs() <= 1.0 && p.y.abs() <= 1.0)
+    );
+}
+
+#[test]
+fn huge_sizes_and_tiny_spacings_are_refused_not_overflowed() {
+    let cage = u_cage();
+    let mask = disc(8);
+    for (size, spacing) in [
+        ((1e30, 1e30), 1.0),
+        ((2.0, 2.0), 1e-30),
+        ((f32::MAX, 1.0), 1e-3),
+    ] {
+        let spec = SpriteSpec {
+            size,
+            spacing,
+            ..spec(0.1)
+        };
+        assert!(matches!(
+            tessellate(&cage, &mask, &spec),
+            Err(SpriteError::TooFine { .. })
+        ));
+    }
+}
+
+#[test]
 fn bad_sprites_are_typed_errors() {
     let cage = u_cage();
     let mask = disc(16);
