@@ -10,7 +10,7 @@ use bevy::sprite_render::AlphaMode2d;
 use bevy_egui::input::EguiWantsInput;
 use bevy_egui::{EguiContexts, egui};
 use bevy_harmonic_cage::prelude::*;
-use bevy_harmonic_cage::{CageDebug, CageSystems, KeySpec, RigProblems};
+use bevy_harmonic_cage::{CageDebug, CageFile, CageSystems, ClipSpec, KeySpec, RigProblems};
 use harmonic_cage::{Grid, Label, Labels, Method, Resolution};
 
 use crate::game::{CHARACTER, Player};
@@ -631,14 +631,36 @@ fn save_keyframe(
     let asset = assets
         .get(&rig.asset)
         .ok_or("the cage file is not loaded")?;
+    let path = std::path::Path::new(&crate::asset_root()).join(CHARACTER);
+    write_keyframe(&asset.rig.file, pose, clip, time, &path)?;
+    Ok(path.display().to_string())
+}
+
+/// `file` with the key at `time` of `clip` set to `pose` (added, or replacing a key at that time;
+/// keys stay sorted), written to `path`. The text is parsed back before the file is replaced, so
+/// a failure leaves the file on disk as it was.
+pub fn write_keyframe(
+    file: &CageFile,
+    pose: &[Vec2],
+    clip: &str,
+    time: f32,
+    path: &std::path::Path,
+) -> std::result::Result<(), String> {
     if clip.trim().is_empty() {
         return Err("give the clip a name".into());
     }
-    let mut file = asset.rig.file.clone();
+    if pose.len() != file.cage.len() || !time.is_finite() || time < 0.0 {
+        return Err(format!(
+            "a key needs {} vertices and a time of at least 0 (got {} and {time})",
+            file.cage.len(),
+            pose.len()
+        ));
+    }
+    let mut file = file.clone();
     let keys = &mut file
         .clips
         .entry(clip.to_string())
-        .or_insert_with(|| bevy_harmonic_cage::ClipSpec {
+        .or_insert_with(|| ClipSpec {
             looping: false,
             keys: Vec::new(),
         })
@@ -653,13 +675,11 @@ fn save_keyframe(
             pose: pose.iter().map(|p| (rounded(p.x), rounded(p.y))).collect(),
         },
     );
-    let path = std::path::Path::new(&crate::asset_root()).join(CHARACTER);
     let text = format!(
         "// Saved by the rigging editor (examples/character.rs).\n{}\n",
         file.to_ron()
     );
-    // Check the file reads back before replacing the one on disk.
-    bevy_harmonic_cage::harmonic_cage_rig::parse(CHARACTER, &text).map_err(|e| e.to_string())?;
-    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(path.display().to_string())
+    let name = path.display().to_string();
+    bevy_harmonic_cage::harmonic_cage_rig::parse(&name, &text).map_err(|e| e.to_string())?;
+    std::fs::write(path, text).map_err(|e| format!("{name}: {e}"))
 }
