@@ -153,10 +153,13 @@ pub fn tessellate(
     let node =
         |i: usize, j: usize| DVec2::new(left + (i as f64 * s).min(w), top - (j as f64 * s).min(h));
     let tolerance = harmonic_cage::BOUNDARY_TOLERANCE * cage.diagonal();
-    let inside: Vec<bool> = (0..=cells_y)
+    // Every grid node, row by row from the top, and whether it lies in the closed cage.
+    let all: Vec<DVec2> = (0..=cells_y)
         .flat_map(|j| (0..=cells_x).map(move |i| (i, j)))
-        .map(|(i, j)| !matches!(cage.locate(node(i, j), tolerance), Location::Outside(_)))
+        .map(|(i, j)| node(i, j))
         .collect();
+    let outside = |p: DVec2| matches!(cage.locate(p, tolerance), Location::Outside(_));
+    let inside: Vec<bool> = all.iter().map(|p| !outside(*p)).collect();
     let index = |i: usize, j: usize| j * (cells_x + 1) + i;
     let pixel_span = |from: f64, to: f64, extent: f64, pixels: u32| {
         let a = ((from / extent) * pixels as f64)
@@ -190,10 +193,6 @@ pub fn tessellate(
         }
     }
     // Drop the triangles with an edge that leaves a concave cage between two inside corners.
-    let all: Vec<DVec2> = (0..=cells_y)
-        .flat_map(|j| (0..=cells_x).map(move |i| (i, j)))
-        .map(|(i, j)| node(i, j))
-        .collect();
     let crossing: std::collections::HashSet<[u32; 2]> = check_rest(cage, &all, &triangles)
         .into_iter()
         .filter_map(|p| match p {
@@ -203,7 +202,6 @@ pub fn tessellate(
         .collect();
     // The crossing test is strict, so an edge that leaves through one cage vertex and comes back
     // through another slips past it; its midpoint (or the triangle's centroid) is then outside.
-    let outside = |p: DVec2| matches!(cage.locate(p, tolerance), Location::Outside(_));
     triangles.retain(|t| {
         let [a, b, c] = t.map(|v| all[v as usize]);
         [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]
