@@ -4,6 +4,9 @@
 //! ```sh
 //! cargo bench -p bevy_harmonic_cage --bench rigs
 //! ```
+//!
+//! Two configurations: Bevy's default task pools, and a compute pool with one thread per core
+//! (the deform and validate stages iterate rigs in parallel on the compute pool).
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -14,6 +17,7 @@ use bevy_harmonic_cage::{CageFile, ClipSpec, KeySpec, MeshSpec, SolverSpec};
 
 const RIGS: usize = 100;
 const SIDE: usize = 44; // 45 x 45 = 2025 vertices
+const FRAMES: usize = 400;
 
 fn cage_file() -> CageFile {
     let ring = |scale: f32, turn: f32| -> Vec<(f32, f32)> {
@@ -80,10 +84,18 @@ fn cage_file() -> CageFile {
     }
 }
 
-fn app(rigs: usize) -> App {
+/// `compute_threads`: `None` for Bevy's default task pools (on a 2-core machine that is one
+/// compute thread, so parallel queries run serially), `Some(n)` to give the compute pool `n`.
+fn app(rigs: usize, compute_threads: Option<usize>) -> App {
     let mut app = App::new();
+    let mut options = TaskPoolOptions::default();
+    if let Some(n) = compute_threads {
+        options.compute.min_threads = n;
+    }
     app.add_plugins((
-        MinimalPlugins,
+        MinimalPlugins.set(TaskPoolPlugin {
+            task_pool_options: options,
+        }),
         AssetPlugin::default(),
         bevy::mesh::MeshPlugin,
         HarmonicCagePlugins,
@@ -104,21 +116,29 @@ fn app(rigs: usize) -> App {
     app
 }
 
-fn frame_times(app: &mut App, frames: usize) -> (f64, f64) {
-    let mut times: Vec<f64> = (0..frames)
-        .map(|_| {
-            let t = Instant::now();
-            app.update();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
+/// Median and 95th percentile of a list of seconds.
+fn stats(mut times: Vec<f64>) -> (f64, f64) {
     times.sort_by(f64::total_cmp);
     (times[times.len() / 2], times[times.len() * 95 / 100])
 }
 
-fn main() {
-    let mut base = app(0);
-    let mut rigs = app(RIGS);
+fn timed(app: &mut App) -> f64 {
+    let t = Instant::now();
+    app.update();
+    t.elapsed().as_secs_f64()
+}
+
+struct Row {
+    threads: usize,
+    base: (f64, f64),
+    validated: (f64, f64),
+    unvalidated: (f64, f64),
+    solve_all: f64,
+}
+
+fn measure(compute_threads: Option<usize>) -> Row {
+    let mut base = app(0, compute_threads);
+    let mut rigs = app(RIGS, compute_threads);
     let ready = |app: &mut App| {
         let mut q = app.world_mut().query::<&RigStatus>();
         q.iter(app.world()).all(|s| *s == RigStatus::Ready)
@@ -133,30 +153,74 @@ fn main() {
             app.update();
         }
     }
-    let (base_median, base_p95) = frame_times(&mut base, 300);
-    let (median, p95) = frame_times(&mut rigs, 300);
-    rigs.world_mut()
-        .resource_mut::<CageSettings>()
-        .validate_poses = false;
-    let (median_nv, p95_nv) = frame_times(&mut rigs, 300);
+    // The three kinds of frame interleaved, so that a machine's slow spell hits them alike.
+    let (mut base_times, mut validated, mut unvalidated) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..FRAMES {
+        base_times.push(timed(&mut base));
+        for (validate, times) in [(true, &mut validated), (false, &mut unvalidated)] {
+            rigs.world_mut()
+                .resource_mut::<CageSettings>()
+                .validate_poses = validate;
+            times.push(timed(&mut rigs));
+        }
+    }
+    let (base_times, validated, unvalidated) =
+        (stats(base_times), stats(validated), stats(unvalidated));
+    Row {
+        threads: bevy::tasks::ComputeTaskPool::get().thread_num(),
+        base: base_times,
+        validated,
+        unvalidated,
+        solve_all,
+    }
+}
+
+fn main() {
+    // Task pools are global: each configuration runs in its own process (this binary re-runs
+    // itself with an argument).
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(arg) = std::env::args()
+        .nth(1)
+        .filter(|a| a.starts_with("--threads="))
+    {
+        let n: usize = arg["--threads=".len()..].parse().expect("--threads=N");
+        let row = measure((n > 0).then_some(n));
+        let ms = |(median, p95): (f64, f64)| format!("{:.3} | {:.3}", median * 1e3, p95 * 1e3);
+        println!(
+            "| {} | {} | {} | {} | {:.3} / {:.3} ms | {:.2} s |",
+            row.threads,
+            ms(row.base),
+            ms(row.validated),
+            ms(row.unvalidated),
+            (row.validated.0 - row.base.0) * 1e3,
+            (row.unvalidated.0 - row.base.0) * 1e3,
+            row.solve_all
+        );
+        return;
+    }
     println!(
-        "## {RIGS} animated rigs of {} vertices each, headless (MinimalPlugins)\n",
+        "## {RIGS} animated rigs of {} vertices each, headless (MinimalPlugins), {cores} cores\n",
         (SIDE + 1) * (SIDE + 1)
     );
-    println!("| what | median frame | 95th percentile |");
-    println!("|---|---|---|");
-    let row = |what: &str, median: f64, p95: f64| {
-        println!("| {what} | {:.3} ms | {:.3} ms |", median * 1e3, p95 * 1e3)
-    };
-    row("empty app", base_median, base_p95);
-    row("rigs, poses validated every frame", median, p95);
-    row("rigs, pose validation off", median_nv, p95_nv);
     println!(
-        "| the plugin's share (validated / not) | {:.3} / {:.3} ms | |",
-        (median - base_median) * 1e3,
-        (median_nv - base_median) * 1e3
+        "Frame times in ms, median | 95th percentile. *compute threads*: Bevy's compute pool \
+         (the default leaves one on a 2-core machine; the other rows give it more)."
     );
+    println!("*bind*: frames until all {RIGS} background solves (64 cells) are done.\n");
     println!(
-        "\nBinding all {RIGS} rigs (background solves, 64 cells): {solve_all:.2} s of frames."
+        "| compute threads | empty app | | poses validated | | validation off | | plugin's share (validated / off) | bind |"
     );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let me = std::env::current_exe().expect("own path");
+    let mut configs = vec![0];
+    if cores >= 2 {
+        configs.push(cores);
+    }
+    for n in configs {
+        let status = std::process::Command::new(&me)
+            .arg(format!("--threads={n}"))
+            .status()
+            .expect("re-run the bench");
+        assert!(status.success(), "bench configuration {n} failed");
+    }
 }

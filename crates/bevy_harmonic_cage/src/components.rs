@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use harmonic_cage::{Binding, PoseCheck};
+use harmonic_cage::{Binding, PoseCheck, Problem};
 
 use crate::asset::CageAsset;
 
@@ -93,4 +93,21 @@ pub(crate) struct RigState {
     pub revalidate: bool,
     /// The mesh positions last written (for the containment checks).
     pub posed: Vec<Vec2>,
+    /// What the parallel half of the deform stage left for its sequential half.
+    pub deformed: Deformed,
+    /// Problems the parallel half of the validate stage found, for its sequential half to report.
+    pub found: Vec<Problem>,
+}
+
+/// The outcome of deforming one rig this frame, handed from the parallel pass to the one that
+/// writes meshes and messages.
+#[derive(Debug, Default)]
+pub(crate) enum Deformed {
+    /// Nothing to write.
+    #[default]
+    Unchanged,
+    /// `posed` holds new positions for the mesh.
+    Written,
+    /// The binding refused the pose.
+    Failed(String),
 }

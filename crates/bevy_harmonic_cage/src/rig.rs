@@ -11,7 +11,7 @@ use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use harmonic_cage::{BindReport, Binding, PoseCheck, Progress, RigError, bind_with_progress};
 
 use crate::asset::CageAsset;
-use crate::components::{CagePose, CageRig, RigBinding, RigState, RigStatus};
+use crate::components::{CagePose, CageRig, Deformed, RigBinding, RigState, RigStatus};
 use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 
 /// The plugin's stages, in `PostUpdate`, in this order, all before Bevy computes 2D bounds
@@ -355,35 +355,47 @@ fn deform_rigs(
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
 ) {
-    for (entity, pose, mut state) in &mut rigs {
+    // Deform every changed rig into its own buffer, in parallel (the rigs share nothing) ...
+    rigs.par_iter_mut().for_each(|(_, pose, mut state)| {
         if !(pose.is_changed() || state.dirty) {
-            continue;
+            return;
         }
-        let (Some(binding), Some(handle)) = (state.binding.clone(), state.mesh.clone()) else {
-            continue;
+        let Some(binding) = state.binding.clone() else {
+            return;
         };
         state.dirty = false;
-        // Deform into the rig's own buffer and copy into the mesh's position attribute in place:
-        // no allocation per frame once the buffers exist.
         let mut posed = std::mem::take(&mut state.posed);
         posed.resize(binding.mesh_vertices(), Vec2::ZERO);
-        if let Err(error) = binding.deform_into(&pose.0, &mut posed) {
-            failed.write(RigFailed {
-                entity,
-                error: error.to_string(),
-            });
+        state.deformed = match binding.deform_into(&pose.0, &mut posed) {
+            Ok(()) => Deformed::Written,
+            Err(error) => Deformed::Failed(error.to_string()),
+        };
+        state.posed = posed;
+    });
+    // ... then copy the results into the meshes' position attributes in place (the mesh assets
+    // are one resource, so this part is sequential): no allocation per frame.
+    for (entity, _, mut state) in &mut rigs {
+        if matches!(state.deformed, Deformed::Unchanged) {
             continue;
         }
-        if let Some(mut mesh) = meshes.get_mut(&handle)
-            && let Some(VertexAttributeValues::Float32x3(values)) =
-                mesh.attribute_mut(Mesh::ATTRIBUTE_POSITION)
-            && values.len() == posed.len()
-        {
-            for (value, p) in values.iter_mut().zip(&posed) {
-                *value = [p.x, p.y, 0.0];
+        match std::mem::take(&mut state.deformed) {
+            Deformed::Unchanged => {}
+            Deformed::Failed(error) => {
+                failed.write(RigFailed { entity, error });
+            }
+            Deformed::Written => {
+                if let Some(handle) = &state.mesh
+                    && let Some(mut mesh) = meshes.get_mut(handle)
+                    && let Some(VertexAttributeValues::Float32x3(values)) =
+                        mesh.attribute_mut(Mesh::ATTRIBUTE_POSITION)
+                    && values.len() == state.posed.len()
+                {
+                    for (value, p) in values.iter_mut().zip(&state.posed) {
+                        *value = [p.x, p.y, 0.0];
+                    }
+                }
             }
         }
-        state.posed = posed;
     }
 }
 
@@ -391,16 +403,24 @@ fn validate_rigs(
     mut rigs: Query<(Entity, Ref<CagePose>, &mut RigState)>,
     mut problems: MessageWriter<CageProblem>,
 ) {
-    for (entity, pose, mut state) in &mut rigs {
+    // Check every changed pose in parallel, keeping what each found on its rig ...
+    rigs.par_iter_mut().for_each(|(_, pose, mut state)| {
         // A new binding deforms the same pose differently: check it again.
         let revalidate = std::mem::take(&mut state.revalidate);
-        let Some(check) = &state.pose_check else {
-            continue;
+        let Some(check) = state.pose_check.clone() else {
+            return;
         };
         if !(pose.is_changed() || revalidate) || state.posed.is_empty() {
+            return;
+        }
+        state.found = check.check(&pose.0, &state.posed);
+    });
+    // ... then report them in entity order.
+    for (entity, _, mut state) in &mut rigs {
+        if state.found.is_empty() {
             continue;
         }
-        for problem in check.check(&pose.0, &state.posed) {
+        for problem in std::mem::take(&mut state.found) {
             problems.write(CageProblem {
                 entity,
                 stage: ProblemStage::Pose,

@@ -6,7 +6,7 @@
 //! prototype deformed the already-deformed model, so its results depended on the order of key
 //! presses).
 
-use glam::{DVec2, Vec2};
+use glam::{DVec2, Vec2, Vec4};
 use thiserror::Error;
 
 use crate::cage::Location;
@@ -293,12 +293,23 @@ impl GreenTerms {
 }
 
 /// One output vertex: the weighted sum of the pose's vertices.
+///
+/// This is the innermost loop of every frame. A plain running sum is a chain of dependent
+/// additions (each waits for the last); two four-lane partial sums (the x and y of two columns
+/// per lane pair) let the additions overlap and use the vector unit.
 #[inline]
 fn deform_row(row: &[f32], pose: &[Vec2]) -> Vec2 {
-    let (mut x, mut y) = (0.0f32, 0.0f32);
-    for (w, c) in row.iter().zip(pose) {
-        x += w * c.x;
-        y += w * c.y;
+    let (rows, poses) = (row.chunks_exact(4), pose.chunks_exact(4));
+    let (row_rest, pose_rest) = (rows.remainder(), poses.remainder());
+    let (mut a, mut b) = (Vec4::ZERO, Vec4::ZERO);
+    for (w, c) in rows.zip(poses) {
+        a += Vec4::new(w[0], w[0], w[1], w[1]) * Vec4::new(c[0].x, c[0].y, c[1].x, c[1].y);
+        b += Vec4::new(w[2], w[2], w[3], w[3]) * Vec4::new(c[2].x, c[2].y, c[3].x, c[3].y);
     }
-    Vec2::new(x, y)
+    let sum = a + b;
+    let mut v = Vec2::new(sum.x + sum.z, sum.y + sum.w);
+    for (w, c) in row_rest.iter().zip(pose_rest) {
+        v += *w * *c;
+    }
+    v
 }

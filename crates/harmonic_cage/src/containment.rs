@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::cage::{Cage, Location};
 use crate::coordinates::BOUNDARY_TOLERANCE;
 use crate::error::CageError;
-use crate::geometry::orient;
+use crate::geometry::{orient, orient_fast, orient_fast_f32};
 
 /// One containment problem.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -119,7 +119,7 @@ pub fn check_rest(cage: &Cage, positions: &[DVec2], triangles: &[[u32; 3]]) -> V
     let cage_points: Vec<DVec2> = cage.vertices().to_vec();
     edge_crossings(
         &cage_points,
-        positions,
+        |v| positions[v as usize],
         &mesh_edges(triangles),
         &mut problems,
     );
@@ -145,7 +145,7 @@ fn bad_triangles(vertex_count: usize, triangles: &[[u32; 3]]) -> Vec<Problem> {
 /// boundary, is allowed). A bounding-box test rejects most pairs before any predicate runs.
 fn edge_crossings(
     cage: &[DVec2],
-    positions: &[DVec2],
+    position: impl Fn(u32) -> DVec2,
     edges: &[[u32; 2]],
     problems: &mut Vec<Problem>,
 ) {
@@ -157,7 +157,7 @@ fn edge_crossings(
         })
         .collect();
     for edge in edges {
-        let (p, q) = (positions[edge[0] as usize], positions[edge[1] as usize]);
+        let (p, q) = (position(edge[0]), position(edge[1]));
         let (lo, hi) = (p.min(q), p.max(q));
         for (i, (clo, chi)) in boxes.iter().enumerate() {
             if hi.x < clo.x || lo.x > chi.x || hi.y < clo.y || lo.y > chi.y {
@@ -187,11 +187,13 @@ fn edge_crossings(
 /// on their own, so a fold is never missed either.
 #[derive(Debug, Clone)]
 pub struct PoseCheck {
-    triangles: Vec<[u32; 3]>,
-    /// Each kept triangle's index in the caller's list (problems name those).
+    /// The rest mesh's vertex count: a posed mesh must have at least as many.
+    vertex_count: usize,
+    /// The non-degenerate triangles, each listed counter-clockwise in the rest pose (two of its
+    /// vertices swapped where the caller's was clockwise), so "flipped" is "not positive".
+    oriented: Vec<[u32; 3]>,
+    /// Each oriented triangle's index in the caller's list (problems name those).
     indices: Vec<u32>,
-    /// Sign of each triangle's rest area (-1, 0, 1); degenerate rest triangles are not checked.
-    rest_signs: Vec<f64>,
     /// Edges of exactly one triangle.
     boundary_edges: Vec<[u32; 2]>,
     /// Their vertices.
@@ -200,9 +202,10 @@ pub struct PoseCheck {
 
 impl PoseCheck {
     /// Prepares the checks for a mesh (its rest positions give each triangle's orientation).
-    /// Triangles naming missing vertices are reported by [`check_rest`]; here they are dropped.
+    /// Triangles naming missing vertices are reported by [`check_rest`]; here they are dropped,
+    /// and so are triangles of zero rest area (they have no orientation to keep).
     pub fn new(rest: &[DVec2], triangles: &[[u32; 3]]) -> Self {
-        let (indices, triangles): (Vec<u32>, Vec<[u32; 3]>) = triangles
+        let (kept, triangles): (Vec<u32>, Vec<[u32; 3]>) = triangles
             .iter()
             .enumerate()
             .filter(|(_, t)| t.iter().all(|&v| (v as usize) < rest.len()))
@@ -212,6 +215,13 @@ impl PoseCheck {
             .iter()
             .map(|t| signed_area(rest, t).signum() * f64::from(signed_area(rest, t) != 0.0))
             .collect();
+        let (indices, oriented) = triangles
+            .iter()
+            .zip(&rest_signs)
+            .zip(&kept)
+            .filter(|((_, sign), _)| **sign != 0.0)
+            .map(|((&[a, b, c], sign), &i)| (i, if *sign > 0.0 { [a, b, c] } else { [a, c, b] }))
+            .unzip();
         let edges = edges_with_repeats(&triangles);
         let manifold = edges.chunk_by(|a, b| a == b).all(|run| run.len() <= 2);
         let boundary_edges = if manifold {
@@ -231,9 +241,9 @@ impl PoseCheck {
         boundary_vertices.sort_unstable();
         boundary_vertices.dedup();
         Self {
-            triangles,
+            vertex_count: rest.len(),
+            oriented,
             indices,
-            rest_signs,
             boundary_edges,
             boundary_vertices,
         }
@@ -245,7 +255,8 @@ impl PoseCheck {
     }
 
     /// Checks one frame: the posed cage (simple?), the posed mesh (triangles flipped? edges
-    /// crossing the posed cage? vertices outside it?). `posed` must have the rest mesh's length.
+    /// crossing the posed cage? vertices outside it?). `posed` must have the rest mesh's length;
+    /// a shorter one gets the cage check only.
     pub fn check(&self, cage_pose: &[Vec2], posed: &[Vec2]) -> Vec<Problem> {
         let mut problems = Vec::new();
         let cage: Vec<DVec2> = cage_pose.iter().map(|v| v.as_dvec2()).collect();
@@ -258,25 +269,24 @@ impl PoseCheck {
                 reason: e.to_string(),
             }),
         }
-        let positions: Vec<DVec2> = posed.iter().map(|v| v.as_dvec2()).collect();
-        if self
-            .triangles
-            .iter()
-            .flatten()
-            .any(|&v| v as usize >= positions.len())
-        {
+        if posed.len() < self.vertex_count {
             return problems;
         }
-        for (t, (tri, rest_sign)) in self.triangles.iter().zip(&self.rest_signs).enumerate() {
-            let area = signed_area(&positions, tri);
-            if *rest_sign != 0.0 && area * rest_sign <= 0.0 {
-                problems.push(Problem::FlippedTriangle {
-                    triangle: self.indices[t],
-                });
+        let at = |v: u32| posed[v as usize].as_dvec2();
+        // This loop is most of the per-frame cost. The plain `f32` determinant settles almost
+        // every triangle; the exact predicate decides the nearly degenerate rest.
+        for (tri, index) in self.oriented.iter().zip(&self.indices) {
+            let [a, b, c] = tri.map(|v| posed[v as usize]);
+            let positive = match orient_fast_f32(a, b, c) {
+                Some(det) => det > 0.0,
+                None => orient(a.as_dvec2(), b.as_dvec2(), c.as_dvec2()) > 0.0,
+            };
+            if !positive {
+                problems.push(Problem::FlippedTriangle { triangle: *index });
             }
         }
         for &v in &self.boundary_vertices {
-            let p = positions[v as usize];
+            let p = at(v);
             if !inside_polygon(&cage, p) {
                 problems.push(Problem::VertexOutside {
                     vertex: v,
@@ -284,7 +294,7 @@ impl PoseCheck {
                 });
             }
         }
-        edge_crossings(&cage, &positions, &self.boundary_edges, &mut problems);
+        edge_crossings(&cage, at, &self.boundary_edges, &mut problems);
         problems
     }
 }
@@ -313,19 +323,32 @@ fn boundary(triangles: &[[u32; 3]], rest_signs: &[f64]) -> Vec<[u32; 2]> {
 }
 
 /// Even-odd test against a polygon that may not be simple (a posed cage); points on the boundary
-/// count as inside.
+/// count as inside. Exact: a crossing of the ray to `+x` is decided by an orientation sign, not by
+/// a rounded intersection point, and the boundary is looked at only for points the parity puts
+/// outside (most tested points are inside).
 fn inside_polygon(polygon: &[DVec2], p: DVec2) -> bool {
+    let n = polygon.len();
     let mut inside = false;
-    for k in 0..polygon.len() {
-        let (a, b) = (polygon[k], polygon[(k + 1) % polygon.len()]);
-        if orient(a, b, p) == 0.0 && p.cmpge(a.min(b)).all() && p.cmple(a.max(b)).all() {
-            return true;
-        }
-        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-            inside = !inside;
+    // Edges as (previous vertex, vertex) pairs: no `% n` per edge, which in this per-frame test
+    // cost more than the test itself.
+    let Some(mut a) = polygon.last().copied() else {
+        return false;
+    };
+    for &b in polygon {
+        let a = std::mem::replace(&mut a, b);
+        if (a.y > p.y) != (b.y > p.y) {
+            let side = orient_fast(a, b, p).unwrap_or_else(|| orient(a, b, p));
+            // Upward edges cross the ray when `p` is to their left, downward ones to their right.
+            if (side > 0.0) == (b.y > a.y) {
+                inside = !inside;
+            }
         }
     }
-    inside
+    inside || (0..n).any(|k| on_segment(polygon[k], polygon[(k + 1) % n], p))
+}
+
+fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {
+    p.cmpge(a.min(b)).all() && p.cmple(a.max(b)).all() && orient(a, b, p) == 0.0
 }
 
 fn distance_to_polygon(polygon: &[DVec2], p: DVec2) -> f64 {

@@ -10,6 +10,38 @@ pub(crate) fn orient(a: DVec2, b: DVec2, c: DVec2) -> f64 {
     robust::orient2d(coord(a), coord(b), coord(c))
 }
 
+/// The orientation determinant of `a b c` in plain `f64` arithmetic, when its sign is certain:
+/// `Some(det)` if `|det|` exceeds Shewchuk's forward error bound for this expression (his
+/// `ccwerrboundA`), `None` when only the exact predicate can tell. This is the first stage of
+/// [`orient`], kept inline so a loop over thousands of triangles vectorises and calls the
+/// adaptive predicate only for the nearly degenerate few.
+#[inline]
+pub(crate) fn orient_fast(a: DVec2, b: DVec2, c: DVec2) -> Option<f64> {
+    const EPSILON: f64 = f64::EPSILON / 2.0;
+    const BOUND: f64 = (3.0 + 16.0 * EPSILON) * EPSILON;
+    let left = (a.x - c.x) * (b.y - c.y);
+    let right = (a.y - c.y) * (b.x - c.x);
+    let det = left - right;
+    let sum = left.abs() + right.abs();
+    // Below `1e-290` products may have lost bits to underflow, which the bound does not cover.
+    (sum >= 1e-290 && det.abs() > BOUND * sum).then_some(det)
+}
+
+/// [`orient_fast`] for `f32` points, in `f32` arithmetic with the same bound for `f32`'s unit
+/// round-off (Shewchuk's bound holds for any binary floating point with round-to-nearest). The
+/// per-frame flip check runs it on every triangle of every posed mesh.
+#[inline]
+pub(crate) fn orient_fast_f32(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> Option<f32> {
+    const EPSILON: f32 = f32::EPSILON / 2.0;
+    const BOUND: f32 = (3.0 + 16.0 * EPSILON) * EPSILON;
+    let left = (a.x - c.x) * (b.y - c.y);
+    let right = (a.y - c.y) * (b.x - c.x);
+    let det = left - right;
+    let sum = left.abs() + right.abs();
+    // Below `1e-30` products may have lost bits to underflow, which the bound does not cover.
+    (sum >= 1e-30 && det.abs() > BOUND * sum).then_some(det)
+}
+
 fn within_box(a: DVec2, b: DVec2, p: DVec2) -> bool {
     p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
 }
@@ -83,4 +115,59 @@ pub(crate) fn barycentric(a: DVec2, b: DVec2, c: DVec2, p: DVec2) -> [f64; 3] {
     let lb = orient(c, a, p) / area;
     let lc = orient(a, b, p) / area;
     [la, lb, lc]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn point() -> impl Strategy<Value = DVec2> {
+        (-1e3..1e3f64, -1e3..1e3f64).prop_map(|(x, y)| DVec2::new(x, y))
+    }
+
+    proptest! {
+        /// Whenever the fast determinant answers, its sign is the exact predicate's; on points
+        /// placed on a line (up to round-off) it must be allowed to decline.
+        #[test]
+        fn fast_orientation_never_contradicts_the_exact_one(
+            a in point(), b in point(), c in point(), t in -2.0..3.0f64, nudge in -1e-12..1e-12f64,
+        ) {
+            for c in [c, a + (b - a) * t + DVec2::splat(nudge)] {
+                if let Some(det) = orient_fast(a, b, c) {
+                    prop_assert_eq!(det.signum(), orient(a, b, c).signum());
+                }
+            }
+        }
+    }
+
+    proptest! {
+        /// The same for the `f32` filter the per-frame flip check uses, on `f32` points.
+        #[test]
+        fn fast_f32_orientation_never_contradicts_the_exact_one(
+            a in point(), b in point(), c in point(), t in -2.0..3.0f64, scale in -30..30i32,
+        ) {
+            let s = 2f64.powi(scale);
+            let f = |p: DVec2| (p * s).as_vec2();
+            for c in [c, a + (b - a) * t] {
+                let (a, b, c) = (f(a), f(b), f(c));
+                if let Some(det) = orient_fast_f32(a, b, c) {
+                    let exact = orient(a.as_dvec2(), b.as_dvec2(), c.as_dvec2());
+                    prop_assert_eq!(f64::from(det.signum()), exact.signum());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fast_orientation_declines_collinear_points() {
+        let (a, b) = (DVec2::new(0.1, 0.2), DVec2::new(0.7, 0.3));
+        let c = a + (b - a) * 3.0;
+        assert_eq!(orient_fast(a, b, a), None);
+        assert!(orient_fast(a, b, c).is_none() || orient(a, b, c) != 0.0);
+        assert_eq!(
+            orient_fast(a, b, DVec2::new(0.0, 1.0)).map(f64::signum),
+            Some(1.0)
+        );
+    }
 }
