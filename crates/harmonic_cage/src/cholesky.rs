@@ -1,19 +1,7 @@
 //! The real solver: the discrete Laplacian with cut-cell distances at the boundary, factorised once
 //! by a sparse Cholesky decomposition and solved for every cage vertex at once.
 //!
-//! # Discretisation
-//! Unknowns are the grid nodes strictly inside the cage. Along each of the four grid directions a
-//! node sees either its neighbour (distance `h`) or, if a cage edge crosses the grid line first, the
-//! crossing point at distance `theta * h`, where the boundary value is known exactly: the linear
-//! interpolation along that edge. Each arm contributes a flux `(u_P - u_Q) / (h * arm)`
-//! (Gibou, Fedkiw, Cheng, Kang 2002: the symmetric form of the Shortley-Weller scheme). This gives
-//! - a symmetric positive definite M-matrix: positive diagonal, non-positive off-diagonals, rows
-//!   weakly diagonally dominant and strictly so next to the boundary. The discrete maximum
-//!   principle holds, so the weights are non-negative and bounded by one;
-//! - exact reproduction of linear functions (for linear `u`, the two arms' fluxes cancel whatever
-//!   their lengths), and boundary values that sum to one, so the weights sum to one and reproduce
-//!   the cage's vertex positions up to the solve's rounding;
-//! - second-order accurate solutions (Gibou et al. prove it; `tests/convergence.rs` measures it).
+//! The system is the cut-cell Laplacian of [`crate::laplacian`].
 //!
 //! # Why a direct solve
 //! All `n` coordinate functions share one matrix, so one factorisation serves every cage vertex
@@ -31,17 +19,16 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Mat, MatMut, Par, Side};
+use faer::{Conj, MatMut, Par, Side};
 
 use crate::cage::Cage;
 use crate::error::SolveError;
 use crate::field::HarmonicCoordinates;
 use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid};
-use crate::labels::{Crossing, Label, Labels};
+use crate::labels::{Label, Labels};
+use crate::laplacian::{Laplacian, NONE};
 use crate::progress::Progress;
 use crate::solver::{SolveReport, Solver, check_tolerance};
-
-const NONE: u32 = u32::MAX;
 
 /// The share of a whole bind the grid solve takes in [`Progress`]; binding the mesh's vertices
 /// takes the rest.
@@ -78,112 +65,15 @@ impl CholeskySolver {
     }
 }
 
-/// Where one arm of a node's stencil ends.
-enum ArmEnd {
-    /// At another unknown, one cell away.
-    Unknown(u32),
-    /// On the boundary, at `arm` cells, on edge `edge` at parameter `t`.
-    Boundary { arm: f64, edge: usize, t: f64 },
-}
-
-/// The assembled system, kept in stencil form for residual checks.
-struct System {
-    /// Diagonal of `A` (scaled by `h^2`).
-    diag: Vec<f64>,
-    /// Unknown neighbours (coefficient `-1`), `NONE` where the arm ends on the boundary.
-    neighbours: Vec<[u32; 4]>,
-    /// Right-hand sides, one column per cage vertex.
-    rhs: Mat<f64>,
-}
-
-impl System {
-    fn assemble(cage: &Cage, grid: &Grid, labels: &Labels, ids: &[u32], count: usize) -> Self {
-        let n = cage.len();
-        let mut diag = vec![0.0; count];
-        let mut neighbours = vec![[NONE; 4]; count];
-        let mut rhs = Mat::<f64>::zeros(count, n);
-        for j in 0..grid.nodes_y() {
-            for i in 0..grid.nodes_x() {
-                let p = ids[grid.node_index(i, j)];
-                if p == NONE {
-                    continue;
-                }
-                let p_usize = p as usize;
-                for (dir, end) in arms(cage, grid, labels, ids, i, j).into_iter().enumerate() {
-                    match end {
-                        ArmEnd::Unknown(q) => {
-                            diag[p_usize] += 1.0;
-                            neighbours[p_usize][dir] = q;
-                        }
-                        ArmEnd::Boundary { arm, edge, t } => {
-                            let c = 1.0 / arm;
-                            diag[p_usize] += c;
-                            rhs[(p_usize, edge)] += c * (1.0 - t);
-                            rhs[(p_usize, (edge + 1) % n)] += c * t;
-                        }
-                    }
-                }
-            }
-        }
-        Self {
-            diag,
-            neighbours,
-            rhs,
-        }
-    }
-
-    fn matrix(&self) -> Result<SparseColMat<usize, f64>, SolveError> {
-        let mut triplets = Vec::with_capacity(self.diag.len() * 3);
-        for (p, (d, nbrs)) in self.diag.iter().zip(&self.neighbours).enumerate() {
-            triplets.push(Triplet::new(p, p, *d));
-            // Upper triangle only: each coupling once, in the column of the larger index.
-            for &q in nbrs {
-                if q != NONE && (q as usize) < p {
-                    triplets.push(Triplet::new(q as usize, p, -1.0));
-                }
-            }
-        }
-        SparseColMat::try_new_from_triplets(self.diag.len(), self.diag.len(), &triplets)
-            .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
-    }
-
-    /// `B - A X`, and `||B - A X||_F / ||B||_F`.
-    fn residual(&self, x: &Mat<f64>) -> (Mat<f64>, f64) {
-        let mut r = self.rhs.clone();
-        let (mut r2, mut b2) = (0.0, 0.0);
-        for c in 0..x.ncols() {
-            let xc = x.col_as_slice(c);
-            let bc = self.rhs.col_as_slice(c);
-            let rc = r.col_as_slice_mut(c);
-            for p in 0..xc.len() {
-                let mut ax = self.diag[p] * xc[p];
-                for &q in &self.neighbours[p] {
-                    if q != NONE {
-                        ax -= xc[q as usize];
-                    }
-                }
-                rc[p] -= ax;
-                r2 += rc[p] * rc[p];
-                b2 += bc[p] * bc[p];
-            }
-        }
-        let relative = if b2 > 0.0 {
-            (r2 / b2).sqrt()
-        } else {
-            r2.sqrt()
-        };
-        (r, relative)
-    }
-}
-
-/// A sparse Cholesky factor of the system matrix, in the unknowns' own (nested-dissection) order.
-struct Factor {
+/// A sparse Cholesky factor of a system matrix, in the unknowns' own order (nested dissection
+/// here; the multigrid solver factorises its coarsest level with it too).
+pub(crate) struct Factor {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
 }
 
 impl Factor {
-    fn new(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
+    pub(crate) fn new(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
         let failed = |e: &dyn std::fmt::Debug| SolveError::Factorisation(format!("{e:?}"));
         // The unknowns are numbered in nested-dissection order already: keep that order, and
         // factorise by supernodes (dense blocks). Measured against minimum degree and against the
@@ -223,7 +113,7 @@ impl Factor {
     }
 
     /// Solves `A X = B` for all columns of `B` at once, in place.
-    fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+    pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
         let par = PAR;
         let req = self
             .symbolic
@@ -237,7 +127,7 @@ impl Factor {
         );
     }
 
-    fn bytes(&self) -> usize {
+    pub(crate) fn bytes(&self) -> usize {
         self.values.len() * 8
     }
 }
@@ -298,46 +188,6 @@ fn nested_dissection(grid: &Grid, labels: &Labels) -> (Vec<u32>, usize) {
     (ids, next as usize)
 }
 
-/// The four arms of node `(i, j)`: east, west, north, south.
-fn arms(cage: &Cage, grid: &Grid, labels: &Labels, ids: &[u32], i: usize, j: usize) -> [ArmEnd; 4] {
-    let h = grid.spacing;
-    let (x, y) = (grid.x(i), grid.y(j));
-    let boundary = |c: Crossing, from: f64| ArmEnd::Boundary {
-        arm: (c.along - from).abs() / h,
-        edge: c.edge as usize,
-        t: c.t,
-    };
-    // No crossing on the link: the neighbour is an unknown, or a boundary node (whose value is that
-    // of its closest boundary point). An exterior neighbour with no crossing can only come from
-    // rounding at a node within a hair of the boundary; it is treated like a boundary node.
-    let neighbour = |ni: usize, nj: usize| {
-        let q = ids[grid.node_index(ni, nj)];
-        if q != NONE {
-            ArmEnd::Unknown(q)
-        } else {
-            debug_assert!(labels.node(ni, nj) != Label::Interior);
-            let at = cage.closest_boundary_point(grid.node_position(ni, nj));
-            ArmEnd::Boundary {
-                arm: 1.0,
-                edge: at.edge,
-                t: at.t,
-            }
-        }
-    };
-    let rows = &labels.rows;
-    let cols = &labels.columns;
-    [
-        rows.first_after(j, x, grid.x(i + 1))
-            .map_or_else(|| neighbour(i + 1, j), |c| boundary(c, x)),
-        rows.last_before(j, x, grid.x(i - 1))
-            .map_or_else(|| neighbour(i - 1, j), |c| boundary(c, x)),
-        cols.first_after(i, y, grid.y(j + 1))
-            .map_or_else(|| neighbour(i, j + 1), |c| boundary(c, y)),
-        cols.last_before(i, y, grid.y(j - 1))
-            .map_or_else(|| neighbour(i, j - 1), |c| boundary(c, y)),
-    ]
-}
-
 impl Solver for CholeskySolver {
     type Field = HarmonicCoordinates;
 
@@ -375,23 +225,24 @@ impl CholeskySolver {
             });
         }
         progress.set(0.1 * SOLVED);
-        let system = System::assemble(cage, grid, &labels, &ids, count);
+        let system = Laplacian::assemble(cage, grid, &labels, &ids, count);
+        let rhs = system.dense_rhs();
         progress.set(0.2 * SOLVED);
-        let llt = Factor::new(&system.matrix()?)?;
+        let llt = Factor::new(&upper_matrix(&system)?)?;
         progress.set(0.7 * SOLVED);
         let factor_bytes = llt.bytes();
-        let mut x = system.rhs.clone();
+        let mut x = rhs.clone();
         llt.solve_in_place(x.as_mut());
         let mut rounds = 1;
         progress.set(0.85 * SOLVED);
-        let (mut r, mut residual) = system.residual(&x);
+        let (mut r, mut residual) = system.residual(&rhs, &x);
         while residual > self.tolerance && rounds <= self.max_refinements {
             llt.solve_in_place(r.as_mut());
             x += &r;
             rounds += 1;
-            (r, residual) = system.residual(&x);
+            (r, residual) = system.residual(&rhs, &x);
         }
-        drop((llt, r, system));
+        drop((llt, r, rhs, system));
         if residual > self.tolerance {
             return Err(SolveError::NotConverged {
                 residual,
@@ -413,4 +264,20 @@ impl CholeskySolver {
         };
         Ok((field, report))
     }
+}
+
+/// The upper triangle of the system matrix in faer's sparse format.
+fn upper_matrix(system: &Laplacian) -> Result<SparseColMat<usize, f64>, SolveError> {
+    let mut triplets = Vec::with_capacity(system.len() * 3);
+    for (p, (d, nbrs)) in system.diag.iter().zip(&system.neighbours).enumerate() {
+        triplets.push(Triplet::new(p, p, *d));
+        // Each coupling once, in the column of the larger index.
+        for &q in nbrs {
+            if q != NONE && (q as usize) < p {
+                triplets.push(Triplet::new(q as usize, p, -1.0));
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(system.len(), system.len(), &triplets)
+        .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
 }

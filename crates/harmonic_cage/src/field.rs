@@ -46,19 +46,40 @@ impl HarmonicCoordinates {
         x: &faer::Mat<f64>,
     ) -> Self {
         let n = cage.len();
-        let unknowns = x.nrows();
-        let grid = *labels.grid();
-        let boundary_nodes = labels
-            .nodes()
-            .iter()
-            .filter(|l| **l == Label::Boundary)
-            .count();
-        let mut weights = vec![0.0; (unknowns + boundary_nodes) * n];
+        let mut weights = Vec::with_capacity(Self::table_len(&labels, x.nrows(), n));
+        weights.resize(x.nrows() * n, 0.0);
         for c in 0..n {
             for (p, value) in x.col_as_slice(c).iter().enumerate() {
                 weights[p * n + c] = *value;
             }
         }
+        Self::from_rows(cage, labels, ids, weights)
+    }
+
+    /// The length of the weights table for `unknowns` solved nodes: one row of `n` per unknown
+    /// and per boundary node. A solver that writes its rows straight into a table reserved with
+    /// this size never copies it.
+    pub(crate) fn table_len(labels: &Labels, unknowns: usize, n: usize) -> usize {
+        let boundary_nodes = labels
+            .nodes()
+            .iter()
+            .filter(|l| **l == Label::Boundary)
+            .count();
+        (unknowns + boundary_nodes) * n
+    }
+
+    /// Builds the field from the unknowns' rows (`weights`: row `ids[node]` holds that node's `n`
+    /// weights), appending the boundary nodes' exact boundary values.
+    pub(crate) fn from_rows(
+        cage: Cage,
+        labels: Labels,
+        ids: &[u32],
+        mut weights: Vec<f64>,
+    ) -> Self {
+        let n = cage.len();
+        let unknowns = weights.len() / n;
+        let grid = *labels.grid();
+        weights.resize(Self::table_len(&labels, unknowns, n), 0.0);
         let mut slots = ids.to_vec();
         let mut next = unknowns;
         for (k, label) in labels.nodes().iter().enumerate() {

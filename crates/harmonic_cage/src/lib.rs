@@ -70,8 +70,10 @@ mod geometry;
 mod green;
 mod grid;
 mod labels;
+mod laplacian;
 mod mean_value;
 mod method;
+mod multigrid;
 mod progress;
 mod prototype;
 mod solver;
@@ -88,7 +90,10 @@ pub use green::{GreenCoordinates, GreenWeights};
 pub use grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes, human_bytes};
 pub use labels::{Label, Labels};
 pub use mean_value::MeanValueCoordinates;
-pub use method::{BindReport, BindSettings, Method, RigError, bind, bind_with_progress};
+pub use method::{
+    BindReport, BindSettings, GridSolver, Method, RigError, bind, bind_with_progress,
+};
+pub use multigrid::{LANES, MULTIGRID_FROM_NODES, MultigridSolver};
 pub use progress::Progress;
 pub use prototype::{PrototypeField, PrototypeSolver};
 pub use solver::{SolveReport, Solver};

@@ -13,6 +13,7 @@ use crate::error::{SettingsError, SolveError};
 use crate::green::GreenCoordinates;
 use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution};
 use crate::mean_value::MeanValueCoordinates;
+use crate::multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
 use crate::progress::Progress;
 use crate::solver::SolveReport;
 
@@ -28,6 +29,31 @@ pub enum Method {
     Green,
 }
 
+/// Which solver computes harmonic coordinates on the grid. Both solve the same discrete system to
+/// the same tolerance; they differ in speed and memory (README, "Benchmarks").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum GridSolver {
+    /// Cholesky below [`MULTIGRID_FROM_NODES`] grid nodes, multigrid from there on. The default.
+    #[default]
+    Auto,
+    /// [`CholeskySolver`]: fastest on small and medium grids, exact to round-off, but its factor
+    /// takes about seven times the weights' memory.
+    Cholesky,
+    /// [`MultigridSolver`]: its peak memory is near the weights' own.
+    Multigrid,
+}
+
+impl GridSolver {
+    /// The solver this choice means on `grid`.
+    pub fn resolve(self, grid: &Grid) -> GridSolver {
+        match self {
+            GridSolver::Auto if grid.node_count() >= MULTIGRID_FROM_NODES => GridSolver::Multigrid,
+            GridSolver::Auto => GridSolver::Cholesky,
+            chosen => chosen,
+        }
+    }
+}
+
 /// Everything a binding depends on besides the cage and the rest mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BindSettings {
@@ -41,6 +67,9 @@ pub struct BindSettings {
     pub memory_budget: u64,
     /// What to do with rest vertices outside the cage.
     pub outside: Outside,
+    /// Which grid solver (harmonic only).
+    #[serde(default)]
+    pub solver: GridSolver,
 }
 
 impl Default for BindSettings {
@@ -51,6 +80,7 @@ impl Default for BindSettings {
             tolerance: 1e-10,
             memory_budget: DEFAULT_MEMORY_BUDGET,
             outside: Outside::Error,
+            solver: GridSolver::Auto,
         }
     }
 }
@@ -99,12 +129,20 @@ pub fn bind_with_progress(
     let binding = match settings.method {
         Method::Harmonic => {
             let grid = Grid::fit(cage, settings.resolution, settings.memory_budget)?;
-            let solver = CholeskySolver {
-                tolerance: settings.tolerance,
-                memory_budget: settings.memory_budget,
-                ..CholeskySolver::default()
+            let (coordinates, report) = match settings.solver.resolve(&grid) {
+                GridSolver::Multigrid => MultigridSolver {
+                    tolerance: settings.tolerance,
+                    memory_budget: settings.memory_budget,
+                    ..MultigridSolver::default()
+                }
+                .solve_with_progress(cage, &grid, progress)?,
+                _ => CholeskySolver {
+                    tolerance: settings.tolerance,
+                    memory_budget: settings.memory_budget,
+                    ..CholeskySolver::default()
+                }
+                .solve_with_progress(cage, &grid, progress)?,
             };
-            let (coordinates, report) = solver.solve_with_progress(cage, &grid, progress)?;
             solve = Some(report);
             bind_in_chunks(&coordinates, rest, settings.outside, progress)?
         }

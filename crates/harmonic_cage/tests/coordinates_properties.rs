@@ -1,29 +1,47 @@
 //! The defining properties of harmonic coordinates, checked at thousands of points on four cages,
-//! including points within one cell of the boundary, on edges and on vertices.
+//! including points within one cell of the boundary, on edges and on vertices, for both real
+//! solvers.
 
 mod common;
 
 use glam::DVec2;
 use harmonic_cage::{
-    Cage, CholeskySolver, Coordinates, Grid, Outside, Resolution, Solver, reproduce,
+    Cage, CholeskySolver, Coordinates, Grid, MultigridSolver, Outside, Resolution, Solver,
+    reproduce,
 };
 
+#[derive(Clone, Copy)]
+enum Which {
+    Cholesky,
+    Multigrid,
+}
+
 fn solve(cage: &Cage, cells: u32) -> (harmonic_cage::HarmonicCoordinates, Grid) {
+    solve_with(cage, cells, Which::Cholesky)
+}
+
+fn solve_with(cage: &Cage, cells: u32, which: Which) -> (harmonic_cage::HarmonicCoordinates, Grid) {
     let grid = Grid::fit(
         cage,
         Resolution::CellsOnLongerSide(cells),
         harmonic_cage::DEFAULT_MEMORY_BUDGET,
     )
     .unwrap();
-    let (field, report) = CholeskySolver::with_tolerance(1e-12)
-        .solve(cage, &grid)
-        .unwrap();
+    let (field, report) = match which {
+        Which::Cholesky => CholeskySolver::with_tolerance(1e-12).solve(cage, &grid),
+        Which::Multigrid => MultigridSolver::with_tolerance(1e-12).solve(cage, &grid),
+    }
+    .unwrap();
     assert!(report.residual <= 1e-12, "residual {}", report.residual);
     (field, grid)
 }
 
 fn check_properties(name: &str, cage: &Cage) {
-    let (field, grid) = solve(cage, 96);
+    check_properties_with(name, cage, Which::Cholesky);
+}
+
+fn check_properties_with(name: &str, cage: &Cage, which: Which) {
+    let (field, grid) = solve_with(cage, 96, which);
     let points = common::sample_points(cage, 3000, grid.spacing);
     let diagonal = cage.diagonal();
     let mut w = vec![0.0; cage.len()];
@@ -70,6 +88,30 @@ fn u_cage_properties() {
 #[test]
 fn humanoid_cage_properties() {
     check_properties("humanoid", &common::humanoid());
+}
+
+#[test]
+fn multigrid_convex_cage_properties() {
+    check_properties_with("convex (multigrid)", &common::convex(), Which::Multigrid);
+}
+
+#[test]
+fn multigrid_star_cage_properties() {
+    check_properties_with("star (multigrid)", &common::star(), Which::Multigrid);
+}
+
+#[test]
+fn multigrid_u_cage_properties() {
+    check_properties_with("U (multigrid)", &common::u_shape(), Which::Multigrid);
+}
+
+#[test]
+fn multigrid_humanoid_cage_properties() {
+    check_properties_with(
+        "humanoid (multigrid)",
+        &common::humanoid(),
+        Which::Multigrid,
+    );
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use harmonic_cage::{Method, Outside};
+use harmonic_cage::{GridSolver, Method, Outside};
 use serde::{Deserialize, Serialize};
 
 /// A `.cage.ron` file.
@@ -76,6 +76,10 @@ pub struct SolverSpec {
     pub cells: u32,
     /// Relative residual of the solve (harmonic only).
     pub tolerance: f64,
+    /// Which grid solver: `Auto` (the default: Cholesky for small grids, multigrid for large),
+    /// `Cholesky` or `Multigrid` (harmonic only).
+    #[serde(default)]
+    pub grid_solver: GridSolver,
 }
 
 impl Default for SolverSpec {
@@ -84,6 +88,7 @@ impl Default for SolverSpec {
             method: Method::Harmonic,
             cells: 128,
             tolerance: 1e-10,
+            grid_solver: GridSolver::Auto,
         }
     }
 }

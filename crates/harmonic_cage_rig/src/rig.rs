@@ -5,8 +5,8 @@ use std::path::Path;
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::{
-    BakeError, BindSettings, Binding, Cage, CageError, Outside, Problem, Resolution, RigError,
-    bake_key, bind, check_rest, read_baked,
+    BakeError, BindSettings, Binding, Cage, CageError, GridSolver, Outside, Problem, Resolution,
+    RigError, bake_key, bind, check_rest, read_baked,
 };
 use thiserror::Error;
 
@@ -300,6 +300,7 @@ impl Rig {
             resolution: Resolution::CellsOnLongerSide(parsed.solver.cells),
             tolerance: parsed.solver.tolerance,
             outside: parsed.outside,
+            solver: parsed.solver.grid_solver,
             ..BindSettings::default()
         };
         Ok(Self {
@@ -334,10 +335,15 @@ impl Rig {
     /// outside policy (not the memory budget, which only refuses).
     pub fn bake_key(&self) -> u64 {
         let s = &self.settings;
-        let settings = format!(
+        let mut settings = format!(
             "{:?}|{:?}|{:e}|{:?}",
             s.method, s.resolution, s.tolerance, s.outside
         );
+        // A chosen solver is part of the key; `Auto` is left out, so keys from before the
+        // choice existed stay valid.
+        if s.solver != GridSolver::Auto {
+            settings.push_str(&format!("|{:?}", s.solver));
+        }
         bake_key(&self.cage, &self.rest_mesh(), &settings)
     }
 

@@ -1,0 +1,981 @@
+//! The memory-lean real solver: conjugate gradients on the cut-cell Laplacian of
+//! [`crate::laplacian`], preconditioned by one geometric multigrid V-cycle, one cage vertex at a
+//! time, each solution written straight into the weights table.
+//!
+//! # Why it exists beside the Cholesky solver
+//! A sparse Cholesky factor of a 2D grid Laplacian holds O(N log N) entries: at 1024 x 1024 cells
+//! it is 404 MiB for 60 MiB of weights. This solver keeps nothing per unknown but the stencil, the
+//! hierarchy's coarser stencils (a third more) and a handful of vectors per thread, so its peak is
+//! the weights plus a fraction (README, "Benchmarks"). It is the default for large grids
+//! ([`crate::bind`] switches at [`MULTIGRID_FROM_NODES`]); the direct solve stays the default
+//! for small ones, where it is faster and exact to round-off.
+//!
+//! # The hierarchy
+//! Level 0 is the solve's grid. Each coarser level keeps every other node of the one above along
+//! both axes, and a coarse node is an unknown when the fine node it sits on is one. Fine and coarse
+//! levels are linked by bilinear interpolation `P` (restricted to the unknowns on both sides, which
+//! makes the coarse-grid correction vanish at the boundary, as the error does); the coarse operator
+//! is the Galerkin product `P^T A P`, a nine-point stencil that stays symmetric positive definite
+//! (each column of `P` has a 1 at its own fine node, where no other column reaches, so `P` has
+//! full rank) however the cage cuts the coarse cells. Coarsening stops at a few hundred unknowns,
+//! and that level is factorised.
+//!
+//! # The preconditioner
+//! One V-cycle from a zero guess: a forward Gauss-Seidel sweep, restriction of the residual
+//! (`P^T`), the cycle on the next level, interpolation of its correction, a backward sweep. The
+//! backward sweep is the forward one's adjoint and the coarsest solve is exact, so the cycle is a
+//! symmetric positive definite operator: exactly what conjugate gradients require.
+//!
+//! # Stopping, and the finish
+//! Each vertex's solve stops when its *true* residual `||b - A x|| / ||b||` (recomputed, not the
+//! recurrence's) is below a tenth of the tolerance. The exact discrete weights are non-negative and
+//! sum to one; the iterates are within the solve's error of them, so each node's row is then
+//! projected back (negative round-off set to zero, the row divided by its sum). That moves no
+//! weight by more than the error already there and makes both properties hold to round-off, as
+//! they do for the direct solve. The reported residual is that of the final table.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use faer::Mat;
+use faer::sparse::{SparseColMat, Triplet};
+use glam::DVec2;
+
+use crate::cage::Cage;
+use crate::cholesky::{Factor, SOLVED};
+use crate::error::SolveError;
+use crate::field::HarmonicCoordinates;
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid};
+use crate::labels::{Label, Labels};
+use crate::laplacian::{Laplacian, NONE, relative};
+use crate::progress::Progress;
+use crate::solver::{SolveReport, Solver, check_tolerance};
+
+/// Grids with at least this many nodes are solved by multigrid in [`crate::bind`]; smaller ones
+/// by the Cholesky solver (measured crossover on the 2-core reference machine: README).
+pub const MULTIGRID_FROM_NODES: usize = 400 * 400;
+
+/// Gauss-Seidel sweeps before and after each coarse-grid correction (measured: 2 take 9
+/// iterations where 1 takes 11, and are a little faster overall).
+const SWEEPS: usize = 2;
+
+/// Coarsening stops at this many unknowns; that level is factorised.
+const COARSEST: usize = 400;
+
+/// Multigrid-preconditioned conjugate gradients for all cage vertices, one after another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MultigridSolver {
+    /// Required relative residual `||B - A X||_F / ||B||_F` of the final weights.
+    pub tolerance: f64,
+    /// At most this many iterations per cage vertex.
+    pub max_iterations: usize,
+    /// Threads solving vertices side by side (1: the calling thread only). Each thread adds its
+    /// own few vectors to the peak memory.
+    pub threads: usize,
+    /// Refuse grids whose solve would need more bytes than this.
+    pub memory_budget: u64,
+}
+
+impl Default for MultigridSolver {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            max_iterations: 200,
+            threads: 1,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
+        }
+    }
+}
+
+impl MultigridSolver {
+    /// A solver with the given relative-residual tolerance.
+    pub fn with_tolerance(tolerance: f64) -> Self {
+        Self {
+            tolerance,
+            ..Self::default()
+        }
+    }
+}
+
+/// One level's off-diagonal couplings. Neighbour indices equal to the level's unknown count point
+/// at a zero kept at the end of every vector, so the stencil loops never branch.
+enum Couplings {
+    /// Level 0's five-point stencil: four neighbours, each with coefficient `-1`.
+    Unit(Vec<[u32; 4]>),
+    /// The coarse levels' Galerkin nine-point stencils.
+    Weighted {
+        neighbours: Vec<[u32; 8]>,
+        coefficients: Vec<[f64; 8]>,
+    },
+}
+
+/// One level of the hierarchy.
+struct Level {
+    /// Nodes along x and y (level 0: the grid's; each coarser level about half).
+    nx: usize,
+    ny: usize,
+    /// Per node: its unknown, or `NONE`.
+    ids: Vec<u32>,
+    /// Per unknown: its node `(i, j)`.
+    coords: Vec<[u32; 2]>,
+    /// The unknowns are numbered colour by colour; these are the colours' ranges. No two unknowns
+    /// of one colour are coupled (level 0: red-black, by `(i + j) % 2`; coarser levels, whose
+    /// stencils have diagonal arms: four colours by the parities of `i` and `j`), so a sweep
+    /// over one colour has no chain of dependent updates and the processor overlaps them.
+    colors: Vec<std::ops::Range<usize>>,
+    diag: Vec<f64>,
+    inverse_diag: Vec<f64>,
+    couplings: Couplings,
+    /// Per unknown, its parents on the next coarser level (filled once that level exists): the
+    /// coarse unknowns at `(i/2, j/2)`, one to the east, one to the north and the diagonal one,
+    /// the coarser level's unknown count where there is none. The interpolation weight is
+    /// [`PARENT_WEIGHT`] of the node's parities.
+    parents: Vec<[u32; 4]>,
+    /// Per unknown, `(i & 1) | (j & 1) << 1` of its node (the node coordinates themselves are
+    /// dropped once the hierarchy is built).
+    parity: Vec<u8>,
+}
+
+/// The bilinear weight of every parent of a fine node, by its parity: 1 where both indices are
+/// even (one parent), 1/2 where one is odd (two), 1/4 where both are (four).
+const PARENT_WEIGHT: [f64; 4] = [1.0, 0.5, 0.5, 0.25];
+
+impl Level {
+    fn len(&self) -> usize {
+        self.diag.len()
+    }
+
+    /// Bytes this level holds.
+    fn bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        let couplings = match &self.couplings {
+            Couplings::Unit(n) => size_of_val(&n[..]),
+            Couplings::Weighted {
+                neighbours,
+                coefficients,
+            } => size_of_val(&neighbours[..]) + size_of_val(&coefficients[..]),
+        };
+        size_of_val(&self.ids[..])
+            + size_of_val(&self.coords[..])
+            + size_of_val(&self.diag[..])
+            + size_of_val(&self.inverse_diag[..])
+            + size_of_val(&self.parents[..])
+            + size_of_val(&self.parity[..])
+            + couplings
+    }
+
+    /// `y = A x`, and the lanes' dot products `x . A x`.
+    fn apply_dot<const L: usize>(&self, x: &[[f64; L]], y: &mut [[f64; L]]) -> [f64; L] {
+        let mut dot = [0.0; L];
+        self.each_row(x, |p, off| {
+            let yp: [f64; L] = lanes(|k| self.diag[p] * x[p][k] + off[k]);
+            for k in 0..L {
+                dot[k] += x[p][k] * yp[k];
+            }
+            y[p] = yp;
+        });
+        dot
+    }
+
+    /// `r = b - A x`, where `r` holds `b` on entry.
+    fn subtract_product<const L: usize>(&self, x: &[[f64; L]], r: &mut [[f64; L]]) {
+        self.each_row(x, |p, off| {
+            r[p] = lanes(|k| r[p][k] - self.diag[p] * x[p][k] - off[k]);
+        });
+    }
+
+    /// A Gauss-Seidel sweep colour by colour. Backwards it is the adjoint of forwards (the same
+    /// ordering reversed), which keeps the V-cycle symmetric.
+    fn sweep<const L: usize>(&self, x: &mut [[f64; L]], b: &[[f64; L]], backwards: bool) {
+        for c in 0..self.colors.len() {
+            let range = self.colors[if backwards {
+                self.colors.len() - 1 - c
+            } else {
+                c
+            }]
+            .clone();
+            match &self.couplings {
+                Couplings::Unit(nb) => {
+                    for p in range {
+                        let off = unit(&nb[p], x);
+                        x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
+                    }
+                }
+                Couplings::Weighted {
+                    neighbours,
+                    coefficients,
+                } => {
+                    for p in range {
+                        let off = weighted(&neighbours[p], &coefficients[p], x);
+                        x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f(p, off)` for every row `p`, where `off` is `sum_{q != p} a_pq x_q`; the match on
+    /// the stencil kind is outside the loop, so each loop body inlines its own stencil.
+    #[inline(always)]
+    fn each_row<const L: usize>(&self, x: &[[f64; L]], mut f: impl FnMut(usize, [f64; L])) {
+        match &self.couplings {
+            Couplings::Unit(nb) => {
+                for (p, q) in nb.iter().enumerate() {
+                    f(p, unit(q, x));
+                }
+            }
+            Couplings::Weighted {
+                neighbours,
+                coefficients,
+            } => {
+                for (p, (q, a)) in neighbours.iter().zip(coefficients).enumerate() {
+                    f(p, weighted(q, a, x));
+                }
+            }
+        }
+    }
+
+    /// Level 0, from the assembled system (whose stencil arrays it takes over).
+    fn finest(
+        grid: &Grid,
+        ids: Vec<u32>,
+        colors: Vec<std::ops::Range<usize>>,
+        system: &mut Laplacian,
+    ) -> Self {
+        let count = system.len();
+        let mut coords = vec![[0, 0]; count];
+        for (k, &id) in ids.iter().enumerate() {
+            if id != NONE {
+                coords[id as usize] = [(k % grid.nodes_x()) as u32, (k / grid.nodes_x()) as u32];
+            }
+        }
+        let mut neighbours = std::mem::take(&mut system.neighbours);
+        for q in neighbours.iter_mut().flatten() {
+            if *q == NONE {
+                *q = count as u32;
+            }
+        }
+        let diag = std::mem::take(&mut system.diag);
+        Self {
+            nx: grid.nodes_x(),
+            ny: grid.nodes_y(),
+            ids,
+            coords,
+            colors,
+            inverse_diag: diag.iter().map(|d| 1.0 / d).collect(),
+            diag,
+            couplings: Couplings::Unit(neighbours),
+            parents: Vec::new(),
+            parity: Vec::new(),
+        }
+    }
+
+    /// The unknowns of this level with their stencil rows: `(q, a_pq)` for every coupling of `p`,
+    /// the diagonal included.
+    fn row(&self, p: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        out.push((p, self.diag[p]));
+        match &self.couplings {
+            Couplings::Unit(neighbours) => {
+                for &q in &neighbours[p] {
+                    if (q as usize) < self.len() {
+                        out.push((q as usize, -1.0));
+                    }
+                }
+            }
+            Couplings::Weighted {
+                neighbours,
+                coefficients,
+            } => {
+                for (&q, &a) in neighbours[p].iter().zip(&coefficients[p]) {
+                    if (q as usize) < self.len() && a != 0.0 {
+                        out.push((q as usize, a));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The next coarser level (`P^T A P`), or `None` when no fine unknown sits on a coarse node.
+    fn coarsen(&self) -> Option<Self> {
+        let (nx, ny) = (self.nx.div_ceil(2), self.ny.div_ceil(2));
+        let on_fine_unknown = |ci: usize, cj: usize| {
+            let (fi, fj) = (2 * ci, 2 * cj);
+            fi < self.nx && fj < self.ny && self.ids[fj * self.nx + fi] != NONE
+        };
+        let (ids, coords, colors) =
+            number_by_color(nx, ny, 4, on_fine_unknown, |i, j| (i & 1) | ((j & 1) << 1));
+        if coords.is_empty() {
+            return None;
+        }
+        let count = coords.len();
+        let coarse = Parents { ids: &ids, nx, ny };
+        // Slot of the coupling from coarse node `c` to coarse node `d`: 3 * (dj + 1) + (di + 1).
+        let slot = |c: usize, d: usize| {
+            let (a, b) = (coords[c], coords[d]);
+            let di = b[0] as i64 - a[0] as i64;
+            let dj = b[1] as i64 - a[1] as i64;
+            debug_assert!(di.abs() <= 1 && dj.abs() <= 1);
+            (3 * (dj + 1) + (di + 1)) as usize
+        };
+        let mut stencils = vec![[0.0f64; 9]; count];
+        let mut row = Vec::with_capacity(5);
+        for u in 0..self.len() {
+            let pu = coarse.of(self.coords[u]);
+            if pu.is_empty() {
+                continue;
+            }
+            self.row(u, &mut row);
+            for &(g, a) in &row {
+                for &(d, wd) in coarse.of(self.coords[g]).iter() {
+                    for &(c, wc) in pu.iter() {
+                        stencils[c][slot(c, d)] += wc * a * wd;
+                    }
+                }
+            }
+        }
+        let mut diag = Vec::with_capacity(count);
+        let mut neighbours = Vec::with_capacity(count);
+        let mut coefficients = Vec::with_capacity(count);
+        const OFF: [usize; 8] = [0, 1, 2, 3, 5, 6, 7, 8];
+        for (c, stencil) in stencils.iter().enumerate() {
+            let [ci, cj] = coords[c].map(|v| v as i64);
+            diag.push(stencil[4]);
+            neighbours.push(OFF.map(|s| {
+                let (i, j) = (ci + (s % 3) as i64 - 1, cj + (s / 3) as i64 - 1);
+                let inside = i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny;
+                let d = if inside {
+                    ids[j as usize * nx + i as usize]
+                } else {
+                    NONE
+                };
+                if d == NONE { count as u32 } else { d }
+            }));
+            coefficients.push(OFF.map(|s| stencil[s]));
+        }
+        Some(Self {
+            nx,
+            ny,
+            ids,
+            coords,
+            colors,
+            inverse_diag: diag.iter().map(|d| 1.0 / d).collect(),
+            diag,
+            couplings: Couplings::Weighted {
+                neighbours,
+                coefficients,
+            },
+            parents: Vec::new(),
+            parity: Vec::new(),
+        })
+    }
+
+    /// Fills [`Level::parents`] towards `coarse`.
+    fn link(&mut self, coarse: &Level) {
+        let none = coarse.len() as u32;
+        let at = |i: usize, j: usize| {
+            if i < coarse.nx && j < coarse.ny {
+                let c = coarse.ids[j * coarse.nx + i];
+                if c == NONE { none } else { c }
+            } else {
+                none
+            }
+        };
+        self.parents = self
+            .coords
+            .iter()
+            .map(|&[i, j]| {
+                let (ci, cj) = ((i >> 1) as usize, (j >> 1) as usize);
+                let (odd_i, odd_j) = (i & 1 == 1, j & 1 == 1);
+                [
+                    at(ci, cj),
+                    if odd_i { at(ci + 1, cj) } else { none },
+                    if odd_j { at(ci, cj + 1) } else { none },
+                    if odd_i && odd_j {
+                        at(ci + 1, cj + 1)
+                    } else {
+                        none
+                    },
+                ]
+            })
+            .collect();
+        self.parity = self
+            .coords
+            .iter()
+            .map(|&[i, j]| ((i & 1) | ((j & 1) << 1)) as u8)
+            .collect();
+    }
+
+    /// The upper triangle of this level's matrix, for the coarsest level's factorisation.
+    fn upper_matrix(&self) -> Result<SparseColMat<usize, f64>, SolveError> {
+        let mut triplets = Vec::new();
+        let mut row = Vec::new();
+        for p in 0..self.len() {
+            self.row(p, &mut row);
+            triplets.extend(
+                row.iter()
+                    .filter(|(q, _)| *q <= p)
+                    .map(|&(q, a)| Triplet::new(q, p, a)),
+            );
+        }
+        SparseColMat::try_new_from_triplets(self.len(), self.len(), &triplets)
+            .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
+    }
+}
+
+/// Numbers the nodes of an `nx` x `ny` grid for which `unknown(i, j)` holds, colour by colour
+/// (`color(i, j) < colors`), row by row within a colour. Returns the node-to-unknown map, each
+/// unknown's node, and the colours' ranges.
+fn number_by_color(
+    nx: usize,
+    ny: usize,
+    colors: usize,
+    unknown: impl Fn(usize, usize) -> bool,
+    color: impl Fn(usize, usize) -> usize,
+) -> (Vec<u32>, Vec<[u32; 2]>, Vec<std::ops::Range<usize>>) {
+    let mut ids = vec![NONE; nx * ny];
+    let mut coords = Vec::new();
+    let mut ranges = Vec::with_capacity(colors);
+    for c in 0..colors {
+        let start = coords.len();
+        for j in 0..ny {
+            for i in 0..nx {
+                if color(i, j) == c && unknown(i, j) {
+                    ids[j * nx + i] = coords.len() as u32;
+                    coords.push([i as u32, j as u32]);
+                }
+            }
+        }
+        ranges.push(start..coords.len());
+    }
+    (ids, coords, ranges)
+}
+
+/// An array of lanes from a function of the lane: one value per cage vertex solved side by side.
+#[inline(always)]
+fn lanes<const L: usize>(f: impl FnMut(usize) -> f64) -> [f64; L] {
+    std::array::from_fn(f)
+}
+
+/// The five-point stencil's off-diagonal sum.
+#[inline(always)]
+fn unit<const L: usize>(q: &[u32; 4], x: &[[f64; L]]) -> [f64; L] {
+    let [a, b, c, d] = q.map(|q| &x[q as usize]);
+    lanes(|k| -(a[k] + b[k] + c[k] + d[k]))
+}
+
+/// The nine-point stencil's off-diagonal sum.
+#[inline(always)]
+fn weighted<const L: usize>(q: &[u32; 8], a: &[f64; 8], x: &[[f64; L]]) -> [f64; L] {
+    let mut sum = [0.0; L];
+    for (&q, &a) in q.iter().zip(a) {
+        let xq = &x[q as usize];
+        for k in 0..L {
+            sum[k] += a * xq[k];
+        }
+    }
+    sum
+}
+
+/// The coarse level's node map, for finding a fine node's coarse parents.
+struct Parents<'a> {
+    ids: &'a [u32],
+    nx: usize,
+    ny: usize,
+}
+
+/// Up to four `(coarse unknown, bilinear weight)` pairs.
+#[derive(Default)]
+struct ParentList {
+    items: [(usize, f64); 4],
+    len: usize,
+}
+
+impl ParentList {
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn iter(&self) -> std::slice::Iter<'_, (usize, f64)> {
+        self.items[..self.len].iter()
+    }
+}
+
+impl Parents<'_> {
+    /// The coarse unknowns whose bilinear interpolation reaches fine node `(i, j)`: one along an
+    /// axis where the fine index is even (weight 1), two where it is odd (1/2 each).
+    #[inline]
+    fn of(&self, [i, j]: [u32; 2]) -> ParentList {
+        let axis = |i: u32| -> ([usize; 2], [f64; 2]) {
+            let half = (i >> 1) as usize;
+            if i & 1 == 0 {
+                ([half, half], [1.0, 0.0])
+            } else {
+                ([half, half + 1], [0.5, 0.5])
+            }
+        };
+        let ((is, wi), (js, wj)) = (axis(i), axis(j));
+        let mut list = ParentList::default();
+        for b in 0..2 {
+            if wj[b] == 0.0 || js[b] >= self.ny {
+                continue;
+            }
+            for a in 0..2 {
+                if wi[a] == 0.0 || is[a] >= self.nx {
+                    continue;
+                }
+                let c = self.ids[js[b] * self.nx + is[a]];
+                if c != NONE {
+                    list.items[list.len] = (c as usize, wi[a] * wj[b]);
+                    list.len += 1;
+                }
+            }
+        }
+        list
+    }
+}
+
+/// The multigrid hierarchy and the coarsest level's factor.
+struct Hierarchy {
+    levels: Vec<Level>,
+    coarsest: Factor,
+}
+
+/// How many cage vertices one thread solves side by side: every stencil pass reads the
+/// hierarchy's arrays once for all of them, and the lanes fill the vector unit. Measured (README):
+/// 4 lanes are 2x faster than 1 at 1024 x 1024; each lane adds four vectors of the grid's
+/// unknowns to the peak.
+pub const LANES: usize = 4;
+
+type Lanes = [f64; LANES];
+
+/// One thread's scratch vectors for one coarse level (each one entry longer than the level: the
+/// zero that absent neighbours point at).
+struct LevelWork {
+    b: Vec<Lanes>,
+    x: Vec<Lanes>,
+}
+
+impl Hierarchy {
+    fn new(finest: Level) -> Result<Self, SolveError> {
+        let mut levels = vec![finest];
+        while let Some(last) = levels.last_mut().filter(|l| l.len() > COARSEST) {
+            let Some(next) = last.coarsen() else {
+                break;
+            };
+            last.link(&next);
+            levels.push(next);
+        }
+        // The node maps and coordinates were needed only to build the links.
+        for level in &mut levels {
+            level.ids = Vec::new();
+            level.coords = Vec::new();
+        }
+        let coarsest = Factor::new(&levels.last().expect("level 0").upper_matrix()?)?;
+        Ok(Self { levels, coarsest })
+    }
+
+    fn bytes(&self) -> usize {
+        self.levels.iter().map(Level::bytes).sum::<usize>() + self.coarsest.bytes()
+    }
+
+    /// Scratch for the coarse levels (level 0's vectors are the conjugate gradients').
+    fn work(&self) -> Vec<LevelWork> {
+        self.levels[1..]
+            .iter()
+            .map(|l| LevelWork {
+                b: vec![[0.0; LANES]; l.len() + 1],
+                x: vec![[0.0; LANES]; l.len() + 1],
+            })
+            .collect()
+    }
+
+    /// `x = M^-1 b`: one V-cycle on level `l` from a zero guess. `work[0]` belongs to level
+    /// `l + 1`.
+    fn cycle(&self, l: usize, b: &[Lanes], x: &mut [Lanes], work: &mut [LevelWork]) {
+        let level = &self.levels[l];
+        let Some(coarse) = self.levels.get(l + 1) else {
+            let mut m = Mat::<f64>::from_fn(level.len(), LANES, |p, k| b[p][k]);
+            self.coarsest.solve_in_place(m.as_mut());
+            for (p, xp) in x[..level.len()].iter_mut().enumerate() {
+                *xp = lanes(|k| m[(p, k)]);
+            }
+            return;
+        };
+        x[..level.len()].fill([0.0; LANES]);
+        for _ in 0..SWEEPS {
+            level.sweep(x, b, false);
+        }
+        let (next, below) = work
+            .split_first_mut()
+            .expect("one work entry per coarse level");
+        let (mut cb, mut cx) = (std::mem::take(&mut next.b), std::mem::take(&mut next.x));
+        // Restrict the residual, b_c = P^T (b - A x), without storing it (the entry past the
+        // end collects the absent parents' shares and is cleared after).
+        cb.fill([0.0; LANES]);
+        level.each_row(x, |u, off| {
+            let w = PARENT_WEIGHT[level.parity[u] as usize];
+            let share: Lanes = lanes(|k| w * (b[u][k] - level.diag[u] * x[u][k] - off[k]));
+            for &c in &level.parents[u] {
+                let target = &mut cb[c as usize];
+                for k in 0..LANES {
+                    target[k] += share[k];
+                }
+            }
+        });
+        cb[coarse.len()] = [0.0; LANES];
+        self.cycle(l + 1, &cb, &mut cx, below);
+        // Interpolate the correction: x += P x_c (absent parents read the zero past the end).
+        for (u, xu) in x[..level.len()].iter_mut().enumerate() {
+            let w = PARENT_WEIGHT[level.parity[u] as usize];
+            let [a, b, c, d] = level.parents[u].map(|c| &cx[c as usize]);
+            for k in 0..LANES {
+                xu[k] += w * (a[k] + b[k] + c[k] + d[k]);
+            }
+        }
+        (next.b, next.x) = (cb, cx);
+        for _ in 0..SWEEPS {
+            level.sweep(x, b, true);
+        }
+    }
+}
+
+/// One thread's conjugate-gradient vectors, `LANES` cage vertices wide: the solution, the
+/// residual, the search direction, and one for `A p` that then takes the preconditioned residual.
+struct Krylov {
+    x: Vec<Lanes>,
+    r: Vec<Lanes>,
+    p: Vec<Lanes>,
+    t: Vec<Lanes>,
+}
+
+/// Per-lane dot products over the first `len` entries.
+fn dots(a: &[Lanes], b: &[Lanes], len: usize) -> Lanes {
+    let mut sum = [0.0; LANES];
+    for (a, b) in a[..len].iter().zip(&b[..len]) {
+        for k in 0..LANES {
+            sum[k] += a[k] * b[k];
+        }
+    }
+    sum
+}
+
+/// The right-hand sides of cage vertices `columns` (at most `LANES`; zero for lanes past them).
+fn rhs_lanes(system: &Laplacian, columns: &[usize], out: &mut [Lanes]) {
+    out[..system.len()].fill([0.0; LANES]);
+    for (k, &c) in columns.iter().enumerate() {
+        for &(p, value) in &system.boundary[c] {
+            out[p as usize][k] += value;
+        }
+    }
+}
+
+/// The three cage vertices spanning the largest triangle: their coordinates are derived, not
+/// solved (see [`derive_three`]). `None` for a cage whose vertices are all collinear (which
+/// [`Cage::new`] refuses anyway).
+fn widest_triangle(cage: &Cage) -> Option<[usize; 3]> {
+    let v = cage.vertices();
+    let mut best = (0.0, None);
+    for a in 0..v.len() {
+        for b in a + 1..v.len() {
+            for c in b + 1..v.len() {
+                let area = (v[b] - v[a]).perp_dot(v[c] - v[a]).abs();
+                if area > best.0 {
+                    best = (area, Some([a, b, c]));
+                }
+            }
+        }
+    }
+    best.1
+}
+
+/// Fills the coordinates of the three vertices `derived` from the others at every unknown, using
+/// the two identities the exact discrete solution satisfies: the weights sum to one, and they
+/// reproduce the node's position (`sum_i w_i C_i = p`; the scheme reproduces linear functions).
+/// With `C` measured from the first derived vertex, that is a 2 x 2 system for the other two, as
+/// well conditioned as their triangle is wide. Three fewer solves (16 instead of 19 for a human
+/// cage: four blocks of four lanes instead of five).
+fn derive_three(
+    table: &mut [f64],
+    n: usize,
+    derived: [usize; 3],
+    points: impl Iterator<Item = DVec2>,
+    cage: &Cage,
+) {
+    let v = cage.vertices();
+    let origin = v[derived[0]];
+    let (e1, e2) = (v[derived[1]] - origin, v[derived[2]] - origin);
+    let det = e1.perp_dot(e2);
+    for (row, p) in table.chunks_exact_mut(n).zip(points) {
+        let (mut sum, mut at) = (0.0, DVec2::ZERO);
+        for (i, w) in row.iter().enumerate() {
+            if !derived.contains(&i) {
+                sum += w;
+                at += *w * (v[i] - origin);
+            }
+        }
+        let rest = p - origin - at;
+        let w1 = rest.perp_dot(e2) / det;
+        let w2 = e1.perp_dot(rest) / det;
+        row[derived[1]] = w1;
+        row[derived[2]] = w2;
+        row[derived[0]] = 1.0 - sum - w1 - w2;
+    }
+}
+
+impl MultigridSolver {
+    /// [`Solver::solve`], moving `progress` from 0 to [`SOLVED`] as vertices are solved.
+    pub fn solve_with_progress(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+        progress: &Progress,
+    ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
+        check_tolerance(self.tolerance)?;
+        grid.check_covers(cage)?;
+        grid.check_budget(cage.len(), self.memory_budget)?;
+        let started = Instant::now();
+        let labels = Labels::new(cage, grid);
+        let (ids, _, colors) = number_by_color(
+            grid.nodes_x(),
+            grid.nodes_y(),
+            2,
+            |i, j| labels.node(i, j) == Label::Interior,
+            |i, j| (i + j) & 1,
+        );
+        let count = colors.last().map_or(0, |c| c.end);
+        if count == 0 {
+            return Err(SolveError::NoInteriorNodes {
+                spacing: grid.spacing,
+            });
+        }
+        progress.set(0.05 * SOLVED);
+        let mut system = Laplacian::assemble(cage, grid, &labels, &ids, count);
+        let hierarchy = Hierarchy::new(Level::finest(grid, ids.clone(), colors, &mut system))?;
+        progress.set(0.15 * SOLVED);
+
+        let n = cage.len();
+        let mut table = Vec::new();
+        table
+            .try_reserve_exact(HarmonicCoordinates::table_len(&labels, count, n))
+            .map_err(|e| SolveError::Factorisation(format!("weights table: {e}")))?;
+        table.resize(count * n, 0.0);
+        let derived = widest_triangle(cage).ok_or(SolveError::NoInteriorNodes {
+            spacing: grid.spacing,
+        })?;
+        let solved: Vec<usize> = (0..n).filter(|c| !derived.contains(c)).collect();
+        let shared = Mutex::new(&mut table);
+        let blocks = solved.len().div_ceil(LANES);
+        let next = AtomicUsize::new(0);
+        let done = AtomicUsize::new(0);
+        let rounds = AtomicUsize::new(0);
+        let failure = Mutex::new(None);
+        let target = 0.1 * self.tolerance;
+        let worker = || {
+            let mut work = hierarchy.work();
+            let v = || vec![[0.0; LANES]; count + 1];
+            let mut k = Krylov {
+                x: v(),
+                r: v(),
+                p: v(),
+                t: v(),
+            };
+            loop {
+                let block = next.fetch_add(1, Ordering::Relaxed);
+                if block >= blocks || failure.lock().map_or(true, |f| f.is_some()) {
+                    return;
+                }
+                let columns = &solved[block * LANES..((block + 1) * LANES).min(solved.len())];
+                match self.solve_lanes(&hierarchy, &system, columns, target, &mut k, &mut work) {
+                    Ok(iterations) => {
+                        rounds.fetch_max(iterations, Ordering::Relaxed);
+                        if let Ok(mut table) = shared.lock() {
+                            for (row, x) in table.chunks_exact_mut(n).zip(&k.x[..count]) {
+                                for (&c, value) in columns.iter().zip(x) {
+                                    row[c] = *value;
+                                }
+                            }
+                        }
+                        let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        progress.set((0.15 + 0.75 * finished as f32 / blocks as f32) * SOLVED);
+                    }
+                    Err(e) => {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(e);
+                        }
+                        return;
+                    }
+                }
+            }
+        };
+        std::thread::scope(|scope| {
+            for _ in 1..self.threads.min(blocks).max(1) {
+                scope.spawn(worker);
+            }
+            worker();
+        });
+        if let Some(e) = failure.into_inner().ok().flatten() {
+            return Err(e);
+        }
+        let factor_bytes = hierarchy.bytes();
+        let rounds = rounds.into_inner();
+
+        let mut points = vec![DVec2::ZERO; count];
+        for (k, &id) in ids.iter().enumerate() {
+            if id != NONE {
+                points[id as usize] = grid.node_position(k % grid.nodes_x(), k / grid.nodes_x());
+            }
+        }
+        derive_three(&mut table, n, derived, points.into_iter(), cage);
+        project_rows(&mut table, n);
+        let residual = table_residual(&hierarchy.levels[0], &system, &table, n);
+        drop((hierarchy, system));
+        if residual > self.tolerance {
+            return Err(SolveError::NotConverged {
+                residual,
+                tolerance: self.tolerance,
+                rounds,
+            });
+        }
+        progress.set(0.95 * SOLVED);
+        let field = HarmonicCoordinates::from_rows(cage.clone(), labels, &ids, table);
+        progress.set(SOLVED);
+        let report = SolveReport {
+            solver: "multigrid",
+            cells: (grid.cells_x, grid.cells_y),
+            interior: count,
+            rounds,
+            residual,
+            seconds: started.elapsed().as_secs_f64(),
+            factor_bytes,
+        };
+        Ok((field, report))
+    }
+
+    /// Preconditioned conjugate gradients for cage vertices `first..first + LANES` side by side,
+    /// into `k.x`; returns the iterations the slowest lane took. Each lane has its own step
+    /// lengths and stops on its own (a stopped lane's steps are zero).
+    fn solve_lanes(
+        &self,
+        hierarchy: &Hierarchy,
+        system: &Laplacian,
+        columns: &[usize],
+        target: f64,
+        k: &mut Krylov,
+        work: &mut [LevelWork],
+    ) -> Result<usize, SolveError> {
+        let a = &hierarchy.levels[0];
+        let len = a.len();
+        rhs_lanes(system, columns, &mut k.r);
+        let b2 = dots(&k.r, &k.r, len);
+        let goal: Lanes = lanes(|l| target * target * b2[l]);
+        let mut active: [bool; LANES] = std::array::from_fn(|l| b2[l] > 0.0);
+        let mut restart = [true; LANES];
+        k.x.fill([0.0; LANES]);
+        hierarchy.cycle(0, &k.r, &mut k.t, work);
+        let mut rz = dots(&k.r, &k.t, len);
+        let mut beta = [0.0; LANES];
+        for iteration in 1..=self.max_iterations {
+            if !active.contains(&true) {
+                return Ok(iteration - 1);
+            }
+            // p = z + beta p (beta = 0 where a lane starts or restarts).
+            let step: Lanes = lanes(|l| {
+                if restart[l] || !active[l] {
+                    0.0
+                } else {
+                    beta[l]
+                }
+            });
+            for (p, z) in k.p[..len].iter_mut().zip(&k.t) {
+                *p = lanes(|l| z[l] + step[l] * p[l]);
+            }
+            restart = [false; LANES];
+            let pq = a.apply_dot(&k.p, &mut k.t);
+            let alpha: Lanes = lanes(|l| if active[l] { rz[l] / pq[l] } else { 0.0 });
+            let mut r2 = [0.0; LANES];
+            for ((x, r), (p, q)) in
+                k.x.iter_mut()
+                    .zip(&mut k.r)
+                    .zip(k.p.iter().zip(&k.t))
+                    .take(len)
+            {
+                for l in 0..LANES {
+                    x[l] += alpha[l] * p[l];
+                    r[l] -= alpha[l] * q[l];
+                    r2[l] += r[l] * r[l];
+                }
+            }
+            let candidates: [bool; LANES] = std::array::from_fn(|l| active[l] && r2[l] <= goal[l]);
+            if candidates.contains(&true) {
+                // The recurrence says a lane is done: check its true residual; a lane that is not
+                // goes on from the true residual with a fresh direction.
+                rhs_lanes(system, columns, &mut k.t);
+                a.subtract_product(&k.x, &mut k.t);
+                let true_r2 = dots(&k.t, &k.t, len);
+                for l in (0..LANES).filter(|&l| candidates[l]) {
+                    if true_r2[l] <= goal[l] {
+                        active[l] = false;
+                    } else {
+                        for (r, t) in k.r[..len].iter_mut().zip(&k.t) {
+                            r[l] = t[l];
+                        }
+                        restart[l] = true;
+                    }
+                }
+            }
+            hierarchy.cycle(0, &k.r, &mut k.t, work);
+            let rz_next = dots(&k.r, &k.t, len);
+            // Fletcher-Reeves form of beta, applied at the top of the next iteration.
+            beta = lanes(|l| rz_next[l] / rz[l]);
+            rz = rz_next;
+        }
+        Err(SolveError::NotConverged {
+            residual: f64::NAN,
+            tolerance: self.tolerance,
+            rounds: self.max_iterations,
+        })
+    }
+}
+
+/// Each row: negative round-off to zero, then divided by its sum (see the module docs).
+fn project_rows(table: &mut [f64], n: usize) {
+    for row in table.chunks_exact_mut(n) {
+        row.iter_mut().for_each(|w| *w = w.max(0.0));
+        let sum: f64 = row.iter().sum();
+        if sum > 0.0 {
+            row.iter_mut().for_each(|w| *w /= sum);
+        }
+    }
+}
+
+/// `||B - A X||_F / ||B||_F` of the final table (rows of `n`).
+fn table_residual(a: &Level, system: &Laplacian, table: &[f64], n: usize) -> f64 {
+    let len = a.len();
+    let (mut x, mut r) = (vec![[0.0; LANES]; len + 1], vec![[0.0; LANES]; len + 1]);
+    let (mut r2, mut b2) = (0.0, 0.0);
+    let all: Vec<usize> = (0..n).collect();
+    for columns in all.chunks(LANES) {
+        for (xp, row) in x.iter_mut().zip(table.chunks_exact(n)) {
+            *xp = lanes(|k| columns.get(k).map_or(0.0, |&c| row[c]));
+        }
+        rhs_lanes(system, columns, &mut r);
+        b2 += dots(&r, &r, len).iter().sum::<f64>();
+        a.subtract_product(&x, &mut r);
+        r2 += dots(&r, &r, len).iter().sum::<f64>();
+    }
+    relative(r2, b2)
+}
+
+impl Solver for MultigridSolver {
+    type Field = HarmonicCoordinates;
+
+    fn solve(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+    ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
+        self.solve_with_progress(cage, grid, &Progress::new())
+    }
+}
