@@ -74,22 +74,42 @@ pub(crate) struct Factor {
 
 impl Factor {
     pub(crate) fn new(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
-        let failed = |e: &dyn std::fmt::Debug| SolveError::Factorisation(format!("{e:?}"));
         // The unknowns are numbered in nested-dissection order already: keep that order, and
         // factorise by supernodes (dense blocks). Measured against minimum degree and against the
         // column-by-column (simplicial) factorisation at every size from 8 x 8 to 2048 x 2048, this
         // was fastest everywhere (README, "Why a direct solver").
+        Self::with_ordering(
+            matrix,
+            SymmetricOrdering::Identity,
+            SupernodalThreshold::FORCE_SUPERNODAL,
+        )
+    }
+
+    /// A column-by-column factor in a fill-reducing order of faer's choosing, for the multigrid
+    /// solver's small coarsest level. Its solves use no dense kernels, so the solver's threads do
+    /// not each set up the dense kernels' per-thread packing buffers (hundreds of MiB of address
+    /// space on this machine, sized from the cache).
+    pub(crate) fn simplicial(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
+        Self::with_ordering(
+            matrix,
+            SymmetricOrdering::Amd,
+            SupernodalThreshold::FORCE_SIMPLICIAL,
+        )
+    }
+
+    fn with_ordering(
+        matrix: &SparseColMat<usize, f64>,
+        ordering: SymmetricOrdering<'_, usize>,
+        threshold: SupernodalThreshold,
+    ) -> Result<Self, SolveError> {
+        let failed = |e: &dyn std::fmt::Debug| SolveError::Factorisation(format!("{e:?}"));
         let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            supernodal_flop_ratio_threshold: threshold,
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(
-            matrix.symbolic(),
-            Side::Upper,
-            SymmetricOrdering::Identity,
-            params,
-        )
-        .map_err(|e| failed(&e))?;
+        let symbolic =
+            factorize_symbolic_cholesky(matrix.symbolic(), Side::Upper, ordering, params)
+                .map_err(|e| failed(&e))?;
         let mut values = Vec::new();
         values
             .try_reserve_exact(symbolic.len_val())

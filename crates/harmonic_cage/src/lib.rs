@@ -21,8 +21,12 @@
 //! 3. [`Labels::new`] labels every node and cell exterior, boundary or interior (a scanline parity
 //!    test; no recursion).
 //! 4. A [`Solver`] solves the discrete Laplace equation:
-//!    - [`CholeskySolver`], the real one: cut-cell boundary distances (symmetric Shortley-Weller),
-//!      exact linear boundary values, one sparse Cholesky factorisation for all vertices;
+//!    - [`CholeskySolver`]: cut-cell boundary distances (symmetric Shortley-Weller), exact linear
+//!      boundary values, one sparse Cholesky factorisation for all vertices; fastest on small and
+//!      medium grids, exact to round-off;
+//!    - [`MultigridSolver`]: the same system by multigrid-preconditioned conjugate gradients, four
+//!      vertices per pass; its peak memory stays within a few times the weights on any grid
+//!      ([`GridSolver`] picks between the two; `Auto` switches at [`MULTIGRID_FROM_NODES`]);
 //!    - [`PrototypeSolver`], the student prototype's Gauss-Seidel, reproduced exactly as a baseline.
 //! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in
 //!    full cells, linear over a constrained triangulation in cells the boundary cuts, the exact edge

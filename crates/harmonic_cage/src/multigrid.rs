@@ -215,6 +215,27 @@ impl Level {
         }
     }
 
+    /// The first forward sweep from `x = 0`. On a red-black level the red half needs no
+    /// neighbour (they are all black, still zero) and the black half reads only red ones, so `x`
+    /// need not be cleared first; other levels clear it and sweep.
+    fn sweep_from_zero<const L: usize>(&self, x: &mut [[f64; L]], b: &[[f64; L]]) {
+        match (&self.couplings, &self.colors[..]) {
+            (Couplings::Unit(nb), [red, black]) => {
+                for p in red.clone() {
+                    x[p] = lanes(|k| b[p][k] * self.inverse_diag[p]);
+                }
+                for p in black.clone() {
+                    let off = unit(&nb[p], x);
+                    x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
+                }
+            }
+            _ => {
+                x[..self.len()].fill([0.0; L]);
+                self.sweep(x, b, false);
+            }
+        }
+    }
+
     /// Calls `f(p, off)` for every row `p`, where `off` is `sum_{q != p} a_pq x_q`; the match on
     /// the stencil kind is outside the loop, so each loop body inlines its own stencil.
     #[inline(always)]
@@ -572,7 +593,7 @@ impl Hierarchy {
             level.ids = Vec::new();
             level.coords = Vec::new();
         }
-        let coarsest = Factor::new(&levels.last().expect("level 0").upper_matrix()?)?;
+        let coarsest = Factor::simplicial(&levels.last().expect("level 0").upper_matrix()?)?;
         Ok(Self { levels, coarsest })
     }
 
@@ -603,8 +624,8 @@ impl Hierarchy {
             }
             return;
         };
-        x[..level.len()].fill([0.0; LANES]);
-        for _ in 0..SWEEPS {
+        level.sweep_from_zero(x, b);
+        for _ in 1..SWEEPS {
             level.sweep(x, b, false);
         }
         let (next, below) = work
@@ -771,7 +792,7 @@ impl MultigridSolver {
         let done = AtomicUsize::new(0);
         let rounds = AtomicUsize::new(0);
         let failure = Mutex::new(None);
-        let target = 0.1 * self.tolerance;
+        let target = 0.25 * self.tolerance;
         let worker = || {
             let mut work = hierarchy.work();
             let v = || vec![[0.0; LANES]; count + 1];

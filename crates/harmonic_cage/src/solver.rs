@@ -10,26 +10,28 @@ use crate::grid::Grid;
 /// What a solve did, in the figures the benchmark tables print.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolveReport {
-    /// `"prototype"` or `"cholesky"`.
+    /// `"prototype"`, `"cholesky"` or `"multigrid"`.
     pub solver: &'static str,
     /// Cells along x and y.
     pub cells: (u32, u32),
     /// Unknowns: interior cells (prototype) or interior nodes (real solver).
     pub interior: usize,
-    /// Gauss-Seidel rounds (prototype) or solves, i.e. one factorised solve plus refinement steps.
+    /// Gauss-Seidel rounds (prototype), solves (Cholesky: one factorised solve plus refinement
+    /// steps) or conjugate-gradient iterations of the slowest vertex (multigrid).
     pub rounds: usize,
     /// Relative residual `||B - A X||_F / ||B||_F` of the discrete system the solver solved.
     pub residual: f64,
     /// Wall-clock seconds of the solve (labelling and assembly included, look-up excluded).
     pub seconds: f64,
-    /// Bytes of the sparse factor (0 for iterative solvers).
+    /// Bytes of the solver's own matrices: the sparse factor (Cholesky), the hierarchy of stencils
+    /// (multigrid), 0 for the prototype.
     pub factor_bytes: usize,
 }
 
 /// A harmonic-coordinates solver: from a cage and a grid to coordinates on that grid.
 ///
-/// Two implementations: [`crate::PrototypeSolver`] (the student prototype's Gauss-Seidel, kept as a
-/// baseline) and [`crate::CholeskySolver`] (the real one).
+/// Three implementations: [`crate::PrototypeSolver`] (the student prototype's Gauss-Seidel, kept as
+/// a baseline), and the two real ones, [`crate::CholeskySolver`] and [`crate::MultigridSolver`].
 pub trait Solver {
     /// The coordinates the solve produces.
     type Field;

@@ -1,13 +1,14 @@
-//! `harmonic-cage bench`: reruns the prototype's table beside the real solver, then scales the real
-//! solver from 64 x 64 to 2048 x 2048 on the human cage.
+//! `harmonic-cage bench`: reruns the prototype's table beside the real solvers, then scales the
+//! real solvers (Cholesky; multigrid on one and on two threads) from 64 x 64 to 2048 x 2048 on
+//! the human cage.
 
 use std::error::Error;
 use std::io::{Write, stdout};
 
 use glam::DVec2;
 use harmonic_cage::{
-    Cage, CholeskySolver, Coordinates, Grid, HarmonicCoordinates, Label, Outside, PrototypeField,
-    PrototypeSolver, SolveReport, Solver, human_bytes,
+    Cage, CholeskySolver, Coordinates, Grid, HarmonicCoordinates, Label, MultigridSolver, Outside,
+    PrototypeField, PrototypeSolver, SolveReport, Solver, human_bytes,
 };
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +48,7 @@ struct SeedGrid {
 struct Row {
     case: String,
     solver: &'static str,
+    threads: usize,
     cells_per_side: u32,
     tolerance: f64,
     interior: usize,
@@ -68,6 +70,7 @@ impl Row {
         Self {
             case: case.to_string(),
             solver: report.solver,
+            threads: 1,
             cells_per_side: report.cells.0.max(report.cells.1),
             tolerance,
             interior: report.interior,
@@ -77,6 +80,10 @@ impl Row {
             max_error,
             peak_bytes,
         }
+    }
+
+    fn threads(self, threads: usize) -> Self {
+        Self { threads, ..self }
     }
 }
 
@@ -90,9 +97,9 @@ impl Printer {
             writeln!(stdout(), "\n## {title}\n")?;
             writeln!(
                 stdout(),
-                "| case | solver | cells | tolerance | interior | rounds | seconds | residual | max error | peak memory |"
+                "| case | solver | threads | cells | tolerance | interior | rounds | seconds | residual | max error | peak memory |"
             )?;
-            writeln!(stdout(), "|---|---|---|---|---|---|---|---|---|---|")?;
+            writeln!(stdout(), "|---|---|---|---|---|---|---|---|---|---|---|")?;
         }
         Ok(())
     }
@@ -103,9 +110,10 @@ impl Printer {
         } else {
             writeln!(
                 stdout(),
-                "| {} | {} | {} | {:.0e} | {} | {} | {} | {:.1e} | {:.1e} | {} |",
+                "| {} | {} | {} | {} | {:.0e} | {} | {} | {} | {:.1e} | {:.1e} | {} |",
                 row.case,
                 row.solver,
+                row.threads,
                 row.cells_per_side,
                 row.tolerance,
                 row.interior,
@@ -227,6 +235,16 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
                 peak,
             ))?;
         }
+        for t in [1e-5, 1e-10] {
+            let (field, report, peak) = timed(&MultigridSolver::with_tolerance(t), &cage, &grid)?;
+            out.row(&Row::new(
+                name,
+                t,
+                &report,
+                node_error(&field, &reference),
+                peak,
+            ))?;
+        }
     }
 
     out.header("Scaling on the 19-vertex human cage (max error: looked-up weights against the finest grid)")?;
@@ -239,19 +257,34 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
     };
     let points = sample_points(&cage, 500);
     let tolerance = 1e-8;
+    // The prototype's framing, refined: the same square around the cage.
+    let grid_of =
+        |cells: u32| Grid::from_top_left(DVec2::new(-8.0, 8.0), 16.0 / cells as f64, cells, cells);
     let mut solved = Vec::new();
     for &cells in sizes {
-        // The prototype's framing, refined: the same square around the cage.
-        let spacing = 16.0 / cells as f64;
-        let grid = Grid::from_top_left(DVec2::new(-8.0, 8.0), spacing, cells, cells)?;
-        let (field, report, peak) =
-            timed(&CholeskySolver::with_tolerance(tolerance), &cage, &grid)?;
+        let (field, report, peak) = timed(
+            &CholeskySolver::with_tolerance(tolerance),
+            &cage,
+            &grid_of(cells)?,
+        )?;
         solved.push((field, report, peak));
     }
     let finest = &solved.last().ok_or("no sizes")?.0;
     for (field, report, peak) in &solved {
         let error = lookup_error(field, finest, &points)?;
         out.row(&Row::new("human", tolerance, report, error, *peak))?;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for threads in [1, 2].into_iter().filter(|&t| t <= cores.max(1)) {
+        for &cells in sizes {
+            let solver = MultigridSolver {
+                threads,
+                ..MultigridSolver::with_tolerance(tolerance)
+            };
+            let (field, report, peak) = timed(&solver, &cage, &grid_of(cells)?)?;
+            let error = lookup_error(&field, finest, &points)?;
+            out.row(&Row::new("human", tolerance, &report, error, peak).threads(threads))?;
+        }
     }
     deform_table(json)?;
     truncation_table(json)?;

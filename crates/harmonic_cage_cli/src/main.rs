@@ -3,7 +3,8 @@
 //!
 //! ```text
 //! harmonic-cage weights CAGE --at POINTS.csv [--method harmonic|mvc|green] [--cells N | --s S]
-//!                            [--tolerance T] [--outside error|clamp|extrapolate] --out W.csv
+//!                            [--tolerance T] [--solver auto|cholesky|multigrid] [--threads N]
+//!                            [--outside error|clamp|extrapolate] --out W.csv
 //! harmonic-cage bake RIG.cage.ron [--out FILE]
 //! harmonic-cage validate FILE...
 //! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh]

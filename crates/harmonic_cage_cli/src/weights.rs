@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use harmonic_cage::{
-    CholeskySolver, Coordinates, GreenCoordinates, Grid, MeanValueCoordinates, Outside, Resolution,
-    Solver,
+    CholeskySolver, Coordinates, GreenCoordinates, Grid, GridSolver, MeanValueCoordinates,
+    MultigridSolver, Outside, Resolution, Solver,
 };
 
 use crate::input::{InputError, read_cage, read_points};
@@ -20,6 +20,27 @@ pub enum MethodArg {
     Mvc,
     /// Green coordinates: one column per vertex (phi), then one per edge (psi).
     Green,
+}
+
+/// Which grid solver computes harmonic coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    /// Cholesky for small grids, multigrid for large ones.
+    Auto,
+    /// Sparse Cholesky: fastest up to about 512 x 512, about 7x the weights' memory.
+    Cholesky,
+    /// Multigrid-preconditioned conjugate gradients: peak memory about 2.5x the weights.
+    Multigrid,
+}
+
+impl From<SolverArg> for GridSolver {
+    fn from(s: SolverArg) -> Self {
+        match s {
+            SolverArg::Auto => GridSolver::Auto,
+            SolverArg::Cholesky => GridSolver::Cholesky,
+            SolverArg::Multigrid => GridSolver::Multigrid,
+        }
+    }
 }
 
 /// What to do with points outside the cage.
@@ -63,6 +84,12 @@ pub struct WeightsArgs {
     /// Relative residual of the solve (harmonic).
     #[arg(long)]
     pub tolerance: Option<f64>,
+    /// Grid solver (harmonic; default: the rig file's, else auto).
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
+    /// Threads for the multigrid solver.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
     /// Points outside the cage.
     #[arg(long, value_enum, default_value = "error")]
     pub outside: OutsideArg,
@@ -94,10 +121,28 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
     let rows: Vec<Vec<f64>> = match method {
         MethodArg::Harmonic => {
             let grid = Grid::fit(&cage, resolution, harmonic_cage::DEFAULT_MEMORY_BUDGET)?;
-            let (coords, report) = CholeskySolver::with_tolerance(tolerance).solve(&cage, &grid)?;
+            let solver = args
+                .solver
+                .map(GridSolver::from)
+                .or(from_file.map(|s| s.solver))
+                .unwrap_or_default();
+            let (coords, report) = match solver.resolve(&grid) {
+                GridSolver::Multigrid => MultigridSolver {
+                    threads: args.threads.max(1),
+                    ..MultigridSolver::with_tolerance(tolerance)
+                }
+                .solve(&cage, &grid)?,
+                _ => CholeskySolver::with_tolerance(tolerance).solve(&cage, &grid)?,
+            };
             eprintln!(
-                "harmonic: {}x{} cells, {} interior nodes, residual {:.1e}, {:.3} s",
-                report.cells.0, report.cells.1, report.interior, report.residual, report.seconds
+                "harmonic ({}): {}x{} cells, {} interior nodes, {} iterations, residual {:.1e}, {:.3} s",
+                report.solver,
+                report.cells.0,
+                report.cells.1,
+                report.interior,
+                report.rounds,
+                report.residual,
+                report.seconds
             );
             lookup(&coords, &points, outside)?
         }

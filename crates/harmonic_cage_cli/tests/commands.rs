@@ -144,6 +144,66 @@ fn weights_on_the_seed_cases_are_coordinates() {
 }
 
 #[test]
+fn weights_solvers_agree() {
+    let dir = scratch("weights-solvers");
+    let case = "seed_human_s6.json";
+    let points = points_inside(&seed_cage(case));
+    let csv: String = points
+        .iter()
+        .map(|p| format!("{},{}", p[0], p[1]))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let at = dir.join("points.csv");
+    std::fs::write(&at, csv).unwrap();
+    let solve = |solver: &str, threads: &str| {
+        let out_file = dir.join(format!("{solver}-{threads}.csv"));
+        let out = run(&[
+            "weights",
+            &format!("assets/seed-cases/{case}"),
+            "--at",
+            at.to_str().unwrap(),
+            "--cells",
+            "128",
+            "--tolerance",
+            "1e-11",
+            "--solver",
+            solver,
+            "--threads",
+            threads,
+            "--out",
+            out_file.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{solver}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains(&format!("harmonic ({solver})")),
+            "{}",
+            stderr(&out)
+        );
+        read_rows(&out_file)
+    };
+    let direct = solve("cholesky", "1");
+    for threads in ["1", "2"] {
+        let iterative = solve("multigrid", threads);
+        assert_eq!(direct.len(), iterative.len());
+        let worst = direct
+            .iter()
+            .flatten()
+            .zip(iterative.iter().flatten())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-8,
+            "multigrid on {threads} threads differs by {worst}"
+        );
+    }
+    let bad = run(&[
+        "weights", "x.json", "--at", "y.csv", "--solver", "lu", "--out", "z",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("lu"), "{}", stderr(&bad));
+}
+
+#[test]
 fn weights_outside_policy_is_the_callers() {
     let dir = scratch("outside");
     let at = dir.join("points.csv");

@@ -17,7 +17,7 @@
 //!     ),
 //!     // or, instead of `mesh`, a sprite tessellated inside the cage:
 //!     // sprite: (image: "hero.png", size: (2.0, 3.0), spacing: 0.05),
-//!     solver: (method: Harmonic, cells: 128, tolerance: 1e-10),
+//!     solver: (method: Harmonic, cells: 128, tolerance: 1e-10), // grid_solver: Auto by default
 //!     outside: Error,
 //!     clips: {
 //!         "wave": (looping: true, keys: [

@@ -182,3 +182,36 @@ mod no_panic {
         }
     }
 }
+
+#[test]
+fn the_grid_solver_is_read_and_keys_the_baked_weights() {
+    use harmonic_cage::GridSolver;
+    let auto = load(&format!("({SQUARE}, {MESH})")).unwrap();
+    assert_eq!(auto.settings.solver, GridSolver::Auto);
+    let chosen = load(&format!(
+        "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Multigrid))"
+    ))
+    .unwrap();
+    assert_eq!(chosen.settings.solver, GridSolver::Multigrid);
+    let same_grid = load(&format!(
+        "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10))"
+    ))
+    .unwrap();
+    // Weights baked by one solver are not taken for the other's.
+    assert_ne!(chosen.bake_key(), same_grid.bake_key());
+    let (binding, report) = harmonic_cage::bind_with_progress(
+        &chosen.cage,
+        &chosen.rest_mesh(),
+        &chosen.settings,
+        &harmonic_cage::Progress::new(),
+    )
+    .unwrap();
+    assert_eq!(report.solve.map(|s| s.solver), Some("multigrid"));
+    assert_eq!(binding.mesh_vertices(), 3);
+    assert_eq!(chosen.bind().unwrap().mesh_vertices(), 3);
+    let err = load(&format!(
+        "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Lu))"
+    ))
+    .unwrap_err();
+    assert!(err.to_string().contains("Lu"), "{err}");
+}
