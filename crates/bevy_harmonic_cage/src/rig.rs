@@ -363,18 +363,31 @@ fn deform_rigs(
         let Some(binding) = state.binding.clone() else {
             return;
         };
+        if pose.0.len() != binding.cage_vertices() {
+            // The label stage gives a pose of the wrong length the rest pose of the current
+            // cage, so this is a reloaded cage with another vertex count whose binding is on
+            // its way (and will mark the rig dirty). The mesh keeps its last good shape
+            // meanwhile, and the validate stage has no positions of this pose to check.
+            state.posed.clear();
+            return;
+        }
         state.dirty = false;
         let mut posed = std::mem::take(&mut state.posed);
         posed.resize(binding.mesh_vertices(), Vec2::ZERO);
         state.deformed = match binding.deform_into(&pose.0, &mut posed) {
             Ok(()) => Deformed::Written,
-            Err(error) => Deformed::Failed(error.to_string()),
+            Err(error) => {
+                // No positions for this pose: the validate stage must not check stale ones.
+                posed.clear();
+                Deformed::Failed(error.to_string())
+            }
         };
         state.posed = posed;
     });
     // ... then copy the results into the meshes' position attributes in place (the mesh assets
     // are one resource, so this part is sequential): no allocation per frame.
     for (entity, _, mut state) in &mut rigs {
+        // Reading first keeps unchanged rigs' state untouched by change detection.
         if matches!(state.deformed, Deformed::Unchanged) {
             continue;
         }

@@ -115,3 +115,62 @@ fn two_hundred_rigs_in_one_app() {
     let first = mesh_positions(&mut app, rigs[0]);
     assert_eq!(first.len(), 6);
 }
+
+#[test]
+fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve() {
+    #[derive(Resource, Default)]
+    struct Seen(Vec<RigFailed>, Vec<CageProblem>);
+    let dir = asset_dir("more-vertices");
+    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
+    let mut app = app(&dir);
+    app.init_resource::<Seen>().add_systems(
+        Last,
+        |mut failed: MessageReader<RigFailed>,
+         mut problems: MessageReader<CageProblem>,
+         mut seen: ResMut<Seen>| {
+            seen.0.extend(failed.read().cloned());
+            seen.1.extend(problems.read().cloned());
+        },
+    );
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
+    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let before = mesh_positions(&mut app, rig);
+    // The same U with a ninth vertex halfway along the bottom.
+    let nine = r#"(
+    cage: [(0.0, 0.0), (1.2, -0.1), (2.4, 0.0), (2.4, 8.0), (1.4, 8.0), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)],
+    mesh: (
+        positions: [(0.2, 0.2), (0.8, 0.2), (0.2, 4.0), (0.8, 4.0), (0.2, 7.5), (0.8, 7.5)],
+        triangles: [(0, 1, 3), (0, 3, 2), (2, 3, 5), (2, 5, 4)],
+    ),
+    solver: (method: Harmonic, cells: 128, tolerance: 1e-10),
+)"#;
+    std::fs::write(dir.join("u.cage.ron"), nine).unwrap();
+    app.world().resource::<AssetServer>().reload("u.cage.ron");
+    let bound_vertices = |app: &App| {
+        app.world()
+            .get::<RigBinding>(rig)
+            .and_then(|b| b.binding.as_ref().map(|b| b.cage_vertices()))
+    };
+    let mut mismatched_frames = 0;
+    assert!(run_until(&mut app, |app| {
+        let pose = app.world().get::<CagePose>(rig).unwrap().0.len();
+        if pose == 9 && bound_vertices(app) == Some(8) {
+            // The new cage's pose, the old cage's binding: the mesh keeps its last good shape.
+            mismatched_frames += 1;
+            assert_eq!(mesh_positions(app, rig), before);
+        }
+        pose == 9 && bound_vertices(app) == Some(9) && status(app, rig) == RigStatus::Ready
+    }));
+    assert!(
+        mismatched_frames > 0,
+        "the frames between reload and re-solve were seen"
+    );
+    let seen = app.world().resource::<Seen>();
+    assert!(seen.0.is_empty(), "no RigFailed: {:?}", seen.0);
+    assert!(seen.1.is_empty(), "no problems: {:?}", seen.1);
+    // The new binding poses the new rest cage: the mesh is back at its rest positions.
+    for (p, q) in mesh_positions(&mut app, rig).iter().zip(&before) {
+        assert!(p.distance(*q) < 1e-5, "{p} vs {q}");
+    }
+}

@@ -23,7 +23,7 @@ use crate::geometry::{barycentric, clip_segment_to_box};
 use crate::grid::Grid;
 use crate::labels::{Label, Labels, SNAP};
 
-const NONE: u32 = u32::MAX;
+use crate::laplacian::NONE;
 
 /// Harmonic coordinates of a cage, sampled on a grid and interpolated continuously.
 #[derive(Debug, Clone)]

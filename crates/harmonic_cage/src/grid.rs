@@ -244,13 +244,44 @@ pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u12
     nodes.saturating_mul(16 * vertices as u128 + 24 + 110)
 }
 
+/// Bytes a [`crate::MultigridSolver`] solve needs, at most: the weights (8 bytes per node and
+/// vertex), the node maps (8 bytes per node), the hierarchy (measured: about 92 bytes per unknown,
+/// a third of it the coarse levels) and, per thread, four vectors of [`crate::LANES`] lanes plus
+/// the coarse levels' scratch (about 150 bytes per unknown). Every node is counted as an unknown.
+pub fn estimated_multigrid_bytes(
+    cells_x: u64,
+    cells_y: u64,
+    vertices: usize,
+    threads: usize,
+) -> u128 {
+    let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
+    let per_thread = 150 * threads.max(1) as u128;
+    nodes.saturating_mul(8 * vertices as u128 + 8 + 92 + per_thread)
+}
+
 fn check_budget(
     cells_x: u64,
     cells_y: u64,
     vertices: usize,
     budget: u64,
 ) -> Result<(), SettingsError> {
-    let needed = estimated_solve_bytes(cells_x, cells_y, vertices);
+    check_needed(
+        cells_x,
+        cells_y,
+        vertices,
+        estimated_solve_bytes(cells_x, cells_y, vertices),
+        budget,
+    )
+}
+
+/// Refuses a solve that needs more than `budget` bytes, saying how much it would need.
+pub(crate) fn check_needed(
+    cells_x: u64,
+    cells_y: u64,
+    vertices: usize,
+    needed: u128,
+    budget: u64,
+) -> Result<(), SettingsError> {
     if needed > budget as u128 {
         return Err(SettingsError::OverMemoryBudget {
             cells_x,

@@ -91,7 +91,10 @@ pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
 pub use error::{CageError, LookupError, SettingsError, SolveError};
 pub use field::HarmonicCoordinates;
 pub use green::{GreenCoordinates, GreenWeights};
-pub use grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes, human_bytes};
+pub use grid::{
+    DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_multigrid_bytes, estimated_solve_bytes,
+    human_bytes,
+};
 pub use labels::{Label, Labels};
 pub use mean_value::MeanValueCoordinates;
 pub use method::{

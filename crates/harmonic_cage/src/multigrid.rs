@@ -21,14 +21,14 @@
 //! and that level is factorised.
 //!
 //! # The preconditioner
-//! One V-cycle from a zero guess: a forward Gauss-Seidel sweep, restriction of the residual
-//! (`P^T`), the cycle on the next level, interpolation of its correction, a backward sweep. The
+//! One V-cycle from a zero guess: forward Gauss-Seidel sweeps, restriction of the residual
+//! (`P^T`), the cycle on the next level, interpolation of its correction, as many backward sweeps. The
 //! backward sweep is the forward one's adjoint and the coarsest solve is exact, so the cycle is a
 //! symmetric positive definite operator: exactly what conjugate gradients require.
 //!
 //! # Stopping, and the finish
 //! Each vertex's solve stops when its *true* residual `||b - A x|| / ||b||` (recomputed, not the
-//! recurrence's) is below a tenth of the tolerance. The exact discrete weights are non-negative and
+//! recurrence's) is below a quarter of the tolerance. The exact discrete weights are non-negative and
 //! sum to one; the iterates are within the solve's error of them, so each node's row is then
 //! projected back (negative round-off set to zero, the row divided by its sum). That moves no
 //! weight by more than the error already there and makes both properties hold to round-off, as
@@ -46,7 +46,7 @@ use crate::cage::Cage;
 use crate::cholesky::{Factor, SOLVED};
 use crate::error::SolveError;
 use crate::field::HarmonicCoordinates;
-use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid};
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, check_needed, estimated_multigrid_bytes};
 use crate::labels::{Label, Labels};
 use crate::laplacian::{Laplacian, NONE, relative};
 use crate::progress::Progress;
@@ -662,6 +662,17 @@ impl Hierarchy {
     }
 }
 
+/// What every block's solve reads.
+#[derive(Clone, Copy)]
+struct Context<'a> {
+    hierarchy: &'a Hierarchy,
+    system: &'a Laplacian,
+    /// Unknowns.
+    count: usize,
+    /// Cage vertices (the table's row length).
+    n: usize,
+}
+
 /// One thread's conjugate-gradient vectors, `LANES` cage vertices wide: the solution, the
 /// residual, the search direction, and one for `A p` that then takes the preconditioned residual.
 struct Krylov {
@@ -692,23 +703,21 @@ fn rhs_lanes(system: &Laplacian, columns: &[usize], out: &mut [Lanes]) {
     }
 }
 
-/// The three cage vertices spanning the largest triangle: their coordinates are derived, not
-/// solved (see [`derive_three`]). `None` for a cage whose vertices are all collinear (which
-/// [`Cage::new`] refuses anyway).
-fn widest_triangle(cage: &Cage) -> Option<[usize; 3]> {
+/// Three cage vertices spanning a wide triangle, in O(n): the vertex with the least x, the vertex
+/// farthest from it, and the vertex farthest from the line through those two. Their coordinates
+/// are derived, not solved (see [`derive_three`]); a wide triangle keeps that 2 x 2 system well
+/// conditioned. A valid cage has three non-collinear vertices, so the triangle is never flat.
+fn wide_triangle(cage: &Cage) -> [usize; 3] {
     let v = cage.vertices();
-    let mut best = (0.0, None);
-    for a in 0..v.len() {
-        for b in a + 1..v.len() {
-            for c in b + 1..v.len() {
-                let area = (v[b] - v[a]).perp_dot(v[c] - v[a]).abs();
-                if area > best.0 {
-                    best = (area, Some([a, b, c]));
-                }
-            }
-        }
-    }
-    best.1
+    let farthest = |score: &dyn Fn(DVec2) -> f64| {
+        (0..v.len())
+            .max_by(|&i, &j| score(v[i]).total_cmp(&score(v[j])))
+            .unwrap_or(0)
+    };
+    let a = farthest(&|p| -p.x);
+    let b = farthest(&|p| p.distance_squared(v[a]));
+    let c = farthest(&|p| (v[b] - v[a]).perp_dot(p - v[a]).abs());
+    [a, b, c]
 }
 
 /// Fills the coordinates of the three vertices `derived` from the others at every unknown, using
@@ -755,7 +764,19 @@ impl MultigridSolver {
     ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
         check_tolerance(self.tolerance)?;
         grid.check_covers(cage)?;
-        grid.check_budget(cage.len(), self.memory_budget)?;
+        let needed = estimated_multigrid_bytes(
+            grid.cells_x as u64,
+            grid.cells_y as u64,
+            cage.len(),
+            self.threads,
+        );
+        check_needed(
+            grid.cells_x as u64,
+            grid.cells_y as u64,
+            cage.len(),
+            needed,
+            self.memory_budget,
+        )?;
         let started = Instant::now();
         let labels = Labels::new(cage, grid);
         let (ids, _, colors) = number_by_color(
@@ -782,66 +803,15 @@ impl MultigridSolver {
             .try_reserve_exact(HarmonicCoordinates::table_len(&labels, count, n))
             .map_err(|e| SolveError::Factorisation(format!("weights table: {e}")))?;
         table.resize(count * n, 0.0);
-        let derived = widest_triangle(cage).ok_or(SolveError::NoInteriorNodes {
-            spacing: grid.spacing,
-        })?;
+        let derived = wide_triangle(cage);
         let solved: Vec<usize> = (0..n).filter(|c| !derived.contains(c)).collect();
-        let shared = Mutex::new(&mut table);
-        let blocks = solved.len().div_ceil(LANES);
-        let next = AtomicUsize::new(0);
-        let done = AtomicUsize::new(0);
-        let rounds = AtomicUsize::new(0);
-        let failure = Mutex::new(None);
-        let target = 0.25 * self.tolerance;
-        let worker = || {
-            let mut work = hierarchy.work();
-            let v = || vec![[0.0; LANES]; count + 1];
-            let mut k = Krylov {
-                x: v(),
-                r: v(),
-                p: v(),
-                t: v(),
-            };
-            loop {
-                let block = next.fetch_add(1, Ordering::Relaxed);
-                if block >= blocks || failure.lock().map_or(true, |f| f.is_some()) {
-                    return;
-                }
-                let columns = &solved[block * LANES..((block + 1) * LANES).min(solved.len())];
-                match self.solve_lanes(&hierarchy, &system, columns, target, &mut k, &mut work) {
-                    Ok(iterations) => {
-                        rounds.fetch_max(iterations, Ordering::Relaxed);
-                        if let Ok(mut table) = shared.lock() {
-                            for (row, x) in table.chunks_exact_mut(n).zip(&k.x[..count]) {
-                                for (&c, value) in columns.iter().zip(x) {
-                                    row[c] = *value;
-                                }
-                            }
-                        }
-                        let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
-                        progress.set((0.15 + 0.75 * finished as f32 / blocks as f32) * SOLVED);
-                    }
-                    Err(e) => {
-                        if let Ok(mut f) = failure.lock() {
-                            f.get_or_insert(e);
-                        }
-                        return;
-                    }
-                }
-            }
+        let ctx = Context {
+            hierarchy: &hierarchy,
+            system: &system,
+            count,
+            n,
         };
-        std::thread::scope(|scope| {
-            for _ in 1..self.threads.min(blocks).max(1) {
-                scope.spawn(worker);
-            }
-            worker();
-        });
-        if let Some(e) = failure.into_inner().ok().flatten() {
-            return Err(e);
-        }
-        let factor_bytes = hierarchy.bytes();
-        let rounds = rounds.into_inner();
-
+        let mut rounds = self.solve_columns(&ctx, &solved, &mut table, progress, (0.15, 0.9))?;
         let mut points = vec![DVec2::ZERO; count];
         for (k, &id) in ids.iter().enumerate() {
             if id != NONE {
@@ -850,9 +820,20 @@ impl MultigridSolver {
         }
         derive_three(&mut table, n, derived, points.into_iter(), cage);
         project_rows(&mut table, n);
-        let residual = table_residual(&hierarchy.levels[0], &system, &table, n);
+        let mut residual = table_residual(&hierarchy.levels[0], &system, &table, n);
+        if residual.is_nan() || residual > self.tolerance {
+            // The derived columns carry every solved column's error; where that adds up past the
+            // tolerance (many vertices, or the boundary nodes' own tiny departure from linear
+            // precision), solve them too.
+            let again = self.solve_columns(&ctx, &derived, &mut table, progress, (0.9, 0.95))?;
+            rounds = rounds.max(again);
+            project_rows(&mut table, n);
+            residual = table_residual(&hierarchy.levels[0], &system, &table, n);
+        }
+        let factor_bytes = hierarchy.bytes();
         drop((hierarchy, system));
-        if residual > self.tolerance {
+        // A NaN residual is a failure too.
+        if residual.is_nan() || residual > self.tolerance {
             return Err(SolveError::NotConverged {
                 residual,
                 tolerance: self.tolerance,
@@ -874,7 +855,81 @@ impl MultigridSolver {
         Ok((field, report))
     }
 
-    /// Preconditioned conjugate gradients for cage vertices `first..first + LANES` side by side,
+    /// Solves cage vertices `columns` block by block on `self.threads` threads, writing each
+    /// block's solution into its columns of `table`; moves `progress` across `share` (of
+    /// [`SOLVED`]). Returns the most iterations any block took.
+    fn solve_columns(
+        &self,
+        ctx: &Context<'_>,
+        columns: &[usize],
+        table: &mut [f64],
+        progress: &Progress,
+        share: (f32, f32),
+    ) -> Result<usize, SolveError> {
+        let Context {
+            hierarchy,
+            system,
+            count,
+            n,
+        } = *ctx;
+        let shared = Mutex::new(table);
+        let blocks = columns.len().div_ceil(LANES);
+        let next = AtomicUsize::new(0);
+        let done = AtomicUsize::new(0);
+        let rounds = AtomicUsize::new(0);
+        let failure = Mutex::new(None);
+        let target = 0.25 * self.tolerance;
+        let worker = || {
+            let mut work = hierarchy.work();
+            let v = || vec![[0.0; LANES]; count + 1];
+            let mut k = Krylov {
+                x: v(),
+                r: v(),
+                p: v(),
+                t: v(),
+            };
+            loop {
+                let block = next.fetch_add(1, Ordering::Relaxed);
+                if block >= blocks || failure.lock().map_or(true, |f| f.is_some()) {
+                    return;
+                }
+                let lanes = &columns[block * LANES..((block + 1) * LANES).min(columns.len())];
+                match self.solve_lanes(hierarchy, system, lanes, target, &mut k, &mut work) {
+                    Ok(iterations) => {
+                        rounds.fetch_max(iterations, Ordering::Relaxed);
+                        if let Ok(mut table) = shared.lock() {
+                            for (row, x) in table.chunks_exact_mut(n).zip(&k.x[..count]) {
+                                for (&c, value) in lanes.iter().zip(x) {
+                                    row[c] = *value;
+                                }
+                            }
+                        }
+                        let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        let at = share.0 + (share.1 - share.0) * finished as f32 / blocks as f32;
+                        progress.set(at * SOLVED);
+                    }
+                    Err(e) => {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(e);
+                        }
+                        return;
+                    }
+                }
+            }
+        };
+        std::thread::scope(|scope| {
+            for _ in 1..self.threads.min(blocks).max(1) {
+                scope.spawn(worker);
+            }
+            worker();
+        });
+        match failure.into_inner().ok().flatten() {
+            Some(e) => Err(e),
+            None => Ok(rounds.into_inner()),
+        }
+    }
+
+    /// Preconditioned conjugate gradients for cage vertices `columns` (at most `LANES`) side by side,
     /// into `k.x`; returns the iterations the slowest lane took. Each lane has its own step
     /// lengths and stops on its own (a stopped lane's steps are zero).
     fn solve_lanes(
@@ -952,8 +1007,19 @@ impl MultigridSolver {
             beta = lanes(|l| rz_next[l] / rz[l]);
             rz = rz_next;
         }
+        if !active.contains(&true) {
+            return Ok(self.max_iterations);
+        }
+        // Report the worst unfinished lane's true residual.
+        rhs_lanes(system, columns, &mut k.t);
+        a.subtract_product(&k.x, &mut k.t);
+        let r2 = dots(&k.t, &k.t, len);
+        let residual = (0..LANES)
+            .filter(|&l| active[l])
+            .map(|l| relative(r2[l], b2[l]))
+            .fold(0.0, f64::max);
         Err(SolveError::NotConverged {
-            residual: f64::NAN,
+            residual,
             tolerance: self.tolerance,
             rounds: self.max_iterations,
         })
@@ -963,7 +1029,8 @@ impl MultigridSolver {
 /// Each row: negative round-off to zero, then divided by its sum (see the module docs).
 fn project_rows(table: &mut [f64], n: usize) {
     for row in table.chunks_exact_mut(n) {
-        row.iter_mut().for_each(|w| *w = w.max(0.0));
+        // (`if w < 0`, not `max`: a NaN must stay NaN for the residual check to see it.)
+        row.iter_mut().filter(|w| **w < 0.0).for_each(|w| *w = 0.0);
         let sum: f64 = row.iter().sum();
         if sum > 0.0 {
             row.iter_mut().for_each(|w| *w /= sum);

@@ -87,7 +87,7 @@ pub struct WeightsArgs {
     /// Grid solver (harmonic; default: the rig file's, else auto).
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
-    /// Threads for the multigrid solver.
+    /// Threads for the multigrid solver (the Cholesky solver runs on one).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Points outside the cage.
