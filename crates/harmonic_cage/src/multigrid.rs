@@ -1,14 +1,13 @@
 //! The memory-lean real solver: conjugate gradients on the cut-cell Laplacian of
-//! [`crate::laplacian`], preconditioned by one geometric multigrid V-cycle, one cage vertex at a
-//! time, each solution written straight into the weights table.
+//! [`crate::laplacian`], preconditioned by one geometric multigrid V-cycle, four cage vertices
+//! per pass, each solution written straight into the weights table.
 //!
 //! # Why it exists beside the Cholesky solver
 //! A sparse Cholesky factor of a 2D grid Laplacian holds O(N log N) entries: at 1024 x 1024 cells
-//! it is 404 MiB for 60 MiB of weights. This solver keeps nothing per unknown but the stencil, the
-//! hierarchy's coarser stencils (a third more) and a handful of vectors per thread, so its peak is
-//! the weights plus a fraction (README, "Benchmarks"). It is the default for large grids
-//! ([`crate::bind`] switches at [`MULTIGRID_FROM_NODES`]); the direct solve stays the default
-//! for small ones, where it is faster and exact to round-off.
+//! it is 404 MiB for 60 MiB of weights. This solver keeps the stencils, the hierarchy's coarser
+//! stencils and a few vectors per thread: 152 MiB in all at that size on one thread (README,
+//! "Benchmarks"). [`crate::bind`] uses it from [`MULTIGRID_FROM_NODES`] grid nodes on; the direct
+//! solve stays the default for smaller grids, where it is faster and exact to round-off.
 //!
 //! # The hierarchy
 //! Level 0 is the solve's grid. Each coarser level keeps every other node of the one above along
@@ -18,21 +17,27 @@
 //! is the Galerkin product `P^T A P`, a nine-point stencil that stays symmetric positive definite
 //! (each column of `P` has a 1 at its own fine node, where no other column reaches, so `P` has
 //! full rank) however the cage cuts the coarse cells. Coarsening stops at a few hundred unknowns,
-//! and that level is factorised.
+//! and that level is factorised (column by column: see [`Factor::simplicial`]).
 //!
 //! # The preconditioner
-//! One V-cycle from a zero guess: forward Gauss-Seidel sweeps, restriction of the residual
-//! (`P^T`), the cycle on the next level, interpolation of its correction, as many backward sweeps. The
-//! backward sweep is the forward one's adjoint and the coarsest solve is exact, so the cycle is a
-//! symmetric positive definite operator: exactly what conjugate gradients require.
+//! One V-cycle from a zero guess: [`SWEEPS`] forward Gauss-Seidel sweeps, restriction of the
+//! residual (`P^T`), the cycle on the next level, interpolation of its correction, as many
+//! backward sweeps. A backward sweep is the forward one's adjoint and the coarsest solve is exact,
+//! so the cycle is a symmetric positive definite operator: what conjugate gradients require.
+//!
+//! # Three vertices for free
+//! The exact discrete weights sum to one and reproduce each node's position, so the weights of
+//! three vertices spanning a wide triangle follow from the others' by a 2 x 2 solve per node
+//! ([`derive_three`]): `n - 3` solves instead of `n`, none for a triangle cage.
 //!
 //! # Stopping, and the finish
 //! Each vertex's solve stops when its *true* residual `||b - A x|| / ||b||` (recomputed, not the
-//! recurrence's) is below a quarter of the tolerance. The exact discrete weights are non-negative and
-//! sum to one; the iterates are within the solve's error of them, so each node's row is then
+//! recurrence's) is below a quarter of the tolerance. The exact discrete weights are non-negative
+//! and sum to one; the iterates are within the solve's error of them, so each node's row is then
 //! projected back (negative round-off set to zero, the row divided by its sum). That moves no
 //! weight by more than the error already there and makes both properties hold to round-off, as
-//! they do for the direct solve. The reported residual is that of the final table.
+//! they do for the direct solve. The reported residual is that of the final table; if the derived
+//! vertices pushed it over the tolerance, they are solved as well.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -564,9 +569,9 @@ struct Hierarchy {
 }
 
 /// How many cage vertices one thread solves side by side: every stencil pass reads the
-/// hierarchy's arrays once for all of them, and the lanes fill the vector unit. Measured (README):
-/// 4 lanes are 2x faster than 1 at 1024 x 1024; each lane adds four vectors of the grid's
-/// unknowns to the peak.
+/// hierarchy's arrays once for all of them, and the lanes fill the vector unit. Measured at
+/// 1024 x 1024: 4 lanes are 1.4-2x faster than 1 and faster than 8; each lane adds four vectors
+/// of the grid's unknowns to the peak.
 pub const LANES: usize = 4;
 
 type Lanes = [f64; LANES];
