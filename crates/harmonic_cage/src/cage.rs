@@ -310,7 +310,10 @@ fn check_simple(vertices: &[DVec2]) -> Result<(), CageError> {
                 continue; // edges n-1 and 0 are consecutive
             }
             let (c, d) = edge(j);
-            if segments_touch(a, b, c, d) {
+            // Segments whose bounding boxes are apart cannot touch: most pairs stop here, before
+            // the four exact orientation tests (this check runs on every posed cage, every frame).
+            let apart = a.max(b).cmplt(c.min(d)).any() || c.max(d).cmplt(a.min(b)).any();
+            if !apart && segments_touch(a, b, c, d) {
                 let at = segment_intersection(a, b, c, d).unwrap_or(c);
                 return Err(fail(i, j, at));
             }
