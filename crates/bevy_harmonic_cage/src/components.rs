@@ -25,7 +25,9 @@ impl CageRig {
 }
 
 /// The current cage pose, one point per cage vertex. Game code, clips and the editor write it; the
-/// deform stage reads it. Starts as the rest cage.
+/// deform stage reads it. Starts as the rest cage, and becomes the rest cage again when a reload
+/// changes the cage's vertex count. A pose of any other wrong length is reported as a
+/// [`RigFailed`](crate::RigFailed) message and replaced by the rest pose.
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component)]
 pub struct CagePose(pub Vec<Vec2>);
@@ -97,6 +99,9 @@ pub(crate) struct RigState {
     pub deformed: Deformed,
     /// Problems the parallel half of the validate stage found, for its sequential half to report.
     pub found: Vec<Problem>,
+    /// The vertex count of the cage last prepared (a pose of that length after a reload is the
+    /// old cage's, not a mistake).
+    pub cage_vertices: Option<usize>,
 }
 
 /// The outcome of deforming one rig this frame, handed from the parallel pass to the one that

@@ -205,8 +205,21 @@ fn prepare_rigs(
             state.mesh = Some(handle);
         }
         if pose.0.len() != asset.cage.len() {
+            // An empty pose (a new rig) or one sized for the cage before a reload is expected;
+            // any other length was written by game code, and is reported before it is replaced.
+            let expected = pose.0.is_empty() || state.cage_vertices == Some(pose.0.len());
+            if !expected {
+                let error = format!(
+                    "pose has {} vertices but the cage has {}: the rest pose is used instead",
+                    pose.0.len(),
+                    asset.cage.len()
+                );
+                warn!("cage rig {entity}: {error}");
+                failed.write(RigFailed { entity, error });
+            }
             pose.0 = asset.rest_pose();
         }
+        state.cage_vertices = Some(asset.cage.len());
         let solved = solves.done.get(&id).is_some_and(|d| d.version == version);
         let running = solves.running.get(&id).map(|r| r.version);
         if version != state.generation {

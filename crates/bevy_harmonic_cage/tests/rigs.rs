@@ -174,3 +174,44 @@ fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve(
         assert!(p.distance(*q) < 1e-5, "{p} vs {q}");
     }
 }
+
+#[test]
+fn a_pose_of_the_wrong_length_is_reported_and_replaced() {
+    #[derive(Resource, Default)]
+    struct Seen(Vec<RigFailed>);
+    let dir = asset_dir("wrong-pose");
+    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
+    let mut app = app(&dir);
+    app.init_resource::<Seen>().add_systems(
+        Last,
+        |mut failed: MessageReader<RigFailed>, mut seen: ResMut<Seen>| {
+            seen.0.extend(failed.read().cloned())
+        },
+    );
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
+    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    assert!(
+        app.world().resource::<Seen>().0.is_empty(),
+        "a new rig's empty pose is expected"
+    );
+    let before = mesh_positions(&mut app, rig);
+    // Game code writes a pose one vertex short.
+    app.world_mut().get_mut::<CagePose>(rig).unwrap().0.pop();
+    app.update();
+    let seen = &app.world().resource::<Seen>().0;
+    assert_eq!(seen.len(), 1, "{seen:?}");
+    assert_eq!(seen[0].entity, rig);
+    assert!(
+        seen[0]
+            .error
+            .contains("pose has 7 vertices but the cage has 8"),
+        "{}",
+        seen[0].error
+    );
+    // The rest pose took its place, and the rig goes on.
+    assert_eq!(app.world().get::<CagePose>(rig).unwrap().0.len(), 8);
+    assert_eq!(status(&app, rig), RigStatus::Ready);
+    app.update();
+    assert_eq!(mesh_positions(&mut app, rig), before);
+}
