@@ -132,7 +132,7 @@ struct Level {
     diag: Vec<f64>,
     inverse_diag: Vec<f64>,
     couplings: Couplings,
-    /// Per unknown, its parents on the next coarser level (filled once that level exists): the
+    /// Per unknown, its parents on the next coarser level (filled when that level is built): the
     /// coarse unknowns at `(i/2, j/2)`, one to the east, one to the north and the diagonal one,
     /// the coarser level's unknown count where there is none. The interpolation weight is
     /// [`PARENT_WEIGHT`] of the node's parities.
@@ -324,7 +324,8 @@ impl Level {
     }
 
     /// The next coarser level (`P^T A P`), or `None` when no fine unknown sits on a coarse node.
-    fn coarsen(&self) -> Option<Self> {
+    /// Fills this level's [`Level::parents`] towards it on the way.
+    fn coarsen(&mut self) -> Option<Self> {
         let (nx, ny) = (self.nx.div_ceil(2), self.ny.div_ceil(2));
         let on_fine_unknown = |ci: usize, cj: usize| {
             let (fi, fj) = (2 * ci, 2 * cj);
@@ -336,7 +337,7 @@ impl Level {
             return None;
         }
         let count = coords.len();
-        let coarse = Parents { ids: &ids, nx, ny };
+        self.link(&ids, nx, ny, count);
         // Slot of the coupling from coarse node `c` to coarse node `d`: 3 * (dj + 1) + (di + 1).
         let slot = |c: usize, d: usize| {
             let (a, b) = (coords[c], coords[d]);
@@ -347,15 +348,22 @@ impl Level {
         };
         let mut stencils = vec![[0.0f64; 9]; count];
         let mut row = Vec::with_capacity(5);
+        // The parents of fine unknown `u` that exist, with their bilinear weight.
+        let parents_of = |u: usize| {
+            let w = PARENT_WEIGHT[self.parity[u] as usize];
+            self.parents[u]
+                .into_iter()
+                .filter(move |&c| (c as usize) < count)
+                .map(move |c| (c as usize, w))
+        };
         for u in 0..self.len() {
-            let pu = coarse.of(self.coords[u]);
-            if pu.is_empty() {
+            if parents_of(u).next().is_none() {
                 continue;
             }
             self.row(u, &mut row);
             for &(g, a) in &row {
-                for &(d, wd) in coarse.of(self.coords[g]).iter() {
-                    for &(c, wc) in pu.iter() {
+                for (d, wd) in parents_of(g) {
+                    for (c, wc) in parents_of(u) {
                         stencils[c][slot(c, d)] += wc * a * wd;
                     }
                 }
@@ -397,12 +405,13 @@ impl Level {
         })
     }
 
-    /// Fills [`Level::parents`] towards `coarse`.
-    fn link(&mut self, coarse: &Level) {
-        let none = coarse.len() as u32;
+    /// Fills [`Level::parents`] and [`Level::parity`] towards the coarser level whose node map is
+    /// `ids` (`nx` x `ny` nodes, `count` unknowns).
+    fn link(&mut self, ids: &[u32], nx: usize, ny: usize, count: usize) {
+        let none = count as u32;
         let at = |i: usize, j: usize| {
-            if i < coarse.nx && j < coarse.ny {
-                let c = coarse.ids[j * coarse.nx + i];
+            if i < nx && j < ny {
+                let c = ids[j * nx + i];
                 if c == NONE { none } else { c }
             } else {
                 none
@@ -504,64 +513,6 @@ fn weighted<const L: usize>(q: &[u32; 8], a: &[f64; 8], x: &[[f64; L]]) -> [f64;
     sum
 }
 
-/// The coarse level's node map, for finding a fine node's coarse parents.
-struct Parents<'a> {
-    ids: &'a [u32],
-    nx: usize,
-    ny: usize,
-}
-
-/// Up to four `(coarse unknown, bilinear weight)` pairs.
-#[derive(Default)]
-struct ParentList {
-    items: [(usize, f64); 4],
-    len: usize,
-}
-
-impl ParentList {
-    fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    fn iter(&self) -> std::slice::Iter<'_, (usize, f64)> {
-        self.items[..self.len].iter()
-    }
-}
-
-impl Parents<'_> {
-    /// The coarse unknowns whose bilinear interpolation reaches fine node `(i, j)`: one along an
-    /// axis where the fine index is even (weight 1), two where it is odd (1/2 each).
-    #[inline]
-    fn of(&self, [i, j]: [u32; 2]) -> ParentList {
-        let axis = |i: u32| -> ([usize; 2], [f64; 2]) {
-            let half = (i >> 1) as usize;
-            if i & 1 == 0 {
-                ([half, half], [1.0, 0.0])
-            } else {
-                ([half, half + 1], [0.5, 0.5])
-            }
-        };
-        let ((is, wi), (js, wj)) = (axis(i), axis(j));
-        let mut list = ParentList::default();
-        for b in 0..2 {
-            if wj[b] == 0.0 || js[b] >= self.ny {
-                continue;
-            }
-            for a in 0..2 {
-                if wi[a] == 0.0 || is[a] >= self.nx {
-                    continue;
-                }
-                let c = self.ids[js[b] * self.nx + is[a]];
-                if c != NONE {
-                    list.items[list.len] = (c as usize, wi[a] * wj[b]);
-                    list.len += 1;
-                }
-            }
-        }
-        list
-    }
-}
-
 /// The multigrid hierarchy and the coarsest level's factor.
 struct Hierarchy {
     levels: Vec<Level>,
@@ -590,7 +541,6 @@ impl Hierarchy {
             let Some(next) = last.coarsen() else {
                 break;
             };
-            last.link(&next);
             levels.push(next);
         }
         // The node maps and coordinates were needed only to build the links.
