@@ -213,7 +213,10 @@ impl PoseCheck {
             .unzip();
         let rest_signs: Vec<f64> = triangles
             .iter()
-            .map(|t| signed_area(rest, t).signum() * f64::from(signed_area(rest, t) != 0.0))
+            .map(|t| {
+                let area = signed_area(rest, t);
+                area.signum() * f64::from(area != 0.0)
+            })
             .collect();
         let (indices, oriented) = triangles
             .iter()

@@ -138,6 +138,9 @@ fn seconds_text(s: f64) -> String {
     }
 }
 
+/// A timed solve of the real solvers: the field, the fastest report, the peak bytes.
+type SolveResult = Result<(HarmonicCoordinates, SolveReport, usize), Box<dyn Error>>;
+
 /// Runs a solve several times (for short ones) and keeps the fastest report, with the peak memory
 /// of one run.
 fn timed<S: Solver>(
@@ -225,25 +228,17 @@ pub fn run(json: bool, quick: bool) -> Result<(), Box<dyn Error>> {
             out.row(&Row::new(name, t, &report, error, peak))?;
         }
         let (reference, _) = CholeskySolver::with_tolerance(1e-15).solve(&cage, &grid)?;
-        for t in [1e-5, 1e-10] {
-            let (field, report, peak) = timed(&CholeskySolver::with_tolerance(t), &cage, &grid)?;
-            out.row(&Row::new(
-                name,
-                t,
-                &report,
-                node_error(&field, &reference),
-                peak,
-            ))?;
-        }
-        for t in [1e-5, 1e-10] {
-            let (field, report, peak) = timed(&MultigridSolver::with_tolerance(t), &cage, &grid)?;
-            out.row(&Row::new(
-                name,
-                t,
-                &report,
-                node_error(&field, &reference),
-                peak,
-            ))?;
+        // Both real solvers, each against the same converged reference.
+        let real_solvers: [&dyn Fn(f64) -> SolveResult; 2] = [
+            &|t| timed(&CholeskySolver::with_tolerance(t), &cage, &grid),
+            &|t| timed(&MultigridSolver::with_tolerance(t), &cage, &grid),
+        ];
+        for solve in real_solvers {
+            for t in [1e-5, 1e-10] {
+                let (field, report, peak) = solve(t)?;
+                let error = node_error(&field, &reference);
+                out.row(&Row::new(name, t, &report, error, peak))?;
+            }
         }
     }
 

@@ -81,6 +81,16 @@ fn points_inside(cage: &[[f64; 2]]) -> Vec<[f64; 2]> {
     points
 }
 
+/// Writes `points` as a `weights --at` file, one `x,y` per line, after `header` if there is one.
+fn write_points(path: &Path, header: Option<&str>, points: &[[f64; 2]]) {
+    let lines: Vec<String> = header
+        .map(str::to_string)
+        .into_iter()
+        .chain(points.iter().map(|p| format!("{},{}", p[0], p[1])))
+        .collect();
+    std::fs::write(path, lines.join("\n")).unwrap();
+}
+
 #[test]
 fn weights_on_the_seed_cases_are_coordinates() {
     let dir = scratch("weights");
@@ -88,12 +98,8 @@ fn weights_on_the_seed_cases_are_coordinates() {
         let cage = seed_cage(case);
         let points = points_inside(&cage);
         assert!(points.len() > 200, "{case}: {} points", points.len());
-        let csv: String = std::iter::once("x,y".to_string())
-            .chain(points.iter().map(|p| format!("{},{}", p[0], p[1])))
-            .collect::<Vec<_>>()
-            .join("\n");
         let at = dir.join(format!("{case}.points.csv"));
-        std::fs::write(&at, csv).unwrap();
+        write_points(&at, Some("x,y"), &points);
         let diag = {
             let xs = cage.iter().map(|p| p[0]);
             let ys = cage.iter().map(|p| p[1]);
@@ -148,13 +154,8 @@ fn weights_solvers_agree() {
     let dir = scratch("weights-solvers");
     let case = "seed_human_s6.json";
     let points = points_inside(&seed_cage(case));
-    let csv: String = points
-        .iter()
-        .map(|p| format!("{},{}", p[0], p[1]))
-        .collect::<Vec<_>>()
-        .join("\n");
     let at = dir.join("points.csv");
-    std::fs::write(&at, csv).unwrap();
+    write_points(&at, None, &points);
     let solve = |solver: &str, threads: &str| {
         let out_file = dir.join(format!("{solver}-{threads}.csv"));
         let out = run(&[
