@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::cage::{Cage, Location};
 use crate::coordinates::BOUNDARY_TOLERANCE;
 use crate::error::CageError;
-use crate::geometry::{orient, orient_fast, orient_fast_f32};
+use crate::geometry::{orient, orient_fast, orient_fast_f32, surely_counter_clockwise, within_box};
 
 /// One containment problem.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -116,9 +116,8 @@ pub fn check_rest(cage: &Cage, positions: &[DVec2], triangles: &[[u32; 3]]) -> V
             });
         }
     }
-    let cage_points: Vec<DVec2> = cage.vertices().to_vec();
     edge_crossings(
-        &cage_points,
+        cage.vertices(),
         |v| positions[v as usize],
         &mesh_edges(triangles),
         &mut problems,
@@ -141,40 +140,166 @@ fn bad_triangles(vertex_count: usize, triangles: &[[u32; 3]]) -> Vec<Problem> {
         .collect()
 }
 
-/// Mesh edges that properly cross a cage edge (touching at an end point, e.g. a mesh vertex on the
-/// boundary, is allowed). A bounding-box test rejects most pairs before any predicate runs.
+/// Mesh edges that leave the cage: an edge crossing a cage edge properly, or one that only touches
+/// the boundary (at a cage vertex on it, an end point on a cage edge, along a cage edge) and is
+/// outside between two of those contacts. Touching alone is allowed: a mesh vertex on the
+/// boundary, an edge along a cage edge. Returns whether any edge touched the boundary.
+///
+/// Bounding boxes reject most pairs before any predicate runs: first the box of each run of
+/// [`EDGE_GROUP`] consecutive mesh edges against every cage edge's (eight cage edges at a time),
+/// then each edge of the run against the cage edges that survived. Runs of nearby edges (the
+/// per-frame check orders its edges so) make the first test reject nearly everything.
 fn edge_crossings(
     cage: &[DVec2],
     position: impl Fn(u32) -> DVec2,
     edges: &[[u32; 2]],
     problems: &mut Vec<Problem>,
-) {
+) -> bool {
     let n = cage.len();
-    let boxes: Vec<(DVec2, DVec2)> = (0..n)
-        .map(|i| {
+    let boxes = EdgeBoxes::new(cage);
+    let mut touched_any = false;
+    let mut found: Vec<([u32; 2], usize)> = Vec::new();
+    let mut ends = Vec::with_capacity(EDGE_GROUP);
+    for group in edges.chunks(EDGE_GROUP) {
+        ends.clear();
+        ends.extend(group.iter().map(|e| (position(e[0]), position(e[1]))));
+        let (lo, hi) = ends.iter().fold(
+            (DVec2::INFINITY, DVec2::NEG_INFINITY),
+            |(lo, hi), &(p, q)| (lo.min(p).min(q), hi.max(p).max(q)),
+        );
+        boxes.for_each_overlapping(lo, hi, |i| {
             let (a, b) = (cage[i], cage[(i + 1) % n]);
-            (a.min(b), a.max(b))
-        })
-        .collect();
-    for edge in edges {
-        let (p, q) = (position(edge[0]), position(edge[1]));
-        let (lo, hi) = (p.min(q), p.max(q));
-        for (i, (clo, chi)) in boxes.iter().enumerate() {
-            if hi.x < clo.x || lo.x > chi.x || hi.y < clo.y || lo.y > chi.y {
-                continue;
+            let (clo, chi) = (a.min(b), a.max(b));
+            for (edge, &(p, q)) in group.iter().zip(&ends) {
+                if p.max(q).cmplt(clo).any() || p.min(q).cmpgt(chi).any() {
+                    continue;
+                }
+                let (o1, o2) = (orient(a, b, p), orient(a, b, q));
+                let (o3, o4) = (orient(p, q, a), orient(p, q, b));
+                let crossed = o1 * o2 < 0.0 && o3 * o4 < 0.0;
+                let touched = !crossed && (o1 == 0.0 || o2 == 0.0 || o3 == 0.0 || o4 == 0.0);
+                touched_any |= touched;
+                if crossed || (touched && outside_between_contacts(cage, p, q)) {
+                    found.push((*edge, i));
+                }
             }
-            let (a, b) = (cage[i], cage[(i + 1) % n]);
-            let (o1, o2) = (orient(a, b, p), orient(a, b, q));
-            let (o3, o4) = (orient(p, q, a), orient(p, q, b));
-            if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
-                problems.push(Problem::EdgeCrossesCage {
-                    edge: *edge,
-                    cage_edge: i,
-                });
-                break;
+        });
+    }
+    // One problem per mesh edge, naming the first cage edge it leaves by, in edge order.
+    found.sort_unstable();
+    found.dedup_by_key(|(edge, _)| *edge);
+    problems.extend(
+        found
+            .into_iter()
+            .map(|(edge, cage_edge)| Problem::EdgeCrossesCage { edge, cage_edge }),
+    );
+    touched_any
+}
+
+/// Mesh edges per run in [`edge_crossings`]' first bounding-box test.
+const EDGE_GROUP: usize = 8;
+
+/// Whether segment `p q`, which crosses no edge of `polygon` properly, is outside it anywhere
+/// between its contacts with the boundary. Those contacts are polygon vertices on the segment
+/// and the segment's end points, so they cut it into stretches that are each on the boundary
+/// (along one edge), wholly inside or wholly outside; a stretch's midpoint tells which (the
+/// midpoint of two `f32` points is exact in `f64`). The end points themselves are the vertex
+/// tests' business.
+fn outside_between_contacts(polygon: &[DVec2], p: DVec2, q: DVec2) -> bool {
+    let along_x = (q.x - p.x).abs() >= (q.y - p.y).abs();
+    let key = |v: &DVec2| if along_x { v.x } else { v.y };
+    let mut cuts: Vec<DVec2> = polygon
+        .iter()
+        .copied()
+        .filter(|&v| within_box(p, q, v) && orient(p, q, v) == 0.0)
+        .chain([p, q])
+        .collect();
+    cuts.sort_by(|a, b| key(a).total_cmp(&key(b)));
+    cuts.dedup();
+    let n = polygon.len();
+    let on_one_edge = |c: DVec2, d: DVec2| {
+        (0..n).any(|k| {
+            let (a, b) = (polygon[k], polygon[(k + 1) % n]);
+            on_segment(a, b, c) && on_segment(a, b, d)
+        })
+    };
+    cuts.windows(2)
+        .any(|w| !on_one_edge(w[0], w[1]) && !inside_polygon(polygon, (w[0] + w[1]) * 0.5))
+}
+
+/// A polygon's edges' bounding boxes in `f32` (rounded outwards, so no overlap is missed), in
+/// blocks of [`BOX_LANES`] so that testing one segment against all of them runs in vector lanes.
+struct EdgeBoxes {
+    blocks: Vec<BoxBlock>,
+}
+
+const BOX_LANES: usize = 8;
+
+/// Lanes past the polygon's last edge hold an empty box (`lo = +inf`, `hi = -inf`).
+#[derive(Clone, Copy)]
+struct BoxBlock {
+    lo_x: [f32; BOX_LANES],
+    lo_y: [f32; BOX_LANES],
+    hi_x: [f32; BOX_LANES],
+    hi_y: [f32; BOX_LANES],
+}
+
+impl EdgeBoxes {
+    fn new(polygon: &[DVec2]) -> Self {
+        let n = polygon.len();
+        let empty = BoxBlock {
+            lo_x: [f32::INFINITY; BOX_LANES],
+            lo_y: [f32::INFINITY; BOX_LANES],
+            hi_x: [f32::NEG_INFINITY; BOX_LANES],
+            hi_y: [f32::NEG_INFINITY; BOX_LANES],
+        };
+        let mut blocks = vec![empty; n.div_ceil(BOX_LANES)];
+        for i in 0..n {
+            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+            let (lo, hi) = outward_box(a, b);
+            let block = &mut blocks[i / BOX_LANES];
+            let k = i % BOX_LANES;
+            (block.lo_x[k], block.lo_y[k]) = (lo.x, lo.y);
+            (block.hi_x[k], block.hi_y[k]) = (hi.x, hi.y);
+        }
+        Self { blocks }
+    }
+
+    /// Calls `f` with each edge (in index order) whose box overlaps the box `lo`-`hi`.
+    fn for_each_overlapping(&self, lo: DVec2, hi: DVec2, mut f: impl FnMut(usize)) {
+        let (lo, hi) = outward_box(lo, hi);
+        for (b, block) in self.blocks.iter().enumerate() {
+            let mut mask = 0u32;
+            for k in 0..BOX_LANES {
+                let overlaps = (hi.x >= block.lo_x[k])
+                    & (lo.x <= block.hi_x[k])
+                    & (hi.y >= block.lo_y[k])
+                    & (lo.y <= block.hi_y[k]);
+                mask |= u32::from(overlaps) << k;
+            }
+            while mask != 0 {
+                f(b * BOX_LANES + mask.trailing_zeros() as usize);
+                mask &= mask - 1;
             }
         }
     }
+}
+
+/// The bounding box of `a b` in `f32`, its corners rounded outwards.
+fn outward_box(a: DVec2, b: DVec2) -> (Vec2, Vec2) {
+    let down = |v: f64| {
+        let f = v as f32;
+        if f64::from(f) > v { f.next_down() } else { f }
+    };
+    let up = |v: f64| {
+        let f = v as f32;
+        if f64::from(f) < v { f.next_up() } else { f }
+    };
+    let (lo, hi) = (a.min(b), a.max(b));
+    (
+        Vec2::new(down(lo.x), down(lo.y)),
+        Vec2::new(up(hi.x), up(hi.y)),
+    )
 }
 
 /// Per-frame checks of a posed mesh, with what they need from the rest pose computed once.
@@ -198,6 +323,9 @@ pub struct PoseCheck {
     boundary_edges: Vec<[u32; 2]>,
     /// Their vertices.
     boundary_vertices: Vec<u32>,
+    /// One vertex of each connected piece of the boundary (the smallest; a lone vertex is a piece
+    /// of its own). See [`PoseCheck::check`] for why one per piece is enough in the common case.
+    pieces: Vec<u32>,
 }
 
 impl PoseCheck {
@@ -233,6 +361,7 @@ impl PoseCheck {
             // An edge of three or more triangles: the winding argument does not hold; check all.
             mesh_edges(&triangles)
         };
+        let boundary_edges = nearby_in_sequence(boundary_edges, rest);
         let mut boundary_vertices: Vec<u32> = boundary_edges.iter().flatten().copied().collect();
         // Vertices of no triangle are checked on their own.
         let mut used = vec![false; rest.len()];
@@ -243,12 +372,14 @@ impl PoseCheck {
         boundary_vertices.extend((0..rest.len() as u32).filter(|&v| !used[v as usize]));
         boundary_vertices.sort_unstable();
         boundary_vertices.dedup();
+        let pieces = first_of_each_piece(rest.len(), &boundary_edges, &boundary_vertices);
         Self {
             vertex_count: rest.len(),
             oriented,
             indices,
             boundary_edges,
             boundary_vertices,
+            pieces,
         }
     }
 
@@ -260,6 +391,11 @@ impl PoseCheck {
     /// Checks one frame: the posed cage (simple?), the posed mesh (triangles flipped? edges
     /// crossing the posed cage? vertices outside it?). `posed` must have the rest mesh's length;
     /// a shorter one gets the cage check only.
+    ///
+    /// Boundary vertices are tested one per connected piece of the boundary, not all of them,
+    /// when no boundary edge meets the cage's boundary: a connected set that never meets it lies
+    /// wholly on one side, so one of its points tells. Any crossing or contact, or a piece found
+    /// outside, and every boundary vertex is tested, so the problems are the same as testing all.
     pub fn check(&self, cage_pose: &[Vec2], posed: &[Vec2]) -> Vec<Problem> {
         let mut problems = Vec::new();
         let cage: Vec<DVec2> = cage_pose.iter().map(|v| v.as_dvec2()).collect();
@@ -275,31 +411,115 @@ impl PoseCheck {
         if posed.len() < self.vertex_count {
             return problems;
         }
+        self.flips(posed, &mut problems);
         let at = |v: u32| posed[v as usize].as_dvec2();
-        // This loop is most of the per-frame cost. The plain `f32` determinant settles almost
-        // every triangle; the exact predicate decides the nearly degenerate rest.
-        for (tri, index) in self.oriented.iter().zip(&self.indices) {
-            let [a, b, c] = tri.map(|v| posed[v as usize]);
-            let positive = match orient_fast_f32(a, b, c) {
-                Some(det) => det > 0.0,
-                None => orient(a.as_dvec2(), b.as_dvec2(), c.as_dvec2()) > 0.0,
-            };
-            if !positive {
-                problems.push(Problem::FlippedTriangle { triangle: *index });
+        let mut crossings = Vec::new();
+        let touched = edge_crossings(&cage, at, &self.boundary_edges, &mut crossings);
+        let all = touched
+            || !crossings.is_empty()
+            || self.pieces.iter().any(|&v| !inside_polygon(&cage, at(v)));
+        if all {
+            for &v in &self.boundary_vertices {
+                let p = at(v);
+                if !inside_polygon(&cage, p) {
+                    problems.push(Problem::VertexOutside {
+                        vertex: v,
+                        distance: distance_to_polygon(&cage, p),
+                    });
+                }
             }
         }
-        for &v in &self.boundary_vertices {
-            let p = at(v);
-            if !inside_polygon(&cage, p) {
-                problems.push(Problem::VertexOutside {
-                    vertex: v,
-                    distance: distance_to_polygon(&cage, p),
-                });
-            }
-        }
-        edge_crossings(&cage, at, &self.boundary_edges, &mut problems);
+        problems.append(&mut crossings);
         problems
     }
+
+    /// Flipped triangles. This is most of the per-frame cost: blocks of [`FLIP_LANES`]
+    /// triangles whose plain `f32` determinants are all surely positive (nearly every block) are
+    /// settled without a branch per triangle; the others go triangle by triangle, the exact
+    /// predicate deciding the nearly degenerate ones.
+    fn flips(&self, posed: &[Vec2], problems: &mut Vec<Problem>) {
+        let blocks = self
+            .oriented
+            .chunks(FLIP_LANES)
+            .zip(self.indices.chunks(FLIP_LANES));
+        for (block, indices) in blocks {
+            if let Ok(block) = <&[[u32; 3]; FLIP_LANES]>::try_from(block)
+                && surely_positive(block, posed)
+            {
+                continue;
+            }
+            for (tri, index) in block.iter().zip(indices) {
+                let [a, b, c] = tri.map(|v| posed[v as usize]);
+                let positive = match orient_fast_f32(a, b, c) {
+                    Some(det) => det > 0.0,
+                    None => orient(a.as_dvec2(), b.as_dvec2(), c.as_dvec2()) > 0.0,
+                };
+                if !positive {
+                    problems.push(Problem::FlippedTriangle { triangle: *index });
+                }
+            }
+        }
+    }
+}
+
+/// Triangles per block of the flip test.
+const FLIP_LANES: usize = 8;
+
+/// Whether every triangle of `block` is surely counter-clockwise by [`orient_fast_f32`]'s
+/// bound, without a branch per triangle.
+#[inline]
+fn surely_positive(block: &[[u32; 3]; FLIP_LANES], posed: &[Vec2]) -> bool {
+    let mut all = true;
+    for tri in block {
+        let [a, b, c] = tri.map(|v| posed[v as usize]);
+        all &= surely_counter_clockwise(a, b, c);
+    }
+    all
+}
+
+/// `edges` reordered along a Z-order curve through their rest midpoints, so that runs of
+/// consecutive edges are close together (what [`edge_crossings`]' first test needs).
+fn nearby_in_sequence(mut edges: Vec<[u32; 2]>, rest: &[DVec2]) -> Vec<[u32; 2]> {
+    let (lo, hi) = rest
+        .iter()
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
+    let scale = (hi - lo).max(DVec2::splat(f64::MIN_POSITIVE)).recip() * f64::from(u16::MAX);
+    // Interleaves the bits of two 16-bit cell coordinates.
+    let spread = |v: f64| {
+        let mut x = u64::from(v as u16);
+        x = (x | (x << 8)) & 0x00ff_00ff;
+        x = (x | (x << 4)) & 0x0f0f_0f0f;
+        x = (x | (x << 2)) & 0x3333_3333;
+        (x | (x << 1)) & 0x5555_5555
+    };
+    edges.sort_by_cached_key(|&[a, b]| {
+        let c = ((rest[a as usize] + rest[b as usize]) * 0.5 - lo) * scale;
+        (spread(c.x) | (spread(c.y) << 1), [a, b])
+    });
+    edges
+}
+
+/// The smallest vertex of each connected piece of the graph of `edges` on `vertices`.
+fn first_of_each_piece(vertex_count: usize, edges: &[[u32; 2]], vertices: &[u32]) -> Vec<u32> {
+    // Union-find with path halving; each root is its piece's smallest vertex.
+    let mut parent: Vec<u32> = (0..vertex_count as u32).collect();
+    let root = |parent: &mut Vec<u32>, mut v: u32| {
+        while parent[v as usize] != v {
+            parent[v as usize] = parent[parent[v as usize] as usize];
+            v = parent[v as usize];
+        }
+        v
+    };
+    for &[a, b] in edges {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        parent[ra.max(rb) as usize] = ra.min(rb);
+    }
+    let mut pieces: Vec<u32> = vertices.iter().map(|&v| root(&mut parent, v)).collect();
+    pieces.sort_unstable();
+    pieces.dedup();
+    pieces
 }
 
 /// The boundary of a mesh: each triangle's directed edges, turned counter-clockwise by its rest

@@ -32,6 +32,21 @@ pub(crate) fn orient_fast(a: DVec2, b: DVec2, c: DVec2) -> Option<f64> {
 /// per-frame flip check runs it on every triangle of every posed mesh.
 #[inline]
 pub(crate) fn orient_fast_f32(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> Option<f32> {
+    let (det, certain) = orient_f32_filtered(a, b, c);
+    certain.then_some(det)
+}
+
+/// Whether [`orient_fast_f32`] says surely positive, without a branch (a flip-test block
+/// computes eight of these in vector lanes).
+#[inline(always)]
+pub(crate) fn surely_counter_clockwise(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> bool {
+    let (det, certain) = orient_f32_filtered(a, b, c);
+    certain & (det > 0.0)
+}
+
+/// The `f32` determinant and whether its sign is certain.
+#[inline(always)]
+fn orient_f32_filtered(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> (f32, bool) {
     const EPSILON: f32 = f32::EPSILON / 2.0;
     const BOUND: f32 = (3.0 + 16.0 * EPSILON) * EPSILON;
     let left = (a.x - c.x) * (b.y - c.y);
@@ -39,10 +54,10 @@ pub(crate) fn orient_fast_f32(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> Op
     let det = left - right;
     let sum = left.abs() + right.abs();
     // Below `1e-30` products may have lost bits to underflow, which the bound does not cover.
-    (sum >= 1e-30 && det.abs() > BOUND * sum).then_some(det)
+    (det, (sum >= 1e-30) & (det.abs() > BOUND * sum))
 }
 
-fn within_box(a: DVec2, b: DVec2, p: DVec2) -> bool {
+pub(crate) fn within_box(a: DVec2, b: DVec2, p: DVec2) -> bool {
     p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
 }
 
@@ -151,9 +166,12 @@ mod tests {
             let f = |p: DVec2| (p * s).as_vec2();
             for c in [c, a + (b - a) * t] {
                 let (a, b, c) = (f(a), f(b), f(c));
+                let exact = orient(a.as_dvec2(), b.as_dvec2(), c.as_dvec2());
                 if let Some(det) = orient_fast_f32(a, b, c) {
-                    let exact = orient(a.as_dvec2(), b.as_dvec2(), c.as_dvec2());
                     prop_assert_eq!(f64::from(det.signum()), exact.signum());
+                }
+                if surely_counter_clockwise(a, b, c) {
+                    prop_assert!(exact > 0.0);
                 }
             }
         }

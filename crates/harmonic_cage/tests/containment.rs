@@ -233,3 +233,119 @@ fn pose_checks_see_lone_vertices_two_sided_meshes_and_keep_triangle_indices() {
             .contains(&Problem::FlippedTriangle { triangle: 1 })
     );
 }
+
+/// A square cage with a notch cut down from its top edge; the notch's walls have vertices at
+/// `(1, 1)` and `(3, 1)`, so the line `y = 1` meets the boundary only at those two vertices while
+/// running through the notch between them.
+fn notched() -> Vec<Vec2> {
+    [
+        [0.0, 0.0],
+        [4.0, 0.0],
+        [4.0, 4.0],
+        [3.0, 4.0],
+        [3.0, 1.0],
+        [3.0, 0.5],
+        [1.0, 0.5],
+        [1.0, 1.0],
+        [1.0, 4.0],
+        [0.0, 4.0],
+    ]
+    .map(|[x, y]| Vec2::new(x, y))
+    .to_vec()
+}
+
+#[test]
+fn an_edge_that_leaves_through_two_cage_vertices_is_found() {
+    // Both ends inside the square beside the notch, the edge through the notch's wall vertices:
+    // no proper crossing anywhere, yet its middle is outside.
+    let cage_pose = notched();
+    let cage = harmonic_cage::Cage::from_vec2(&cage_pose).unwrap();
+    let rest = vec![
+        DVec2::new(0.5, 1.0),
+        DVec2::new(3.5, 1.0),
+        DVec2::new(3.5, 3.0),
+        DVec2::new(0.5, 3.0),
+    ];
+    let problems = check_rest(&cage, &rest, &[[0, 1, 2]]);
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::EdgeCrossesCage { edge: [0, 1], .. })),
+        "{problems:?}"
+    );
+    // The same edge moved a little down runs below the notch: clean. And an edge along the
+    // notch's floor (on the boundary, touching at both ends) is allowed.
+    let below = [
+        DVec2::new(0.5, 0.25),
+        DVec2::new(3.5, 0.25),
+        DVec2::new(2.0, 0.1),
+    ];
+    assert_eq!(check_rest(&cage, &below, &[[0, 1, 2]]), vec![]);
+    let along_floor = [
+        DVec2::new(1.0, 0.5),
+        DVec2::new(3.0, 0.5),
+        DVec2::new(2.0, 0.1),
+    ];
+    assert_eq!(check_rest(&cage, &along_floor, &[[0, 1, 2]]), vec![]);
+
+    // Per frame: a thin strip under the notch, its top edge then raised onto that line.
+    let strip = [
+        DVec2::new(0.5, 0.35),
+        DVec2::new(3.5, 0.35),
+        DVec2::new(0.5, 0.3),
+        DVec2::new(3.5, 0.3),
+    ];
+    let check = PoseCheck::new(&strip, &[[2, 1, 0], [2, 3, 1]]);
+    let at_rest: Vec<Vec2> = strip.iter().map(|p| p.as_vec2()).collect();
+    assert_eq!(check.check(&cage_pose, &at_rest), vec![]);
+    let mut raised = at_rest.clone();
+    raised[0].y = 1.0;
+    raised[1].y = 1.0;
+    let problems = check.check(&cage_pose, &raised);
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::EdgeCrossesCage { edge: [0, 1], .. })),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn every_outside_boundary_vertex_is_named_when_a_whole_piece_leaves() {
+    // Two separate squares; the second is moved wholly outside the cage without crossing it.
+    let square: Vec<Vec2> = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
+        .map(|[x, y]| Vec2::new(x, y))
+        .to_vec();
+    let (first, triangles) = grid_mesh(3, 1.0, 2.0);
+    let (second, _) = grid_mesh(3, 5.0, 6.0);
+    let offset = first.len() as u32;
+    let rest: Vec<DVec2> = first.iter().chain(&second).copied().collect();
+    let all: Vec<[u32; 3]> = triangles
+        .iter()
+        .copied()
+        .chain(triangles.iter().map(|t| t.map(|v| v + offset)))
+        .collect();
+    let check = PoseCheck::new(&rest, &all);
+    let mut posed: Vec<Vec2> = rest.iter().map(|p| p.as_vec2()).collect();
+    assert_eq!(check.check(&square, &posed), vec![]);
+    for p in &mut posed[offset as usize..] {
+        p.x += 20.0;
+    }
+    let outside: Vec<u32> = check
+        .check(&square, &posed)
+        .iter()
+        .filter_map(|p| match p {
+            Problem::VertexOutside { vertex, .. } => Some(*vertex),
+            _ => None,
+        })
+        .collect();
+    // The second square's 12 boundary vertices of its 16, and none of the first's.
+    assert_eq!(outside.len(), 12, "{outside:?}");
+    assert!(outside.iter().all(|&v| v >= offset));
+
+    // A mesh that fills the cage exactly (its boundary on the cage's) is inside.
+    let (exact, triangles) = grid_mesh(4, 0.0, 10.0);
+    let check = PoseCheck::new(&exact, &triangles);
+    let posed: Vec<Vec2> = exact.iter().map(|p| p.as_vec2()).collect();
+    assert_eq!(check.check(&square, &posed), vec![]);
+}
