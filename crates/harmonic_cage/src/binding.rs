@@ -1,7 +1,8 @@
 //! Binding a mesh to a cage once, and deforming it for any cage pose.
 //!
-//! A [`Binding`] holds one row of `f32` weights per mesh vertex, the rows contiguous so that a
-//! deformation streams through them once. [`Binding::deform_into`] is a pure function of the weights
+//! A [`Binding`] holds `f32` weights in blocks of [`BLOCK`] mesh vertices, each block's weights
+//! stored cage vertex by cage vertex, so that a deformation streams through them once and
+//! computes a block's eight vertices in vector lanes (see [`block_sums`]). [`Binding::deform_into`] is a pure function of the weights
 //! and the pose: the same pose gives bit-identical positions whatever poses came before (the
 //! prototype deformed the already-deformed model, so its results depended on the order of key
 //! presses).
@@ -50,8 +51,9 @@ pub enum DeformError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Binding {
     cage_vertices: usize,
-    /// `mesh_vertices * cage_vertices` weights, one row per mesh vertex.
-    weights: Vec<f32>,
+    mesh_vertices: usize,
+    /// The weights in [`Blocks`] layout.
+    weights: Blocks,
     /// The edge-normal terms of Green coordinates, for bindings made with them.
     green: Option<GreenTerms>,
 }
@@ -60,8 +62,8 @@ pub struct Binding {
 /// posed normals are scaled by.
 #[derive(Debug, Clone, PartialEq)]
 struct GreenTerms {
-    /// `mesh_vertices * cage_vertices` edge weights, one row per mesh vertex.
-    psi: Vec<f32>,
+    /// The edge weights, in the same layout as the vertex weights.
+    psi: Blocks,
     /// Rest length of each cage edge.
     rest_lengths: Vec<f32>,
     /// Orientation of the rest cage (which side of an edge is outside).
@@ -87,7 +89,8 @@ impl Binding {
         }
         Ok(Self {
             cage_vertices: n,
-            weights,
+            mesh_vertices: rest.len(),
+            weights: Blocks::from_rows(&weights, n),
             green: None,
         })
     }
@@ -123,9 +126,10 @@ impl Binding {
         let rest_lengths = cage.edges().map(|(_, a, b)| a.distance(b) as f32).collect();
         Ok(Self {
             cage_vertices: n,
-            weights,
+            mesh_vertices: rest.len(),
+            weights: Blocks::from_rows(&weights, n),
             green: Some(GreenTerms {
-                psi,
+                psi: Blocks::from_rows(&psi, n),
                 rest_lengths,
                 counter_clockwise: cage.is_counter_clockwise(),
             }),
@@ -139,16 +143,17 @@ impl Binding {
 
     /// Builds a binding from a weight table (`mesh_vertices * cage_vertices`, row-major).
     pub fn from_weights(cage_vertices: usize, weights: Vec<f32>) -> Option<Self> {
-        (cage_vertices > 0 && weights.len().is_multiple_of(cage_vertices)).then_some(Self {
+        (cage_vertices > 0 && weights.len().is_multiple_of(cage_vertices)).then(|| Self {
             cage_vertices,
-            weights,
+            mesh_vertices: weights.len() / cage_vertices,
+            weights: Blocks::from_rows(&weights, cage_vertices),
             green: None,
         })
     }
 
     /// Number of mesh vertices.
     pub fn mesh_vertices(&self) -> usize {
-        self.weights.len() / self.cage_vertices
+        self.mesh_vertices
     }
 
     /// Number of cage vertices.
@@ -156,14 +161,27 @@ impl Binding {
         self.cage_vertices
     }
 
-    /// The weight table, one row of `cage_vertices` per mesh vertex.
-    pub fn weights(&self) -> &[f32] {
-        &self.weights
+    /// The weight table, one row of `cage_vertices` per mesh vertex (a copy: the binding keeps
+    /// its weights in deformation order).
+    pub fn weights(&self) -> Vec<f32> {
+        self.weights.to_rows(self.mesh_vertices, self.cage_vertices)
     }
 
-    /// Mesh vertex `v`'s weights.
-    pub fn row(&self, v: usize) -> &[f32] {
-        &self.weights[v * self.cage_vertices..(v + 1) * self.cage_vertices]
+    /// The weight of cage vertex `cage_vertex` at mesh vertex `vertex`.
+    ///
+    /// # Panics
+    /// If either index is out of range.
+    pub fn weight(&self, vertex: usize, cage_vertex: usize) -> f32 {
+        assert!(vertex < self.mesh_vertices && cage_vertex < self.cage_vertices);
+        self.weights.get(vertex, cage_vertex, self.cage_vertices)
+    }
+
+    /// Mesh vertex `v`'s weights (a copy).
+    ///
+    /// # Panics
+    /// If `v` is out of range.
+    pub fn row(&self, v: usize) -> Vec<f32> {
+        (0..self.cage_vertices).map(|i| self.weight(v, i)).collect()
     }
 
     /// Positions of the mesh for a cage pose: `p'_v = sum_i w_vi C'_i`.
@@ -176,25 +194,17 @@ impl Binding {
     /// [`Binding::deform`] into a caller's buffer (no allocation: for every frame).
     pub fn deform_into(&self, pose: &[Vec2], out: &mut [Vec2]) -> Result<(), DeformError> {
         self.check(pose, out)?;
-        let n = self.cage_vertices;
         match &self.green {
-            None => {
-                for (row, o) in self.weights.chunks_exact(n).zip(out.iter_mut()) {
-                    *o = deform_row(row, pose);
-                }
-            }
+            None => self.weights.deform(pose, None, out),
             Some(green) => {
                 let normals = green.scaled_normals(pose);
-                let rows = self.weights.chunks_exact(n).zip(green.psi.chunks_exact(n));
-                for ((row, psi), o) in rows.zip(out.iter_mut()) {
-                    *o = deform_row(row, pose) + deform_row(psi, &normals);
-                }
+                self.weights.deform(pose, Some((&green.psi, &normals)), out);
             }
         }
         Ok(())
     }
 
-    /// [`Binding::deform_into`] spread over threads (rayon), in blocks of 4096 vertices. The same
+    /// [`Binding::deform_into`] spread over threads (rayon), in runs of 4096 vertices. The same
     /// bits as the single-threaded version: each vertex is computed the same way. (Green bindings
     /// run on one thread.)
     pub fn deform_into_parallel(&self, pose: &[Vec2], out: &mut [Vec2]) -> Result<(), DeformError> {
@@ -203,13 +213,13 @@ impl Binding {
             return self.deform_into(pose, out);
         }
         self.check(pose, out)?;
-        const BLOCK: usize = 4096;
-        let n = self.cage_vertices;
-        out.par_chunks_mut(BLOCK)
-            .zip(self.weights.par_chunks(BLOCK * n))
+        const RUN: usize = 4096;
+        let block_len = self.cage_vertices * BLOCK;
+        out.par_chunks_mut(RUN)
+            .zip(self.weights.0.par_chunks(RUN / BLOCK * block_len))
             .for_each(|(out, weights)| {
-                for (row, o) in weights.chunks_exact(n).zip(out.iter_mut()) {
-                    *o = deform_row(row, pose);
+                for (block, out) in weights.chunks_exact(block_len).zip(out.chunks_mut(BLOCK)) {
+                    write_block(block_sums(block, pose), out);
                 }
             });
         Ok(())
@@ -240,13 +250,10 @@ impl Binding {
         if k >= n {
             return Ok((self.clone(), 0.0));
         }
-        let mut weights = vec![0.0f32; self.weights.len()];
+        let rows = self.weights();
+        let mut weights = vec![0.0f32; rows.len()];
         let mut order: Vec<usize> = (0..n).collect();
-        for (row, out) in self
-            .weights
-            .chunks_exact(n)
-            .zip(weights.chunks_exact_mut(n))
-        {
+        for (row, out) in rows.chunks_exact(n).zip(weights.chunks_exact_mut(n)) {
             order.sort_by(|a, b| row[*b].total_cmp(&row[*a]));
             let kept: f32 = order[..k].iter().map(|&i| row[i]).sum();
             for &i in &order[..k] {
@@ -259,7 +266,8 @@ impl Binding {
         }
         let truncated = Binding {
             cage_vertices: n,
-            weights,
+            mesh_vertices: self.mesh_vertices,
+            weights: Blocks::from_rows(&weights, n),
             green: self.green.clone(),
         };
         let full = self.deform(pose)?;
@@ -292,24 +300,103 @@ impl GreenTerms {
     }
 }
 
-/// One output vertex: the weighted sum of the pose's vertices.
-///
-/// This is the innermost loop of every frame. A plain running sum is a chain of dependent
-/// additions (each waits for the last); two four-lane partial sums (the x and y of two columns
-/// per lane pair) let the additions overlap and use the vector unit.
+/// Mesh vertices per block of a [`Binding`]'s weights.
+pub const BLOCK: usize = 8;
+
+/// Weights in blocks of [`BLOCK`] mesh vertices: block `b` holds, for each cage vertex `i` in
+/// turn, the weights of vertices `BLOCK * b ..` for `i` (zero past the last vertex). A block's
+/// deformation then reads one contiguous run and multiplies whole lanes by one pose coordinate.
+#[derive(Debug, Clone, PartialEq)]
+struct Blocks(Vec<f32>);
+
+impl Blocks {
+    fn from_rows(rows: &[f32], n: usize) -> Self {
+        let vertices = rows.len() / n;
+        let mut blocks = vec![0.0; vertices.div_ceil(BLOCK) * BLOCK * n];
+        for (v, row) in rows.chunks_exact(n).enumerate() {
+            for (i, w) in row.iter().enumerate() {
+                blocks[Self::index(v, i, n)] = *w;
+            }
+        }
+        Self(blocks)
+    }
+
+    fn to_rows(&self, vertices: usize, n: usize) -> Vec<f32> {
+        (0..vertices)
+            .flat_map(|v| (0..n).map(move |i| self.get(v, i, n)))
+            .collect()
+    }
+
+    fn index(v: usize, i: usize, n: usize) -> usize {
+        (v / BLOCK) * BLOCK * n + i * BLOCK + v % BLOCK
+    }
+
+    fn get(&self, v: usize, i: usize, n: usize) -> f32 {
+        self.0[Self::index(v, i, n)]
+    }
+
+    /// `out = W pose`, plus `Psi normals` for Green coordinates' edge terms.
+    fn deform(&self, pose: &[Vec2], normals: Option<(&Blocks, &[Vec2])>, out: &mut [Vec2]) {
+        let block_len = pose.len() * BLOCK;
+        let blocks = self.0.chunks_exact(block_len).zip(out.chunks_mut(BLOCK));
+        match normals {
+            None => {
+                for (block, out) in blocks {
+                    write_block(block_sums(block, pose), out);
+                }
+            }
+            Some((psi, normals)) => {
+                for ((block, out), psi) in blocks.zip(psi.0.chunks_exact(block_len)) {
+                    let (w, p) = (block_sums(block, pose), block_sums(psi, normals));
+                    write_block(std::array::from_fn(|k| w[k] + p[k]), out);
+                }
+            }
+        }
+    }
+}
+
+/// A block's eight positions as four lane vectors: x of vertices 0-3, x of 4-7, y of 0-3, y of
+/// 4-7.
+type BlockSums = [Vec4; 4];
+
+/// The weighted sums of one block: for every cage vertex, its weights (two lane vectors) times
+/// its posed x and y. This is the innermost loop of every frame. Even and odd cage vertices add
+/// into separate sums, so consecutive multiply-adds do not wait on each other.
 #[inline]
-fn deform_row(row: &[f32], pose: &[Vec2]) -> Vec2 {
-    let (rows, poses) = (row.chunks_exact(4), pose.chunks_exact(4));
-    let (row_rest, pose_rest) = (rows.remainder(), poses.remainder());
-    let (mut a, mut b) = (Vec4::ZERO, Vec4::ZERO);
-    for (w, c) in rows.zip(poses) {
-        a += Vec4::new(w[0], w[0], w[1], w[1]) * Vec4::new(c[0].x, c[0].y, c[1].x, c[1].y);
-        b += Vec4::new(w[2], w[2], w[3], w[3]) * Vec4::new(c[2].x, c[2].y, c[3].x, c[3].y);
+fn block_sums(block: &[f32], pose: &[Vec2]) -> BlockSums {
+    let lanes = |w: &[f32]| (Vec4::from_slice(&w[..4]), Vec4::from_slice(&w[4..BLOCK]));
+    let (mut even, mut odd) = ([Vec4::ZERO; 4], [Vec4::ZERO; 4]);
+    let pairs = block.chunks_exact(2 * BLOCK).zip(pose.chunks_exact(2));
+    for (w, c) in pairs {
+        let (w0, w1) = (lanes(&w[..BLOCK]), lanes(&w[BLOCK..]));
+        even[0] += w0.0 * c[0].x;
+        even[1] += w0.1 * c[0].x;
+        even[2] += w0.0 * c[0].y;
+        even[3] += w0.1 * c[0].y;
+        odd[0] += w1.0 * c[1].x;
+        odd[1] += w1.1 * c[1].x;
+        odd[2] += w1.0 * c[1].y;
+        odd[3] += w1.1 * c[1].y;
     }
-    let sum = a + b;
-    let mut v = Vec2::new(sum.x + sum.z, sum.y + sum.w);
-    for (w, c) in row_rest.iter().zip(pose_rest) {
-        v += *w * *c;
+    if let Some(c) = pose.last().filter(|_| pose.len() % 2 == 1) {
+        let w = lanes(&block[(pose.len() - 1) * BLOCK..]);
+        even[0] += w.0 * c.x;
+        even[1] += w.1 * c.x;
+        even[2] += w.0 * c.y;
+        even[3] += w.1 * c.y;
     }
-    v
+    std::array::from_fn(|k| even[k] + odd[k])
+}
+
+/// Writes a block's positions to its (up to eight) output vertices.
+#[inline]
+fn write_block(sums: BlockSums, out: &mut [Vec2]) {
+    let [x0, x1, y0, y1] = sums.map(|v| v.to_array());
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = if k < 4 {
+            Vec2::new(x0[k], y0[k])
+        } else {
+            Vec2::new(x1[k - 4], y1[k - 4])
+        };
+    }
 }

@@ -463,7 +463,7 @@ impl PoseCheck {
 }
 
 /// Triangles per block of the flip test.
-const FLIP_LANES: usize = 8;
+const FLIP_LANES: usize = 4;
 
 /// Whether every triangle of `block` is surely counter-clockwise by [`orient_fast_f32`]'s
 /// bound, without a branch per triangle.

@@ -180,7 +180,7 @@ fn bind_in_chunks(
             e.vertex += c * CHUNK;
             e
         })?;
-        weights.extend_from_slice(part.weights());
+        weights.extend(part.weights());
         let done = ((c + 1) * CHUNK).min(rest.len()) as f32 / rest.len() as f32;
         progress.set(start + (1.0 - start) * done);
     }

@@ -228,3 +228,27 @@ fn progress_moves_forward_to_one_while_another_thread_watches() {
         Binding::new(&coords, &rest, Outside::Clamp).unwrap()
     );
 }
+
+#[test]
+fn the_weight_table_round_trips_and_deforms_as_its_sums() {
+    // 13 mesh vertices (a block and a part of one) and 5 cage vertices (an odd count): every
+    // edge of the block layout.
+    let (vertices, n) = (13, 5);
+    let table: Vec<f32> = (0..vertices * n)
+        .map(|k| ((k * 37) % 11) as f32 / 10.0)
+        .collect();
+    let binding = Binding::from_weights(n, table.clone()).unwrap();
+    assert_eq!(binding.mesh_vertices(), vertices);
+    assert_eq!(binding.weights(), table);
+    assert_eq!(binding.row(12), table[12 * n..].to_vec());
+    assert_eq!(binding.weight(9, 3), table[9 * n + 3]);
+    let pose: Vec<Vec2> = (0..n)
+        .map(|i| Vec2::new(i as f32, 1.0 - i as f32))
+        .collect();
+    let posed = binding.deform(&pose).unwrap();
+    for (v, p) in posed.iter().enumerate() {
+        let row = &table[v * n..(v + 1) * n];
+        let sum: Vec2 = row.iter().zip(&pose).map(|(w, c)| *w * *c).sum();
+        assert!(p.distance(sum) < 1e-5, "vertex {v}: {p} against {sum}");
+    }
+}

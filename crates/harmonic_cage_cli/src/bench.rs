@@ -419,7 +419,8 @@ fn deform_table(json: bool) -> Result<(), Box<dyn Error>> {
         .map(|i| Vec2::from_angle(i as f32))
         .collect();
     let mut out = vec![Vec2::ZERO; vertices];
-    let mut copy = vec![0.0f32; binding.weights().len()];
+    let table = binding.weights();
+    let mut copy = vec![0.0f32; table.len()];
     let best = |f: &mut dyn FnMut()| {
         (0..30)
             .map(|_| {
@@ -429,10 +430,10 @@ fn deform_table(json: bool) -> Result<(), Box<dyn Error>> {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    let copy_s = best(&mut || copy.copy_from_slice(std::hint::black_box(binding.weights())));
+    let copy_s = best(&mut || copy.copy_from_slice(std::hint::black_box(&table)));
     let single = best(&mut || binding.deform_into(&pose, &mut out).unwrap());
     let parallel = best(&mut || binding.deform_into_parallel(&pose, &mut out).unwrap());
-    let bytes = binding.weights().len() * 4;
+    let bytes = table.len() * 4;
     if json {
         for (name, s) in [
             ("copy", copy_s),

@@ -172,7 +172,11 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         let corners = tri.map(|v| posed[v as usize]);
         match (overlays.weights, &texture, &rig.uvs) {
             (Some(i), _, _) => {
-                let w = tri.iter().map(|&v| binding.row(v as usize)[i]).sum::<f32>() / 3.0;
+                let w = tri
+                    .iter()
+                    .map(|&v| binding.weight(v as usize, i))
+                    .sum::<f32>()
+                    / 3.0;
                 let (r, g, b) = heat(w);
                 fill_triangle(&mut pixmap, &view, corners, &rgb(r, g, b));
             }

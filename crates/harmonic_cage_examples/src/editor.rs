@@ -11,7 +11,7 @@ use bevy_egui::input::EguiWantsInput;
 use bevy_egui::{EguiContexts, egui};
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{CageDebug, CageFile, CageSystems, ClipSpec, KeySpec, RigProblems};
-use harmonic_cage::{Grid, Label, Labels, Method, Resolution};
+use harmonic_cage::{Binding, Grid, Label, Labels, Method, Resolution};
 
 use crate::game::{CHARACTER, Player};
 
@@ -363,7 +363,7 @@ fn update_heat(
         let n = binding.cage_vertices();
         let v = editor.selected.min(n - 1);
         let colours: Vec<[f32; 4]> = (0..binding.mesh_vertices())
-            .map(|m| heat(binding.row(m)[v]))
+            .map(|m| heat(binding.weight(m, v)))
             .collect();
         if colours.len() != source.count_vertices() {
             continue;
@@ -589,11 +589,15 @@ fn panel(
                 && let (Some(mvc), Some(harmonic)) =
                     (&twin.binding, binding.and_then(|b| b.binding.as_ref()))
             {
-                let min = |w: &[f32]| w.iter().copied().fold(f32::INFINITY, f32::min);
+                let min = |b: &Binding| {
+                    (0..b.mesh_vertices())
+                        .flat_map(|v| (0..b.cage_vertices()).map(move |i| b.weight(v, i)))
+                        .fold(f32::INFINITY, f32::min)
+                };
                 ui.label(format!(
                     "smallest weight: harmonic {:.3}, mean value {:.3}",
-                    min(harmonic.weights()),
-                    min(mvc.weights())
+                    min(harmonic),
+                    min(mvc)
                 ));
             }
             ui.separator();
