@@ -245,9 +245,10 @@ pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u12
 }
 
 /// Bytes a [`crate::MultigridSolver`] solve needs, at most: the weights (8 bytes per node and
-/// vertex), the node maps (8 bytes per node), the hierarchy (measured: about 92 bytes per unknown,
-/// a third of it the coarse levels) and, per thread, four vectors of [`crate::LANES`] lanes plus
-/// the coarse levels' scratch (about 150 bytes per unknown). Every node is counted as an unknown.
+/// vertex), the node maps (8 bytes per node), the hierarchy (measured: about 75 bytes per unknown,
+/// a third of it the coarse levels) and, per thread, conjugate gradients' vectors of
+/// [`crate::LANES`] lanes (two `f64`, two `f32`) plus the coarse levels' scratch (about 110 bytes
+/// per unknown). Every node is counted as an unknown.
 pub fn estimated_multigrid_bytes(
     cells_x: u64,
     cells_y: u64,
@@ -255,8 +256,8 @@ pub fn estimated_multigrid_bytes(
     threads: usize,
 ) -> u128 {
     let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
-    let per_thread = 150 * threads.max(1) as u128;
-    nodes.saturating_mul(8 * vertices as u128 + 8 + 92 + per_thread)
+    let per_thread = 110 * threads.max(1) as u128;
+    nodes.saturating_mul(8 * vertices as u128 + 8 + 75 + per_thread)
 }
 
 fn check_budget(

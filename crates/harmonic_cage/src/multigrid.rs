@@ -5,7 +5,7 @@
 //! # Why it exists beside the Cholesky solver
 //! A sparse Cholesky factor of a 2D grid Laplacian holds O(N log N) entries: at 1024 x 1024 cells
 //! it is 404 MiB for 60 MiB of weights. This solver keeps the stencils, the hierarchy's coarser
-//! stencils and a few vectors per thread: 152 MiB in all at that size on one thread (README,
+//! stencils and a few vectors per thread: 132 MiB in all at that size on one thread (README,
 //! "Benchmarks"). [`crate::bind`] uses it from [`MULTIGRID_FROM_NODES`] grid nodes on; the direct
 //! solve stays the default for smaller grids, where it is faster and exact to round-off.
 //!
@@ -24,6 +24,16 @@
 //! residual (`P^T`), the cycle on the next level, interpolation of its correction, as many
 //! backward sweeps. A backward sweep is the forward one's adjoint and the coarsest solve is exact,
 //! so the cycle is a symmetric positive definite operator: what conjugate gradients require.
+//!
+//! # Precision
+//! The preconditioner runs in `f32`: the hierarchy's coefficients, the V-cycle's vectors, and
+//! the search direction. Conjugate gradients keep the solution and the residual in `f64`, and
+//! every product with the fine operator is formed in `f64` from the stored (`f32`) search
+//! direction, so the residual stays that of the `f64` system and the solve reaches any
+//! tolerance `f64` can: the preconditioner only has to be a good approximate inverse, which a
+//! few digits give. It halves the bytes the cycle moves, and the solve is bound by memory
+//! bandwidth. (The cycle's rounding makes it very slightly non-linear; at the tolerances here
+//! that costs no iterations: `tests/multigrid.rs` bounds them.)
 //!
 //! # Three vertices for free
 //! The exact discrete weights sum to one and reproduce each node's position, so the weights of
@@ -111,7 +121,7 @@ enum Couplings {
     /// The coarse levels' Galerkin nine-point stencils.
     Weighted {
         neighbours: Vec<[u32; 8]>,
-        coefficients: Vec<[f64; 8]>,
+        coefficients: Vec<[f32; 8]>,
     },
 }
 
@@ -129,8 +139,8 @@ struct Level {
     /// stencils have diagonal arms: four colours by the parities of `i` and `j`), so a sweep
     /// over one colour has no chain of dependent updates and the processor overlaps them.
     colors: Vec<std::ops::Range<usize>>,
-    diag: Vec<f64>,
-    inverse_diag: Vec<f64>,
+    diag: Vec<f32>,
+    inverse_diag: Vec<f32>,
     couplings: Couplings,
     /// Per unknown, its parents on the next coarser level (filled when that level is built): the
     /// coarse unknowns at `(i/2, j/2)`, one to the east, one to the north and the diagonal one,
@@ -144,7 +154,7 @@ struct Level {
 
 /// The bilinear weight of every parent of a fine node, by its parity: 1 where both indices are
 /// even (one parent), 1/2 where one is odd (two), 1/4 where both are (four).
-const PARENT_WEIGHT: [f64; 4] = [1.0, 0.5, 0.5, 0.25];
+const PARENT_WEIGHT: [f32; 4] = [1.0, 0.5, 0.5, 0.25];
 
 impl Level {
     fn len(&self) -> usize {
@@ -170,29 +180,9 @@ impl Level {
             + couplings
     }
 
-    /// `y = A x`, and the lanes' dot products `x . A x`.
-    fn apply_dot<const L: usize>(&self, x: &[[f64; L]], y: &mut [[f64; L]]) -> [f64; L] {
-        let mut dot = [0.0; L];
-        self.each_row(x, |p, off| {
-            let yp: [f64; L] = lanes(|k| self.diag[p] * x[p][k] + off[k]);
-            for k in 0..L {
-                dot[k] += x[p][k] * yp[k];
-            }
-            y[p] = yp;
-        });
-        dot
-    }
-
-    /// `r = b - A x`, where `r` holds `b` on entry.
-    fn subtract_product<const L: usize>(&self, x: &[[f64; L]], r: &mut [[f64; L]]) {
-        self.each_row(x, |p, off| {
-            r[p] = lanes(|k| r[p][k] - self.diag[p] * x[p][k] - off[k]);
-        });
-    }
-
     /// A Gauss-Seidel sweep colour by colour. Backwards it is the adjoint of forwards (the same
     /// ordering reversed), which keeps the V-cycle symmetric.
-    fn sweep<const L: usize>(&self, x: &mut [[f64; L]], b: &[[f64; L]], backwards: bool) {
+    fn sweep<B: Real>(&self, x: &mut [Lanes32], b: &[[B; LANES]], backwards: bool) {
         for c in 0..self.colors.len() {
             let range = self.colors[if backwards {
                 self.colors.len() - 1 - c
@@ -204,7 +194,7 @@ impl Level {
                 Couplings::Unit(nb) => {
                     for p in range {
                         let off = unit(&nb[p], x);
-                        x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
+                        x[p] = lanes(|k| (b[p][k].to_f32() - off[k]) * self.inverse_diag[p]);
                     }
                 }
                 Couplings::Weighted {
@@ -213,7 +203,7 @@ impl Level {
                 } => {
                     for p in range {
                         let off = weighted(&neighbours[p], &coefficients[p], x);
-                        x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
+                        x[p] = lanes(|k| (b[p][k].to_f32() - off[k]) * self.inverse_diag[p]);
                     }
                 }
             }
@@ -223,19 +213,19 @@ impl Level {
     /// The first forward sweep from `x = 0`. On a red-black level the red half needs no
     /// neighbour (they are all black, still zero) and the black half reads only red ones, so `x`
     /// need not be cleared first; other levels clear it and sweep.
-    fn sweep_from_zero<const L: usize>(&self, x: &mut [[f64; L]], b: &[[f64; L]]) {
+    fn sweep_from_zero<B: Real>(&self, x: &mut [Lanes32], b: &[[B; LANES]]) {
         match (&self.couplings, &self.colors[..]) {
             (Couplings::Unit(nb), [red, black]) => {
                 for p in red.clone() {
-                    x[p] = lanes(|k| b[p][k] * self.inverse_diag[p]);
+                    x[p] = lanes(|k| b[p][k].to_f32() * self.inverse_diag[p]);
                 }
                 for p in black.clone() {
                     let off = unit(&nb[p], x);
-                    x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
+                    x[p] = lanes(|k| (b[p][k].to_f32() - off[k]) * self.inverse_diag[p]);
                 }
             }
             _ => {
-                x[..self.len()].fill([0.0; L]);
+                x[..self.len()].fill([0.0; LANES]);
                 self.sweep(x, b, false);
             }
         }
@@ -244,7 +234,7 @@ impl Level {
     /// Calls `f(p, off)` for every row `p`, where `off` is `sum_{q != p} a_pq x_q`; the match on
     /// the stencil kind is outside the loop, so each loop body inlines its own stencil.
     #[inline(always)]
-    fn each_row<const L: usize>(&self, x: &[[f64; L]], mut f: impl FnMut(usize, [f64; L])) {
+    fn each_row(&self, x: &[Lanes32], mut f: impl FnMut(usize, Lanes32)) {
         match &self.couplings {
             Couplings::Unit(nb) => {
                 for (p, q) in nb.iter().enumerate() {
@@ -282,15 +272,14 @@ impl Level {
                 *q = count as u32;
             }
         }
-        let diag = std::mem::take(&mut system.diag);
         Self {
             nx: grid.nodes_x(),
             ny: grid.nodes_y(),
             ids,
             coords,
             colors,
-            inverse_diag: diag.iter().map(|d| 1.0 / d).collect(),
-            diag,
+            inverse_diag: system.diag.iter().map(|d| (1.0 / d) as f32).collect(),
+            diag: system.diag.iter().map(|&d| d as f32).collect(),
             couplings: Couplings::Unit(neighbours),
             parents: Vec::new(),
             parity: Vec::new(),
@@ -301,7 +290,7 @@ impl Level {
     /// the diagonal included.
     fn row(&self, p: usize, out: &mut Vec<(usize, f64)>) {
         out.clear();
-        out.push((p, self.diag[p]));
+        out.push((p, f64::from(self.diag[p])));
         match &self.couplings {
             Couplings::Unit(neighbours) => {
                 for &q in &neighbours[p] {
@@ -316,7 +305,7 @@ impl Level {
             } => {
                 for (&q, &a) in neighbours[p].iter().zip(&coefficients[p]) {
                     if (q as usize) < self.len() && a != 0.0 {
-                        out.push((q as usize, a));
+                        out.push((q as usize, f64::from(a)));
                     }
                 }
             }
@@ -350,7 +339,7 @@ impl Level {
         let mut row = Vec::with_capacity(5);
         // The parents of fine unknown `u` that exist, with their bilinear weight.
         let parents_of = |u: usize| {
-            let w = PARENT_WEIGHT[self.parity[u] as usize];
+            let w = f64::from(PARENT_WEIGHT[self.parity[u] as usize]);
             self.parents[u]
                 .into_iter()
                 .filter(move |&c| (c as usize) < count)
@@ -376,7 +365,7 @@ impl Level {
         for (c, stencil) in stencils.iter().enumerate() {
             let [ci, cj] = coords[c].map(|v| v as i64);
             diag.push(stencil[4]);
-            neighbours.push(OFF.map(|s| {
+            let row = OFF.map(|s| {
                 let (i, j) = (ci + (s % 3) as i64 - 1, cj + (s / 3) as i64 - 1);
                 let inside = i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny;
                 let d = if inside {
@@ -385,8 +374,16 @@ impl Level {
                     NONE
                 };
                 if d == NONE { count as u32 } else { d }
+            });
+            // The coupling seen from the other end sits in the opposite slot, `8 - s`; the two
+            // sums can differ in their last bit, so both ends store their mean, rounded once:
+            // the stored stencil is exactly symmetric.
+            coefficients.push(std::array::from_fn(|k| {
+                let (s, d) = (OFF[k], row[k] as usize);
+                let across = if d < count { stencils[d][8 - s] } else { 0.0 };
+                (0.5 * (stencil[s] + across)) as f32
             }));
-            coefficients.push(OFF.map(|s| stencil[s]));
+            neighbours.push(row);
         }
         Some(Self {
             nx,
@@ -394,8 +391,8 @@ impl Level {
             ids,
             coords,
             colors,
-            inverse_diag: diag.iter().map(|d| 1.0 / d).collect(),
-            diag,
+            inverse_diag: diag.iter().map(|d| (1.0 / d) as f32).collect(),
+            diag: diag.iter().map(|&d| d as f32).collect(),
             couplings: Couplings::Weighted {
                 neighbours,
                 coefficients,
@@ -489,24 +486,44 @@ fn number_by_color(
 
 /// An array of lanes from a function of the lane: one value per cage vertex solved side by side.
 #[inline(always)]
-fn lanes<const L: usize>(f: impl FnMut(usize) -> f64) -> [f64; L] {
+fn lanes<T>(f: impl FnMut(usize) -> T) -> [T; LANES] {
     std::array::from_fn(f)
+}
+
+/// The two float types the solver mixes (see the module docs, "Precision"): what a sweep reads
+/// its right-hand side from (the `f64` residual on the finest level, `f32` below).
+trait Real: Copy + Into<f64> {
+    fn to_f32(self) -> f32;
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
 }
 
 /// The five-point stencil's off-diagonal sum.
 #[inline(always)]
-fn unit<const L: usize>(q: &[u32; 4], x: &[[f64; L]]) -> [f64; L] {
+fn unit(q: &[u32; 4], x: &[Lanes32]) -> Lanes32 {
     let [a, b, c, d] = q.map(|q| &x[q as usize]);
     lanes(|k| -(a[k] + b[k] + c[k] + d[k]))
 }
 
 /// The nine-point stencil's off-diagonal sum.
 #[inline(always)]
-fn weighted<const L: usize>(q: &[u32; 8], a: &[f64; 8], x: &[[f64; L]]) -> [f64; L] {
-    let mut sum = [0.0; L];
+fn weighted(q: &[u32; 8], a: &[f32; 8], x: &[Lanes32]) -> Lanes32 {
+    let mut sum = [0.0; LANES];
     for (&q, &a) in q.iter().zip(a) {
         let xq = &x[q as usize];
-        for k in 0..L {
+        for k in 0..LANES {
             sum[k] += a * xq[k];
         }
     }
@@ -517,6 +534,9 @@ fn weighted<const L: usize>(q: &[u32; 8], a: &[f64; 8], x: &[[f64; L]]) -> [f64;
 struct Hierarchy {
     levels: Vec<Level>,
     coarsest: Factor,
+    /// The finest level's diagonal in `f64`, for conjugate gradients' products with the
+    /// operator (the levels keep `f32` copies for the cycle).
+    fine_diag: Vec<f64>,
 }
 
 /// How many cage vertices one thread solves side by side: every stencil pass reads the
@@ -525,17 +545,20 @@ struct Hierarchy {
 /// of the grid's unknowns to the peak.
 pub const LANES: usize = 4;
 
+/// `f64` lanes: conjugate gradients' solution and residual.
 type Lanes = [f64; LANES];
+/// `f32` lanes: the preconditioner's vectors and the search direction.
+type Lanes32 = [f32; LANES];
 
 /// One thread's scratch vectors for one coarse level (each one entry longer than the level: the
 /// zero that absent neighbours point at).
 struct LevelWork {
-    b: Vec<Lanes>,
-    x: Vec<Lanes>,
+    b: Vec<Lanes32>,
+    x: Vec<Lanes32>,
 }
 
 impl Hierarchy {
-    fn new(finest: Level) -> Result<Self, SolveError> {
+    fn new(finest: Level, fine_diag: Vec<f64>) -> Result<Self, SolveError> {
         let mut levels = vec![finest];
         while let Some(last) = levels.last_mut().filter(|l| l.len() > COARSEST) {
             let Some(next) = last.coarsen() else {
@@ -549,11 +572,17 @@ impl Hierarchy {
             level.coords = Vec::new();
         }
         let coarsest = Factor::simplicial(&levels.last().expect("level 0").upper_matrix()?)?;
-        Ok(Self { levels, coarsest })
+        Ok(Self {
+            levels,
+            coarsest,
+            fine_diag,
+        })
     }
 
     fn bytes(&self) -> usize {
-        self.levels.iter().map(Level::bytes).sum::<usize>() + self.coarsest.bytes()
+        self.levels.iter().map(Level::bytes).sum::<usize>()
+            + self.coarsest.bytes()
+            + std::mem::size_of_val(&self.fine_diag[..])
     }
 
     /// Scratch for the coarse levels (level 0's vectors are the conjugate gradients').
@@ -569,13 +598,19 @@ impl Hierarchy {
 
     /// `x = M^-1 b`: one V-cycle on level `l` from a zero guess. `work[0]` belongs to level
     /// `l + 1`.
-    fn cycle(&self, l: usize, b: &[Lanes], x: &mut [Lanes], work: &mut [LevelWork]) {
+    fn cycle<B: Real>(
+        &self,
+        l: usize,
+        b: &[[B; LANES]],
+        x: &mut [Lanes32],
+        work: &mut [LevelWork],
+    ) {
         let level = &self.levels[l];
         let Some(coarse) = self.levels.get(l + 1) else {
-            let mut m = Mat::<f64>::from_fn(level.len(), LANES, |p, k| b[p][k]);
+            let mut m = Mat::<f64>::from_fn(level.len(), LANES, |p, k| b[p][k].into());
             self.coarsest.solve_in_place(m.as_mut());
             for (p, xp) in x[..level.len()].iter_mut().enumerate() {
-                *xp = lanes(|k| m[(p, k)]);
+                *xp = lanes(|k| m[(p, k)] as f32);
             }
             return;
         };
@@ -592,7 +627,8 @@ impl Hierarchy {
         cb.fill([0.0; LANES]);
         level.each_row(x, |u, off| {
             let w = PARENT_WEIGHT[level.parity[u] as usize];
-            let share: Lanes = lanes(|k| w * (b[u][k] - level.diag[u] * x[u][k] - off[k]));
+            let share: Lanes32 =
+                lanes(|k| w * (b[u][k].to_f32() - level.diag[u] * x[u][k] - off[k]));
             for &c in &level.parents[u] {
                 let target = &mut cb[c as usize];
                 for k in 0..LANES {
@@ -617,6 +653,88 @@ impl Hierarchy {
     }
 }
 
+/// Conjugate gradients' products with the finest level's operator, formed in `f64`.
+impl Hierarchy {
+    fn fine_neighbours(&self) -> &[[u32; 4]] {
+        match &self.levels[0].couplings {
+            Couplings::Unit(nb) => nb,
+            Couplings::Weighted { .. } => unreachable!("level 0 has the five-point stencil"),
+        }
+    }
+
+    /// `(A v)_p`.
+    #[inline(always)]
+    fn fine_row<T: Real>(&self, p: usize, q: &[u32; 4], v: &[[T; LANES]]) -> Lanes {
+        let [a, b, c, d] = q.map(|q| &v[q as usize]);
+        lanes(|k| {
+            self.fine_diag[p] * v[p][k].into()
+                - (a[k].into() + b[k].into() + c[k].into() + d[k].into())
+        })
+    }
+
+    /// The lanes' `p . A p`.
+    fn p_dot_ap(&self, p: &[Lanes32]) -> Lanes {
+        let mut dot = [0.0; LANES];
+        for (u, q) in self.fine_neighbours().iter().enumerate() {
+            let ap = self.fine_row(u, q, p);
+            for k in 0..LANES {
+                dot[k] += f64::from(p[u][k]) * ap[k];
+            }
+        }
+        dot
+    }
+
+    /// One conjugate-gradient step: `x += alpha p`, `r -= alpha A p`; returns the lanes' `r . r`.
+    /// `A p` is formed again here, the same sums as in [`Hierarchy::p_dot_ap`], rather than
+    /// stored and read back (that would move more bytes than the stencil costs).
+    fn step(&self, alpha: Lanes, p: &[Lanes32], x: &mut [Lanes], r: &mut [Lanes]) -> Lanes {
+        let mut r2 = [0.0; LANES];
+        for (u, q) in self.fine_neighbours().iter().enumerate() {
+            let ap = self.fine_row(u, q, p);
+            for k in 0..LANES {
+                x[u][k] += alpha[k] * f64::from(p[u][k]);
+                r[u][k] -= alpha[k] * ap[k];
+                r2[k] += r[u][k] * r[u][k];
+            }
+        }
+        r2
+    }
+
+    /// The lanes' true `||b - A x||^2`, with `x_q` given by `x(q)` (zero for the absent
+    /// neighbour index, the unknown count); where `reset` is set, that lane of `r` becomes the
+    /// true residual.
+    fn true_residual(
+        &self,
+        rhs: &[(u32, Lanes)],
+        x: impl Fn(usize) -> Lanes,
+        mut r: Option<(&mut [Lanes], [bool; LANES])>,
+    ) -> Lanes {
+        let mut sum = [0.0; LANES];
+        let mut next = rhs.iter().peekable();
+        for (u, q) in self.fine_neighbours().iter().enumerate() {
+            let b = match next.peek() {
+                Some((p, b)) if *p as usize == u => {
+                    next.next();
+                    *b
+                }
+                _ => [0.0; LANES],
+            };
+            let (xu, [n0, n1, n2, n3]) = (x(u), q.map(|q| x(q as usize)));
+            let res: Lanes =
+                lanes(|k| b[k] - self.fine_diag[u] * xu[k] + (n0[k] + n1[k] + n2[k] + n3[k]));
+            for k in 0..LANES {
+                sum[k] += res[k] * res[k];
+            }
+            if let Some((r, reset)) = r.as_mut() {
+                for k in (0..LANES).filter(|&k| reset[k]) {
+                    r[u][k] = res[k];
+                }
+            }
+        }
+        sum
+    }
+}
+
 /// What every block's solve reads.
 #[derive(Clone, Copy)]
 struct Context<'a> {
@@ -628,34 +746,48 @@ struct Context<'a> {
     n: usize,
 }
 
-/// One thread's conjugate-gradient vectors, `LANES` cage vertices wide: the solution, the
-/// residual, the search direction, and one for `A p` that then takes the preconditioned residual.
+/// One thread's conjugate-gradient vectors, `LANES` cage vertices wide: the solution and the
+/// residual (`f64`), the search direction and the preconditioned residual (`f32`). `A p` is
+/// never stored: [`Hierarchy::step`] forms it again where it is used.
 struct Krylov {
     x: Vec<Lanes>,
     r: Vec<Lanes>,
-    p: Vec<Lanes>,
-    t: Vec<Lanes>,
+    p: Vec<Lanes32>,
+    z: Vec<Lanes32>,
 }
 
-/// Per-lane dot products over the first `len` entries.
-fn dots(a: &[Lanes], b: &[Lanes], len: usize) -> Lanes {
+/// Per-lane dot products over the first `len` entries, summed in `f64`.
+fn dots<A: Real, B: Real>(a: &[[A; LANES]], b: &[[B; LANES]], len: usize) -> Lanes {
     let mut sum = [0.0; LANES];
     for (a, b) in a[..len].iter().zip(&b[..len]) {
         for k in 0..LANES {
-            sum[k] += a[k] * b[k];
+            sum[k] += a[k].into() * b[k].into();
         }
     }
     sum
 }
 
-/// The right-hand sides of cage vertices `columns` (at most `LANES`; zero for lanes past them).
-fn rhs_lanes(system: &Laplacian, columns: &[usize], out: &mut [Lanes]) {
-    out[..system.len()].fill([0.0; LANES]);
-    for (k, &c) in columns.iter().enumerate() {
-        for &(p, value) in &system.boundary[c] {
-            out[p as usize][k] += value;
+/// The right-hand sides of cage vertices `columns` (at most `LANES`; zero for lanes past them),
+/// sparse: the unknowns next to the boundary, each once, in order.
+fn rhs_lanes(system: &Laplacian, columns: &[usize]) -> Vec<(u32, Lanes)> {
+    let mut terms: Vec<(u32, usize, f64)> = columns
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &c)| system.boundary[c].iter().map(move |&(p, v)| (p, k, v)))
+        .collect();
+    terms.sort_by_key(|&(p, k, _)| (p, k));
+    let mut rhs: Vec<(u32, Lanes)> = Vec::new();
+    for (p, k, v) in terms {
+        match rhs.last_mut() {
+            Some((q, lanes)) if *q == p => lanes[k] += v,
+            _ => {
+                let mut lanes = [0.0; LANES];
+                lanes[k] = v;
+                rhs.push((p, lanes));
+            }
         }
     }
+    rhs
 }
 
 /// Three cage vertices spanning a wide triangle, in O(n): the vertex with the least x, the vertex
@@ -749,7 +881,8 @@ impl MultigridSolver {
         }
         progress.set(0.05 * SOLVED);
         let mut system = Laplacian::assemble(cage, grid, &labels, &ids, count);
-        let hierarchy = Hierarchy::new(Level::finest(grid, ids.clone(), colors, &mut system))?;
+        let finest = Level::finest(grid, ids.clone(), colors, &mut system);
+        let hierarchy = Hierarchy::new(finest, std::mem::take(&mut system.diag))?;
         progress.set(0.15 * SOLVED);
 
         let n = cage.len();
@@ -775,7 +908,7 @@ impl MultigridSolver {
         }
         derive_three(&mut table, n, derived, points.into_iter(), cage);
         project_rows(&mut table, n);
-        let mut residual = table_residual(&hierarchy.levels[0], &system, &table, n);
+        let mut residual = table_residual(&hierarchy, &system, &table, n);
         if residual.is_nan() || residual > self.tolerance {
             // The derived columns carry every solved column's error; where that adds up past the
             // tolerance (many vertices, or the boundary nodes' own tiny departure from linear
@@ -783,7 +916,7 @@ impl MultigridSolver {
             let again = self.solve_columns(&ctx, &derived, &mut table, progress, (0.9, 0.95))?;
             rounds = rounds.max(again);
             project_rows(&mut table, n);
-            residual = table_residual(&hierarchy.levels[0], &system, &table, n);
+            residual = table_residual(&hierarchy, &system, &table, n);
         }
         let factor_bytes = hierarchy.bytes();
         drop((hierarchy, system));
@@ -836,12 +969,11 @@ impl MultigridSolver {
         let target = 0.25 * self.tolerance;
         let worker = || {
             let mut work = hierarchy.work();
-            let v = || vec![[0.0; LANES]; count + 1];
             let mut k = Krylov {
-                x: v(),
-                r: v(),
-                p: v(),
-                t: v(),
+                x: vec![[0.0; LANES]; count + 1],
+                r: vec![[0.0; LANES]; count + 1],
+                p: vec![[0.0; LANES]; count + 1],
+                z: vec![[0.0; LANES]; count + 1],
             };
             loop {
                 let block = next.fetch_add(1, Ordering::Relaxed);
@@ -896,68 +1028,59 @@ impl MultigridSolver {
         k: &mut Krylov,
         work: &mut [LevelWork],
     ) -> Result<usize, SolveError> {
-        let a = &hierarchy.levels[0];
-        let len = a.len();
-        rhs_lanes(system, columns, &mut k.r);
+        let len = hierarchy.levels[0].len();
+        let rhs = rhs_lanes(system, columns);
+        k.r.fill([0.0; LANES]);
+        for &(u, b) in &rhs {
+            k.r[u as usize] = b;
+        }
         let b2 = dots(&k.r, &k.r, len);
         let goal: Lanes = lanes(|l| target * target * b2[l]);
         let mut active: [bool; LANES] = std::array::from_fn(|l| b2[l] > 0.0);
         let mut restart = [true; LANES];
         k.x.fill([0.0; LANES]);
-        hierarchy.cycle(0, &k.r, &mut k.t, work);
-        let mut rz = dots(&k.r, &k.t, len);
+        hierarchy.cycle(0, &k.r, &mut k.z, work);
+        let mut rz = dots(&k.r, &k.z, len);
         let mut beta = [0.0; LANES];
         for iteration in 1..=self.max_iterations {
             if !active.contains(&true) {
                 return Ok(iteration - 1);
             }
             // p = z + beta p (beta = 0 where a lane starts or restarts).
-            let step: Lanes = lanes(|l| {
+            let step: Lanes32 = lanes(|l| {
                 if restart[l] || !active[l] {
                     0.0
                 } else {
-                    beta[l]
+                    beta[l] as f32
                 }
             });
-            for (p, z) in k.p[..len].iter_mut().zip(&k.t) {
+            for (p, z) in k.p[..len].iter_mut().zip(&k.z) {
                 *p = lanes(|l| z[l] + step[l] * p[l]);
             }
             restart = [false; LANES];
-            let pq = a.apply_dot(&k.p, &mut k.t);
+            let pq = hierarchy.p_dot_ap(&k.p);
             let alpha: Lanes = lanes(|l| if active[l] { rz[l] / pq[l] } else { 0.0 });
-            let mut r2 = [0.0; LANES];
-            for ((x, r), (p, q)) in
-                k.x.iter_mut()
-                    .zip(&mut k.r)
-                    .zip(k.p.iter().zip(&k.t))
-                    .take(len)
-            {
-                for l in 0..LANES {
-                    x[l] += alpha[l] * p[l];
-                    r[l] -= alpha[l] * q[l];
-                    r2[l] += r[l] * r[l];
-                }
-            }
+            let r2 = hierarchy.step(alpha, &k.p, &mut k.x, &mut k.r);
             let candidates: [bool; LANES] = std::array::from_fn(|l| active[l] && r2[l] <= goal[l]);
             if candidates.contains(&true) {
                 // The recurrence says a lane is done: check its true residual; a lane that is not
                 // goes on from the true residual with a fresh direction.
-                rhs_lanes(system, columns, &mut k.t);
-                a.subtract_product(&k.x, &mut k.t);
-                let true_r2 = dots(&k.t, &k.t, len);
-                for l in (0..LANES).filter(|&l| candidates[l]) {
-                    if true_r2[l] <= goal[l] {
-                        active[l] = false;
-                    } else {
-                        for (r, t) in k.r[..len].iter_mut().zip(&k.t) {
-                            r[l] = t[l];
-                        }
+                let true_r2 = hierarchy.true_residual(&rhs, |q| k.x[q], None);
+                let failed: [bool; LANES] =
+                    std::array::from_fn(|l| candidates[l] && true_r2[l] > goal[l]);
+                for l in (0..LANES).filter(|&l| candidates[l] && !failed[l]) {
+                    active[l] = false;
+                }
+                if failed.contains(&true) {
+                    let x = &k.x;
+                    hierarchy.true_residual(&rhs, |q| x[q], Some((&mut k.r, failed)));
+                    for l in (0..LANES).filter(|&l| failed[l]) {
                         restart[l] = true;
                     }
                 }
             }
-            hierarchy.cycle(0, &k.r, &mut k.t, work);
-            let rz_next = dots(&k.r, &k.t, len);
+            hierarchy.cycle(0, &k.r, &mut k.z, work);
+            let rz_next = dots(&k.r, &k.z, len);
             // Fletcher-Reeves form of beta, applied at the top of the next iteration.
             beta = lanes(|l| rz_next[l] / rz[l]);
             rz = rz_next;
@@ -966,9 +1089,7 @@ impl MultigridSolver {
             return Ok(self.max_iterations);
         }
         // Report the worst unfinished lane's true residual.
-        rhs_lanes(system, columns, &mut k.t);
-        a.subtract_product(&k.x, &mut k.t);
-        let r2 = dots(&k.t, &k.t, len);
+        let r2 = hierarchy.true_residual(&rhs, |q| k.x[q], None);
         let residual = (0..LANES)
             .filter(|&l| active[l])
             .map(|l| relative(r2[l], b2[l]))
@@ -993,20 +1114,25 @@ fn project_rows(table: &mut [f64], n: usize) {
     }
 }
 
-/// `||B - A X||_F / ||B||_F` of the final table (rows of `n`).
-fn table_residual(a: &Level, system: &Laplacian, table: &[f64], n: usize) -> f64 {
-    let len = a.len();
-    let (mut x, mut r) = (vec![[0.0; LANES]; len + 1], vec![[0.0; LANES]; len + 1]);
+/// `||B - A X||_F / ||B||_F` of the final table (rows of `n`), read from the table itself.
+fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &[f64], n: usize) -> f64 {
+    let count = hierarchy.levels[0].len();
     let (mut r2, mut b2) = (0.0, 0.0);
     let all: Vec<usize> = (0..n).collect();
     for columns in all.chunks(LANES) {
-        for (xp, row) in x.iter_mut().zip(table.chunks_exact(n)) {
-            *xp = lanes(|k| columns.get(k).map_or(0.0, |&c| row[c]));
-        }
-        rhs_lanes(system, columns, &mut r);
-        b2 += dots(&r, &r, len).iter().sum::<f64>();
-        a.subtract_product(&x, &mut r);
-        r2 += dots(&r, &r, len).iter().sum::<f64>();
+        let rhs = rhs_lanes(system, columns);
+        b2 += rhs
+            .iter()
+            .flat_map(|(_, b)| b.iter())
+            .map(|b| b * b)
+            .sum::<f64>();
+        let x = |q: usize| -> Lanes {
+            lanes(|k| match columns.get(k) {
+                Some(&c) if q < count => table[q * n + c],
+                _ => 0.0,
+            })
+        };
+        r2 += hierarchy.true_residual(&rhs, x, None).iter().sum::<f64>();
     }
     relative(r2, b2)
 }
