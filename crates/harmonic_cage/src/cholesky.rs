@@ -18,7 +18,7 @@ use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::cage::Cage;
@@ -248,21 +248,22 @@ impl CholeskySolver {
         let system = Laplacian::assemble(cage, grid, &labels, &ids, count);
         let rhs = system.dense_rhs();
         progress.set(0.2 * SOLVED);
-        let llt = Factor::new(&upper_matrix(&system)?)?;
+        let llt = Factor::new(&upper_matrix(&system))?;
         progress.set(0.7 * SOLVED);
         let factor_bytes = llt.bytes();
         let mut x = rhs.clone();
         llt.solve_in_place(x.as_mut());
         let mut rounds = 1;
         progress.set(0.85 * SOLVED);
-        let (mut r, mut residual) = system.residual(&rhs, &x);
+        let mut residual = system.residual_norm(&rhs, &x);
         while residual > self.tolerance && rounds <= self.max_refinements {
+            let (mut r, _) = system.residual(&rhs, &x);
             llt.solve_in_place(r.as_mut());
             x += &r;
             rounds += 1;
-            (r, residual) = system.residual(&rhs, &x);
+            residual = system.residual_norm(&rhs, &x);
         }
-        drop((llt, r, rhs, system));
+        drop((llt, rhs, system));
         if residual > self.tolerance {
             return Err(SolveError::NotConverged {
                 residual,
@@ -286,18 +287,26 @@ impl CholeskySolver {
     }
 }
 
-/// The upper triangle of the system matrix in faer's sparse format.
-fn upper_matrix(system: &Laplacian) -> Result<SparseColMat<usize, f64>, SolveError> {
-    let mut triplets = Vec::with_capacity(system.len() * 3);
-    for (p, (d, nbrs)) in system.diag.iter().zip(&system.neighbours).enumerate() {
-        triplets.push(Triplet::new(p, p, *d));
-        // Each coupling once, in the column of the larger index.
-        for &q in nbrs {
-            if q != NONE && (q as usize) < p {
-                triplets.push(Triplet::new(q as usize, p, -1.0));
-            }
+/// The upper triangle of the system matrix in faer's sparse format, built column by column (each
+/// coupling once, in the column of the larger index; rows ascending, the diagonal last) rather
+/// than from triplets, which faer would sort.
+fn upper_matrix(system: &Laplacian) -> SparseColMat<usize, f64> {
+    let n = system.len();
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::with_capacity(3 * n);
+    let mut values = Vec::with_capacity(3 * n);
+    col_ptr.push(0);
+    for (p, (d, neighbours)) in system.diag.iter().zip(&system.neighbours).enumerate() {
+        let mut above = *neighbours;
+        above.sort_unstable();
+        for &q in above.iter().filter(|&&q| q != NONE && (q as usize) < p) {
+            row_idx.push(q as usize);
+            values.push(-1.0);
         }
+        row_idx.push(p);
+        values.push(*d);
+        col_ptr.push(row_idx.len());
     }
-    SparseColMat::try_new_from_triplets(system.len(), system.len(), &triplets)
-        .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
+    let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+    SparseColMat::new(symbolic, values)
 }

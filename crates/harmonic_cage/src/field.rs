@@ -48,9 +48,15 @@ impl HarmonicCoordinates {
         let n = cage.len();
         let mut weights = Vec::with_capacity(Self::table_len(&labels, x.nrows(), n));
         weights.resize(x.nrows() * n, 0.0);
-        for c in 0..n {
-            for (p, value) in x.col_as_slice(c).iter().enumerate() {
-                weights[p * n + c] = *value;
+        // Transposed a block of rows at a time: column by column over the whole table would
+        // write every cache line of it once per column.
+        const ROWS: usize = 256;
+        for (b, block) in weights.chunks_mut(ROWS * n).enumerate() {
+            for c in 0..n {
+                let column = &x.col_as_slice(c)[b * ROWS..];
+                for (row, value) in block.chunks_exact_mut(n).zip(column) {
+                    row[c] = *value;
+                }
             }
         }
         Self::from_rows(cage, labels, ids, weights)

@@ -100,6 +100,21 @@ impl Laplacian {
         rhs
     }
 
+    /// `||B - A X||_F / ||B||_F`, without storing the residual (a solve to round-off needs only
+    /// its size; see [`Laplacian::residual`] for refining).
+    pub fn residual_norm(&self, rhs: &Mat<f64>, x: &Mat<f64>) -> f64 {
+        let (mut r2, mut b2) = (0.0, 0.0);
+        for c in 0..x.ncols() {
+            let (xc, bc) = (x.col_as_slice(c), rhs.col_as_slice(c));
+            for p in 0..xc.len() {
+                let r = bc[p] - self.product_row(p, xc);
+                r2 += r * r;
+                b2 += bc[p] * bc[p];
+            }
+        }
+        relative(r2, b2)
+    }
+
     /// `B - A X` for all columns, and `||B - A X||_F / ||B||_F`.
     pub fn residual(&self, rhs: &Mat<f64>, x: &Mat<f64>) -> (Mat<f64>, f64) {
         let mut r = rhs.clone();
@@ -109,18 +124,24 @@ impl Laplacian {
             let bc = rhs.col_as_slice(c);
             let rc = r.col_as_slice_mut(c);
             for p in 0..xc.len() {
-                let mut ax = self.diag[p] * xc[p];
-                for &q in &self.neighbours[p] {
-                    if q != NONE {
-                        ax -= xc[q as usize];
-                    }
-                }
-                rc[p] -= ax;
+                rc[p] -= self.product_row(p, xc);
                 r2 += rc[p] * rc[p];
                 b2 += bc[p] * bc[p];
             }
         }
         (r, relative(r2, b2))
+    }
+
+    /// `(A x)_p`.
+    #[inline(always)]
+    fn product_row(&self, p: usize, x: &[f64]) -> f64 {
+        let mut ax = self.diag[p] * x[p];
+        for &q in &self.neighbours[p] {
+            if q != NONE {
+                ax -= x[q as usize];
+            }
+        }
+        ax
     }
 }
 
