@@ -106,10 +106,10 @@ impl Laplacian {
         let (mut r2, mut b2) = (0.0, 0.0);
         for c in 0..x.ncols() {
             let (xc, bc) = (x.col_as_slice(c), rhs.col_as_slice(c));
-            for p in 0..xc.len() {
-                let r = bc[p] - self.product_row(p, xc);
+            for (p, b) in bc.iter().enumerate() {
+                let r = b - self.product_row(p, xc);
                 r2 += r * r;
-                b2 += bc[p] * bc[p];
+                b2 += b * b;
             }
         }
         relative(r2, b2)
