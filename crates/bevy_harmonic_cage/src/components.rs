@@ -66,6 +66,8 @@ pub struct RigBinding {
     pub method: String,
     /// Whether the weights came from a baked file next to the cage file (no solve).
     pub baked: bool,
+    /// The grid solver that ran, `"cholesky"` or `"multigrid"` (empty without a grid solve).
+    pub solver: String,
     /// Grid cells along x and y of the solve (harmonic only; zero otherwise).
     pub cells: (u32, u32),
     /// Interior nodes (unknowns) of the solve.

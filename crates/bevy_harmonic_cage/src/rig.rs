@@ -290,6 +290,7 @@ fn collect_solves(
                     binding: Some(binding.clone()),
                     method: format!("{:?}", asset.settings.method),
                     baked: report.is_none(),
+                    solver: solve.map_or_else(String::new, |s| s.solver.to_string()),
                     cells: solve.map_or((0, 0), |s| s.cells),
                     interior: solve.map_or(0, |s| s.interior),
                     residual: solve.map_or(0.0, |s| s.residual),

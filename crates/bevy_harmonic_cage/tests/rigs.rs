@@ -169,6 +169,12 @@ fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve(
     let seen = app.world().resource::<Seen>();
     assert!(seen.0.is_empty(), "no RigFailed: {:?}", seen.0);
     assert!(seen.1.is_empty(), "no problems: {:?}", seen.1);
+    // The binding reports which grid solver ran (a 128-cell grid: Cholesky, by `Auto`).
+    let report = app.world().get::<RigBinding>(rig).unwrap();
+    assert_eq!(
+        (report.solver.as_str(), report.method.as_str()),
+        ("cholesky", "Harmonic")
+    );
     // The new binding poses the new rest cage: the mesh is back at its rest positions.
     for (p, q) in mesh_positions(&mut app, rig).iter().zip(&before) {
         assert!(p.distance(*q) < 1e-5, "{p} vs {q}");

@@ -120,7 +120,10 @@ impl Grid {
     }
 
     /// A grid around `cage` at the given resolution, with at least one cell of margin on each side
-    /// and the cage centred. Refuses grids whose solve would need more than `memory_budget` bytes.
+    /// and the cage centred. Refuses grids whose solve would need more than `memory_budget` bytes
+    /// with either solver (the smaller of [`estimated_solve_bytes`] and
+    /// [`estimated_multigrid_bytes`] on one thread: multigrid's, for a cage of more than a few
+    /// vertices); each solver checks its own estimate again when it runs.
     pub fn fit(
         cage: &Cage,
         resolution: Resolution,
@@ -135,7 +138,7 @@ impl Grid {
         } else {
             (extent.y, extent.x)
         };
-        check_budget(long, short.unwrap_or(long), cage.len(), memory_budget)?;
+        check_fits(long, short.unwrap_or(long), cage.len(), memory_budget)?;
         // Two cells of margin in all along each side keep every cage vertex strictly inside.
         let mut spacing = long_extent / (long as f64 - 2.0);
         let short = match short {
@@ -150,7 +153,7 @@ impl Grid {
         } else {
             (short, long)
         };
-        check_budget(cells_x, cells_y, cage.len(), memory_budget)?;
+        check_fits(cells_x, cells_y, cage.len(), memory_budget)?;
         let size = DVec2::new(cells_x as f64, cells_y as f64) * spacing;
         let origin = (min + max) * 0.5 - size * 0.5;
         Self::new(origin, spacing, cells_x as u32, cells_y as u32)
@@ -224,7 +227,8 @@ impl Grid {
         Ok(())
     }
 
-    /// Checks this grid against a memory budget for a cage of `vertices` vertices.
+    /// Checks this grid against a memory budget for a Cholesky solve
+    /// ([`estimated_solve_bytes`]) for a cage of `vertices` vertices.
     pub fn check_budget(&self, vertices: usize, memory_budget: u64) -> Result<(), SettingsError> {
         check_budget(
             self.cells_x as u64,
@@ -258,6 +262,22 @@ pub fn estimated_multigrid_bytes(
     let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
     let per_thread = 110 * threads.max(1) as u128;
     nodes.saturating_mul(8 * vertices as u128 + 8 + 75 + per_thread)
+}
+
+/// The budget check of [`Grid::fit`]: whether any solver could solve this grid.
+fn check_fits(
+    cells_x: u64,
+    cells_y: u64,
+    vertices: usize,
+    budget: u64,
+) -> Result<(), SettingsError> {
+    check_needed(
+        cells_x,
+        cells_y,
+        vertices,
+        estimated_multigrid_bytes(cells_x, cells_y, vertices, 1),
+        budget,
+    )
 }
 
 fn check_budget(

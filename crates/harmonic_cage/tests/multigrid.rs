@@ -220,3 +220,31 @@ fn auto_picks_multigrid_for_large_grids_and_bind_uses_it() {
         assert!(bind(&cage, &rest, &settings).is_ok());
     }
 }
+
+#[test]
+fn a_budget_too_small_for_cholesky_still_fits_a_multigrid_solve() {
+    // The humanoid: 19 vertices, where multigrid's estimate is the smaller.
+    let [.., cage] = common::test_cages();
+    let cells = 256u64;
+    let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
+    let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
+    assert!(multigrid_needs < cholesky_needs);
+    let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
+    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)
+        .expect("the grid fits the leaner solver's budget");
+    let cholesky = CholeskySolver {
+        memory_budget: budget,
+        ..CholeskySolver::with_tolerance(1e-8)
+    };
+    assert!(matches!(
+        cholesky.solve(&cage, &grid),
+        Err(SolveError::Settings(
+            harmonic_cage::SettingsError::OverMemoryBudget { .. }
+        ))
+    ));
+    let multigrid = MultigridSolver {
+        memory_budget: budget,
+        ..MultigridSolver::with_tolerance(1e-8)
+    };
+    assert!(multigrid.solve(&cage, &grid).is_ok());
+}

@@ -11,7 +11,7 @@ use bevy_egui::input::EguiWantsInput;
 use bevy_egui::{EguiContexts, egui};
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{CageDebug, CageFile, CageSystems, ClipSpec, KeySpec, RigProblems};
-use harmonic_cage::{Binding, Grid, Label, Labels, Method, Resolution};
+use harmonic_cage::{Binding, Grid, GridSolver, Label, Labels, Method, Resolution};
 
 use crate::game::{CHARACTER, Player};
 
@@ -32,6 +32,7 @@ pub struct Editor {
     pub compare: bool,
     dragging: bool,
     method: Method,
+    grid_solver: GridSolver,
     cells: u32,
     tolerance: f64,
     clip: String,
@@ -52,6 +53,7 @@ impl Default for Editor {
             compare: true,
             dragging: false,
             method: Method::Harmonic,
+            grid_solver: GridSolver::Auto,
             cells: 128,
             tolerance: 1e-10,
             clip: "pose".into(),
@@ -139,6 +141,7 @@ fn toggle(
         return;
     };
     editor.method = asset.settings.method;
+    editor.grid_solver = asset.settings.solver;
     editor.tolerance = asset.settings.tolerance;
     if let Resolution::CellsOnLongerSide(cells) = asset.settings.resolution {
         editor.cells = cells;
@@ -519,6 +522,17 @@ fn panel(
                         ui.selectable_value(&mut editor.method, m, format!("{m:?}"));
                     }
                 });
+            egui::ComboBox::from_label("grid solver")
+                .selected_text(format!("{:?}", editor.grid_solver))
+                .show_ui(ui, |ui| {
+                    for s in [
+                        GridSolver::Auto,
+                        GridSolver::Cholesky,
+                        GridSolver::Multigrid,
+                    ] {
+                        ui.selectable_value(&mut editor.grid_solver, s, format!("{s:?}"));
+                    }
+                });
             ui.add(
                 egui::Slider::new(&mut editor.cells, 16..=1024)
                     .logarithmic(true)
@@ -537,9 +551,11 @@ fn panel(
                 // Changing the asset bumps its version: the plugin re-solves off the main thread and
                 // the mesh keeps its last good shape meanwhile.
                 asset.rig.settings.method = editor.method;
+                asset.rig.settings.solver = editor.grid_solver;
                 asset.rig.settings.resolution = Resolution::CellsOnLongerSide(editor.cells);
                 asset.rig.settings.tolerance = editor.tolerance;
                 asset.rig.file.solver.method = editor.method;
+                asset.rig.file.solver.grid_solver = editor.grid_solver;
                 asset.rig.file.solver.cells = editor.cells;
                 asset.rig.file.solver.tolerance = editor.tolerance;
                 asset.baked = None;
@@ -568,7 +584,7 @@ fn panel(
                     ui.end_row();
                     if b.interior > 0 {
                         ui.label("grid");
-                        ui.label(format!("{} x {} cells", b.cells.0, b.cells.1));
+                        ui.label(format!("{} x {} cells, {}", b.cells.0, b.cells.1, b.solver));
                         ui.end_row();
                         ui.label("interior nodes");
                         ui.label(b.interior.to_string());
