@@ -39,7 +39,7 @@ pub enum GridSolver {
     /// [`CholeskySolver`]: fastest on small and medium grids, exact to round-off, but its factor
     /// takes about seven times the weights' memory.
     Cholesky,
-    /// [`MultigridSolver`]: its peak memory is near the weights' own.
+    /// [`MultigridSolver`]: its peak memory is about twice the weights' own.
     Multigrid,
 }
 
