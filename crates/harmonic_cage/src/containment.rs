@@ -200,31 +200,41 @@ fn edge_crossings(
 const EDGE_GROUP: usize = 8;
 
 /// Whether segment `p q`, which crosses no edge of `polygon` properly, is outside it anywhere
-/// between its contacts with the boundary. Those contacts are polygon vertices on the segment
-/// and the segment's end points, so they cut it into stretches that are each on the boundary
-/// (along one edge), wholly inside or wholly outside; a stretch's midpoint tells which (the
-/// midpoint of two `f32` points is exact in `f64`). The end points themselves are the vertex
-/// tests' business.
+/// between two of its contacts with the boundary. Those contacts are polygon vertices on the
+/// segment and the segment's end points where they lie on the boundary, so they cut it into
+/// stretches that are each on the boundary (along one edge), wholly inside or wholly outside; a
+/// stretch's midpoint tells which (the midpoint of two `f32` points is exact in `f64`). A stretch
+/// from an end point off the boundary is on that end point's side: the vertex tests' business.
 fn outside_between_contacts(polygon: &[DVec2], p: DVec2, q: DVec2) -> bool {
+    let n = polygon.len();
+    let edge = |k: usize| (polygon[k], polygon[(k + 1) % n]);
+    let on_boundary = |c: DVec2| {
+        (0..n).any(|k| {
+            let (a, b) = edge(k);
+            on_segment(a, b, c)
+        })
+    };
     let along_x = (q.x - p.x).abs() >= (q.y - p.y).abs();
     let key = |v: &DVec2| if along_x { v.x } else { v.y };
-    let mut cuts: Vec<DVec2> = polygon
+    // Points on the segment, each with whether it is a contact.
+    let mut cuts: Vec<(DVec2, bool)> = polygon
         .iter()
-        .copied()
-        .filter(|&v| within_box(p, q, v) && orient(p, q, v) == 0.0)
-        .chain([p, q])
+        .filter(|&&v| within_box(p, q, v) && orient(p, q, v) == 0.0)
+        .map(|&v| (v, true))
+        .chain([(p, on_boundary(p)), (q, on_boundary(q))])
         .collect();
-    cuts.sort_by(|a, b| key(a).total_cmp(&key(b)));
-    cuts.dedup();
-    let n = polygon.len();
+    cuts.sort_by(|a, b| key(&a.0).total_cmp(&key(&b.0)).then(b.1.cmp(&a.1)));
+    cuts.dedup_by(|later, kept| later.0 == kept.0);
     let on_one_edge = |c: DVec2, d: DVec2| {
         (0..n).any(|k| {
-            let (a, b) = (polygon[k], polygon[(k + 1) % n]);
+            let (a, b) = edge(k);
             on_segment(a, b, c) && on_segment(a, b, d)
         })
     };
-    cuts.windows(2)
-        .any(|w| !on_one_edge(w[0], w[1]) && !inside_polygon(polygon, (w[0] + w[1]) * 0.5))
+    cuts.windows(2).any(|w| {
+        let ((c, c_on), (d, d_on)) = (w[0], w[1]);
+        c_on && d_on && !on_one_edge(c, d) && !inside_polygon(polygon, (c + d) * 0.5)
+    })
 }
 
 /// A polygon's edges' bounding boxes in `f32` (rounded outwards, so no overlap is missed), in

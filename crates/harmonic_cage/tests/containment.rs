@@ -288,6 +288,29 @@ fn an_edge_that_leaves_through_two_cage_vertices_is_found() {
     ];
     assert_eq!(check_rest(&cage, &along_floor, &[[0, 1, 2]]), vec![]);
 
+    // A triangle wholly outside, one edge ending on the line of a cage edge: its vertices are
+    // outside, but no edge leaves the cage (none ever was in it).
+    let square = harmonic_cage::Cage::from_vec2(&[
+        Vec2::new(0.0, 0.0),
+        Vec2::new(10.0, 0.0),
+        Vec2::new(10.0, 10.0),
+        Vec2::new(0.0, 10.0),
+    ])
+    .unwrap();
+    let outside = [
+        DVec2::new(5.0, -1.0),
+        DVec2::new(12.0, 0.0),
+        DVec2::new(6.0, -2.0),
+    ];
+    let problems = check_rest(&square, &outside, &[[0, 1, 2]]);
+    assert_eq!(problems.len(), 3, "{problems:?}");
+    assert!(
+        problems
+            .iter()
+            .all(|p| matches!(p, Problem::VertexOutside { .. })),
+        "{problems:?}"
+    );
+
     // Per frame: a thin strip under the notch, its top edge then raised onto that line.
     let strip = [
         DVec2::new(0.5, 0.35),
