@@ -250,5 +250,16 @@ fn the_weight_table_round_trips_and_deforms_as_its_sums() {
         let row = &table[v * n..(v + 1) * n];
         let sum: Vec2 = row.iter().zip(&pose).map(|(w, c)| *w * *c).sum();
         assert!(p.distance(sum) < 1e-5, "vertex {v}: {p} against {sum}");
+        // Bit for bit the documented order (even and odd cage vertices summed apart, then
+        // added), whichever vector width this processor's code path uses.
+        let (mut even, mut odd) = (Vec2::ZERO, Vec2::ZERO);
+        for (i, (w, c)) in row.iter().zip(&pose).enumerate() {
+            if i % 2 == 0 {
+                even += *w * *c;
+            } else {
+                odd += *w * *c;
+            }
+        }
+        assert_eq!(*p, even + odd, "vertex {v}");
     }
 }
