@@ -203,7 +203,9 @@ const EDGE_GROUP: usize = 8;
 /// between two of its contacts with the boundary. Those contacts are polygon vertices on the
 /// segment and the segment's end points where they lie on the boundary, so they cut it into
 /// stretches that are each on the boundary (along one edge), wholly inside or wholly outside; a
-/// stretch's midpoint tells which (the midpoint of two `f32` points is exact in `f64`). A stretch
+/// stretch's midpoint tells which (for `f32` points, as every posed mesh has, that midpoint is
+/// exact in `f64`, so it lies on the segment; for `f64` rest points it is within round-off of
+/// it). A stretch
 /// from an end point off the boundary is on that end point's side: the vertex tests' business.
 fn outside_between_contacts(polygon: &[DVec2], p: DVec2, q: DVec2) -> bool {
     let n = polygon.len();
@@ -241,6 +243,9 @@ fn outside_between_contacts(polygon: &[DVec2], p: DVec2, q: DVec2) -> bool {
 /// blocks of [`BOX_LANES`] so that testing one segment against all of them runs in vector lanes.
 struct EdgeBoxes {
     blocks: Vec<BoxBlock>,
+    /// The polygon's edge count: lanes past it are never reported (an infinite query box would
+    /// overlap even their empty boxes).
+    len: usize,
 }
 
 const BOX_LANES: usize = 8;
@@ -272,7 +277,7 @@ impl EdgeBoxes {
             (block.lo_x[k], block.lo_y[k]) = (lo.x, lo.y);
             (block.hi_x[k], block.hi_y[k]) = (hi.x, hi.y);
         }
-        Self { blocks }
+        Self { blocks, len: n }
     }
 
     /// Calls `f` with each edge (in index order) whose box overlaps the box `lo`-`hi`.
@@ -287,6 +292,8 @@ impl EdgeBoxes {
                     & (lo.y <= block.hi_y[k]);
                 mask |= u32::from(overlaps) << k;
             }
+            let lanes = self.len.saturating_sub(b * BOX_LANES).min(BOX_LANES);
+            mask &= (1u32 << lanes) - 1;
             while mask != 0 {
                 f(b * BOX_LANES + mask.trailing_zeros() as usize);
                 mask &= mask - 1;
@@ -425,7 +432,13 @@ impl PoseCheck {
         let at = |v: u32| posed[v as usize].as_dvec2();
         let mut crossings = Vec::new();
         let touched = edge_crossings(&cage, at, &self.boundary_edges, &mut crossings);
+        // Non-finite positions break the box tests the shortcut relies on: test every vertex.
+        let finite = self
+            .boundary_vertices
+            .iter()
+            .all(|&v| posed[v as usize].is_finite());
         let all = touched
+            || !finite
             || !crossings.is_empty()
             || self.pieces.iter().any(|&v| !inside_polygon(&cage, at(v)));
         if all {

@@ -37,7 +37,7 @@ pub(crate) fn orient_fast_f32(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> Op
 }
 
 /// Whether [`orient_fast_f32`] says surely positive, without a branch (a flip-test block
-/// computes eight of these in vector lanes).
+/// computes four of these side by side).
 #[inline(always)]
 pub(crate) fn surely_counter_clockwise(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> bool {
     let (det, certain) = orient_f32_filtered(a, b, c);

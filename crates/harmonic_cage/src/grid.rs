@@ -264,20 +264,16 @@ pub fn estimated_multigrid_bytes(
     nodes.saturating_mul(8 * vertices as u128 + 8 + 75 + per_thread)
 }
 
-/// The budget check of [`Grid::fit`]: whether any solver could solve this grid.
+/// The budget check of [`Grid::fit`]: whether either solver could solve this grid.
 fn check_fits(
     cells_x: u64,
     cells_y: u64,
     vertices: usize,
     budget: u64,
 ) -> Result<(), SettingsError> {
-    check_needed(
-        cells_x,
-        cells_y,
-        vertices,
-        estimated_multigrid_bytes(cells_x, cells_y, vertices, 1),
-        budget,
-    )
+    let least = estimated_solve_bytes(cells_x, cells_y, vertices)
+        .min(estimated_multigrid_bytes(cells_x, cells_y, vertices, 1));
+    check_needed(cells_x, cells_y, vertices, least, budget)
 }
 
 fn check_budget(

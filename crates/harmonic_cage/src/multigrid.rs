@@ -252,7 +252,8 @@ impl Level {
         }
     }
 
-    /// Level 0, from the assembled system (whose stencil arrays it takes over).
+    /// Level 0, from the assembled system (whose neighbour lists it takes over; the diagonal it
+    /// copies in `f32`).
     fn finest(
         grid: &Grid,
         ids: Vec<u32>,

@@ -372,3 +372,40 @@ fn every_outside_boundary_vertex_is_named_when_a_whole_piece_leaves() {
     let posed: Vec<Vec2> = exact.iter().map(|p| p.as_vec2()).collect();
     assert_eq!(check.check(&square, &posed), vec![]);
 }
+
+#[test]
+fn huge_infinite_and_nan_positions_are_problems_not_panics() {
+    // A four-vertex cage leaves four of the box test's eight lanes empty; a point beyond `f32`
+    // range makes an infinite box, which must not reach them.
+    let square: Vec<Vec2> = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        .map(|[x, y]| Vec2::new(x, y))
+        .to_vec();
+    let cage = harmonic_cage::Cage::from_vec2(&square).unwrap();
+    let far = [
+        DVec2::new(-1e39, -1e39),
+        DVec2::new(1e39, -1e39),
+        DVec2::new(0.0, 1e39),
+    ];
+    let problems = check_rest(&cage, &far, &[[0, 1, 2]]);
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::VertexOutside { .. })),
+        "{problems:?}"
+    );
+
+    let (rest, triangles) = grid_mesh(3, 0.2, 0.8);
+    let check = PoseCheck::new(&rest, &triangles);
+    for bad in [f32::INFINITY, f32::NAN] {
+        let mut posed: Vec<Vec2> = rest.iter().map(|p| p.as_vec2()).collect();
+        posed[0] = Vec2::new(bad, 0.5);
+        posed[3] = Vec2::new(3.0, 0.2); // a corner dragged outside, on the same boundary as vertex 0
+        let problems = check.check(&square, &posed);
+        assert!(
+            problems
+                .iter()
+                .any(|p| matches!(p, Problem::VertexOutside { vertex: 3, .. })),
+            "{bad}: {problems:?}"
+        );
+    }
+}

@@ -248,3 +248,21 @@ fn a_budget_too_small_for_cholesky_still_fits_a_multigrid_solve() {
     };
     assert!(multigrid.solve(&cage, &grid).is_ok());
 }
+
+#[test]
+fn a_small_cage_fits_by_the_cholesky_estimate() {
+    // The convex cage's five vertices: here the direct solve's estimate is the smaller one.
+    let [cage, ..] = common::test_cages();
+    let cells = 256u64;
+    let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
+    let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
+    assert!(cholesky_needs < multigrid_needs, "{} vertices", cage.len());
+    let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
+    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)
+        .expect("the grid fits the direct solver's budget");
+    let cholesky = CholeskySolver {
+        memory_budget: budget,
+        ..CholeskySolver::with_tolerance(1e-8)
+    };
+    assert!(cholesky.solve(&cage, &grid).is_ok());
+}

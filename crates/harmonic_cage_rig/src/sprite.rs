@@ -200,8 +200,8 @@ pub fn tessellate(
             _ => None,
         })
         .collect();
-    // The crossing test is strict, so an edge that leaves through one cage vertex and comes back
-    // through another slips past it; its midpoint (or the triangle's centroid) is then outside.
+    // The containment check finds edges that leave through cage vertices too; the midpoint and
+    // centroid tests stay as a second, independent guard for the triangles kept.
     triangles.retain(|t| {
         let [a, b, c] = t.map(|v| all[v as usize]);
         [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]
