@@ -380,11 +380,13 @@ impl PoseCheck {
         };
         let boundary_edges = nearby_in_sequence(boundary_edges, rest);
         let mut boundary_vertices: Vec<u32> = boundary_edges.iter().flatten().copied().collect();
-        // Vertices of no triangle are checked on their own.
+        // Vertices of no triangle with an area (so on no boundary edge) are checked on their own.
         let mut used = vec![false; rest.len()];
         triangles
             .iter()
-            .flatten()
+            .zip(&rest_signs)
+            .filter(|(_, sign)| **sign != 0.0)
+            .flat_map(|(t, _)| t)
             .for_each(|&v| used[v as usize] = true);
         boundary_vertices.extend((0..rest.len() as u32).filter(|&v| !used[v as usize]));
         boundary_vertices.sort_unstable();

@@ -203,6 +203,28 @@ fn pose_checks_see_lone_vertices_two_sided_meshes_and_keep_triangle_indices() {
         "{problems:?}"
     );
 
+    // A vertex whose only triangle has no area is on no boundary edge: checked on its own too.
+    let rest = [
+        DVec2::new(1.0, 1.0),
+        DVec2::new(2.0, 1.0),
+        DVec2::new(3.0, 1.0),
+    ];
+    let check = PoseCheck::new(&rest, &[[0, 1, 2]]);
+    let problems = check.check(
+        &square,
+        &[
+            Vec2::new(1.0, 1.0),
+            Vec2::new(9.0, 1.0),
+            Vec2::new(3.0, 1.0),
+        ],
+    );
+    assert!(
+        problems
+            .iter()
+            .any(|p| matches!(p, Problem::VertexOutside { vertex: 1, .. })),
+        "{problems:?}"
+    );
+
     // A two-sided mesh (every triangle twice, once each way) has no edge of a single triangle,
     // yet a vertex pulled outside is still found.
     let (rest, one_side) = grid_mesh(4, 1.0, 3.0);
