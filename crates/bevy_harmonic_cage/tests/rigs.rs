@@ -5,6 +5,7 @@ mod common;
 use bevy::prelude::*;
 use bevy_harmonic_cage::harmonic_cage;
 use bevy_harmonic_cage::prelude::*;
+use bevy_harmonic_cage::{ProblemKind, ProblemStage};
 use common::*;
 
 #[test]
@@ -220,4 +221,62 @@ fn a_pose_of_the_wrong_length_is_reported_and_replaced() {
     assert_eq!(status(&app, rig), RigStatus::Ready);
     app.update();
     assert_eq!(mesh_positions(&mut app, rig), before);
+}
+
+#[test]
+fn a_folding_pose_is_reported_and_validation_can_wait() {
+    #[derive(Resource, Default)]
+    struct Seen(Vec<CageProblem>);
+    let dir = asset_dir("folding");
+    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
+    let mut app = app(&dir);
+    app.init_resource::<Seen>().add_systems(
+        Last,
+        |mut problems: MessageReader<CageProblem>, mut seen: ResMut<Seen>| {
+            seen.0.extend(problems.read().cloned());
+        },
+    );
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
+    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    app.update();
+    let pose_problems = |app: &mut App| -> Vec<ProblemKind> {
+        std::mem::take(&mut app.world_mut().resource_mut::<Seen>().0)
+            .into_iter()
+            .filter(|p| p.entity == rig && p.stage == ProblemStage::Pose)
+            .map(|p| p.kind)
+            .collect()
+    };
+    assert_eq!(pose_problems(&mut app), vec![], "the rest pose is clean");
+
+    // Mirror the left leg's top: the strip's upper triangles fold over.
+    let rest = app.world().get::<CagePose>(rig).unwrap().0.clone();
+    let mut folded = rest.clone();
+    folded[6] = Vec2::new(-1.0, 8.0);
+    folded[7] = Vec2::new(2.0, 8.0);
+    app.world_mut().get_mut::<CagePose>(rig).unwrap().0 = folded.clone();
+    app.update();
+    let found = pose_problems(&mut app);
+    assert!(
+        found
+            .iter()
+            .any(|k| matches!(k, ProblemKind::FlippedTriangle { .. })),
+        "{found:?}"
+    );
+
+    // With validation off the same pose, written again, is not checked ...
+    app.world_mut()
+        .resource_mut::<CageSettings>()
+        .validate_poses = false;
+    app.world_mut().get_mut::<CagePose>(rig).unwrap().0 = rest.clone();
+    app.update();
+    app.world_mut().get_mut::<CagePose>(rig).unwrap().0 = folded;
+    app.update();
+    assert_eq!(pose_problems(&mut app), vec![]);
+    // ... until validation is turned on: the positions written meanwhile are checked then.
+    app.world_mut()
+        .resource_mut::<CageSettings>()
+        .validate_poses = true;
+    app.update();
+    assert_eq!(pose_problems(&mut app), found);
 }
