@@ -2,8 +2,8 @@
 //!
 //! A [`Binding`] holds `f32` weights in blocks of [`BLOCK`] mesh vertices, each block's weights
 //! stored cage vertex by cage vertex, so that a deformation streams through them once and
-//! computes a block's eight vertices in vector lanes (see [`block_sums`]). [`Binding::deform_into`] is a pure function of the weights
-//! and the pose: the same pose gives bit-identical positions whatever poses came before (the
+//! computes a block's eight vertices in vector lanes (see [`block_sums`]).
+//! [`Binding::deform_into`] is a pure function of the weights and the pose: the same pose gives bit-identical positions whatever poses came before (the
 //! prototype deformed the already-deformed model, so its results depended on the order of key
 //! presses).
 

@@ -257,7 +257,7 @@ impl CholeskySolver {
         progress.set(0.85 * SOLVED);
         let mut residual = system.residual_norm(&rhs, &x);
         while residual > self.tolerance && rounds <= self.max_refinements {
-            let (mut r, _) = system.residual(&rhs, &x);
+            let mut r = system.residual(&rhs, &x);
             llt.solve_in_place(r.as_mut());
             x += &r;
             rounds += 1;

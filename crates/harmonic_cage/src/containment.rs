@@ -205,17 +205,11 @@ const EDGE_GROUP: usize = 8;
 /// stretches that are each on the boundary (along one edge), wholly inside or wholly outside; a
 /// stretch's midpoint tells which (for `f32` points, as every posed mesh has, that midpoint is
 /// exact in `f64`, so it lies on the segment; for `f64` rest points it is within round-off of
-/// it). A stretch
-/// from an end point off the boundary is on that end point's side: the vertex tests' business.
+/// it). A stretch from an end point off the boundary is on that end point's side: the vertex
+/// tests' business.
 fn outside_between_contacts(polygon: &[DVec2], p: DVec2, q: DVec2) -> bool {
     let n = polygon.len();
     let edge = |k: usize| (polygon[k], polygon[(k + 1) % n]);
-    let on_boundary = |c: DVec2| {
-        (0..n).any(|k| {
-            let (a, b) = edge(k);
-            on_segment(a, b, c)
-        })
-    };
     let along_x = (q.x - p.x).abs() >= (q.y - p.y).abs();
     let key = |v: &DVec2| if along_x { v.x } else { v.y };
     // Points on the segment, each with whether it is a contact.
@@ -223,7 +217,7 @@ fn outside_between_contacts(polygon: &[DVec2], p: DVec2, q: DVec2) -> bool {
         .iter()
         .filter(|&&v| within_box(p, q, v) && orient(p, q, v) == 0.0)
         .map(|&v| (v, true))
-        .chain([(p, on_boundary(p)), (q, on_boundary(q))])
+        .chain([(p, on_boundary(polygon, p)), (q, on_boundary(polygon, q))])
         .collect();
     cuts.sort_by(|a, b| key(&a.0).total_cmp(&key(&b.0)).then(b.1.cmp(&a.1)));
     cuts.dedup_by(|later, kept| later.0 == kept.0);
@@ -575,7 +569,6 @@ fn boundary(triangles: &[[u32; 3]], rest_signs: &[f64]) -> Vec<[u32; 2]> {
 /// a rounded intersection point, and the boundary is looked at only for points the parity puts
 /// outside (most tested points are inside).
 fn inside_polygon(polygon: &[DVec2], p: DVec2) -> bool {
-    let n = polygon.len();
     let mut inside = false;
     // Edges as (previous vertex, vertex) pairs: no `% n` per edge, which in this per-frame test
     // cost more than the test itself.
@@ -592,7 +585,13 @@ fn inside_polygon(polygon: &[DVec2], p: DVec2) -> bool {
             }
         }
     }
-    inside || (0..n).any(|k| on_segment(polygon[k], polygon[(k + 1) % n], p))
+    inside || on_boundary(polygon, p)
+}
+
+/// Whether `p` lies on an edge of `polygon` (exactly).
+fn on_boundary(polygon: &[DVec2], p: DVec2) -> bool {
+    let n = polygon.len();
+    (0..n).any(|k| on_segment(polygon[k], polygon[(k + 1) % n], p))
 }
 
 fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {

@@ -115,21 +115,16 @@ impl Laplacian {
         relative(r2, b2)
     }
 
-    /// `B - A X` for all columns, and `||B - A X||_F / ||B||_F`.
-    pub fn residual(&self, rhs: &Mat<f64>, x: &Mat<f64>) -> (Mat<f64>, f64) {
+    /// `B - A X` for all columns (what a refinement step solves for).
+    pub fn residual(&self, rhs: &Mat<f64>, x: &Mat<f64>) -> Mat<f64> {
         let mut r = rhs.clone();
-        let (mut r2, mut b2) = (0.0, 0.0);
         for c in 0..x.ncols() {
             let xc = x.col_as_slice(c);
-            let bc = rhs.col_as_slice(c);
-            let rc = r.col_as_slice_mut(c);
-            for p in 0..xc.len() {
-                rc[p] -= self.product_row(p, xc);
-                r2 += rc[p] * rc[p];
-                b2 += bc[p] * bc[p];
+            for (p, r) in r.col_as_slice_mut(c).iter_mut().enumerate() {
+                *r -= self.product_row(p, xc);
             }
         }
-        (r, relative(r2, b2))
+        r
     }
 
     /// `(A x)_p`.

@@ -663,21 +663,19 @@ impl Hierarchy {
         }
     }
 
-    /// `(A v)_p`.
+    /// `(A v)_p`, with `v_q` given by `v(q)`: the products of conjugate gradients (from the
+    /// stored vectors) and of the true residual (from the solution, wherever it is kept).
     #[inline(always)]
-    fn fine_row<T: Real>(&self, p: usize, q: &[u32; 4], v: &[[T; LANES]]) -> Lanes {
-        let [a, b, c, d] = q.map(|q| &v[q as usize]);
-        lanes(|k| {
-            self.fine_diag[p] * v[p][k].into()
-                - (a[k].into() + b[k].into() + c[k].into() + d[k].into())
-        })
+    fn fine_row(&self, p: usize, q: &[u32; 4], v: impl Fn(usize) -> Lanes) -> Lanes {
+        let (vp, [a, b, c, d]) = (v(p), q.map(|q| v(q as usize)));
+        lanes(|k| self.fine_diag[p] * vp[k] - (a[k] + b[k] + c[k] + d[k]))
     }
 
     /// The lanes' `p . A p`.
     fn p_dot_ap(&self, p: &[Lanes32]) -> Lanes {
         let mut dot = [0.0; LANES];
         for (u, q) in self.fine_neighbours().iter().enumerate() {
-            let ap = self.fine_row(u, q, p);
+            let ap = self.fine_row(u, q, |i| widen(p[i]));
             for k in 0..LANES {
                 dot[k] += f64::from(p[u][k]) * ap[k];
             }
@@ -691,7 +689,7 @@ impl Hierarchy {
     fn step(&self, alpha: Lanes, p: &[Lanes32], x: &mut [Lanes], r: &mut [Lanes]) -> Lanes {
         let mut r2 = [0.0; LANES];
         for (u, q) in self.fine_neighbours().iter().enumerate() {
-            let ap = self.fine_row(u, q, p);
+            let ap = self.fine_row(u, q, |i| widen(p[i]));
             for k in 0..LANES {
                 x[u][k] += alpha[k] * f64::from(p[u][k]);
                 r[u][k] -= alpha[k] * ap[k];
@@ -720,9 +718,8 @@ impl Hierarchy {
                 }
                 _ => [0.0; LANES],
             };
-            let (xu, [n0, n1, n2, n3]) = (x(u), q.map(|q| x(q as usize)));
-            let res: Lanes =
-                lanes(|k| b[k] - self.fine_diag[u] * xu[k] + (n0[k] + n1[k] + n2[k] + n3[k]));
+            let ax = self.fine_row(u, q, &x);
+            let res: Lanes = lanes(|k| b[k] - ax[k]);
             for k in 0..LANES {
                 sum[k] += res[k] * res[k];
             }
@@ -755,6 +752,12 @@ struct Krylov {
     r: Vec<Lanes>,
     p: Vec<Lanes32>,
     z: Vec<Lanes32>,
+}
+
+/// `f32` lanes as `f64`.
+#[inline(always)]
+fn widen(v: Lanes32) -> Lanes {
+    v.map(f64::from)
 }
 
 /// Per-lane dot products over the first `len` entries, summed in `f64`.
@@ -1066,16 +1069,14 @@ impl MultigridSolver {
             if candidates.contains(&true) {
                 // The recurrence says a lane is done: check its true residual; a lane that is not
                 // goes on from the true residual with a fresh direction.
-                let true_r2 = hierarchy.true_residual(&rhs, |q| k.x[q], None);
-                let failed: [bool; LANES] =
-                    std::array::from_fn(|l| candidates[l] && true_r2[l] > goal[l]);
-                for l in (0..LANES).filter(|&l| candidates[l] && !failed[l]) {
-                    active[l] = false;
-                }
-                if failed.contains(&true) {
-                    let x = &k.x;
-                    hierarchy.true_residual(&rhs, |q| x[q], Some((&mut k.r, failed)));
-                    for l in (0..LANES).filter(|&l| failed[l]) {
+                // (Every candidate lane's recurrence residual is replaced by the true one, in the
+                // same pass; for the lanes that stop it is never read again.)
+                let x = &k.x;
+                let true_r2 = hierarchy.true_residual(&rhs, |q| x[q], Some((&mut k.r, candidates)));
+                for l in (0..LANES).filter(|&l| candidates[l]) {
+                    if true_r2[l] <= goal[l] {
+                        active[l] = false;
+                    } else {
                         restart[l] = true;
                     }
                 }
