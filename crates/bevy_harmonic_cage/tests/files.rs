@@ -51,14 +51,7 @@ fn a_broken_file_is_a_message_and_the_app_keeps_running() {
     )
     .unwrap();
     let mut app = app(&dir);
-    #[derive(Resource, Default)]
-    struct Seen(Vec<RigFailed>);
-    app.init_resource::<Seen>().add_systems(
-        Last,
-        |mut reader: MessageReader<RigFailed>, mut seen: ResMut<Seen>| {
-            seen.0.extend(reader.read().cloned());
-        },
-    );
+    collect::<RigFailed>(&mut app);
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("bad.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
     assert!(run_until(&mut app, |app| matches!(
@@ -75,7 +68,7 @@ fn a_broken_file_is_a_message_and_the_app_keeps_running() {
     for _ in 0..10 {
         app.update();
     }
-    let seen = &app.world().resource::<Seen>().0;
+    let seen = seen::<RigFailed>(&app);
     assert_eq!(seen.len(), 1, "one message, not one a frame: {seen:?}");
     assert_eq!(seen[0].entity, rig);
 }

@@ -119,20 +119,11 @@ fn two_hundred_rigs_in_one_app() {
 
 #[test]
 fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve() {
-    #[derive(Resource, Default)]
-    struct Seen(Vec<RigFailed>, Vec<CageProblem>);
     let dir = asset_dir("more-vertices");
     std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
     let mut app = app(&dir);
-    app.init_resource::<Seen>().add_systems(
-        Last,
-        |mut failed: MessageReader<RigFailed>,
-         mut problems: MessageReader<CageProblem>,
-         mut seen: ResMut<Seen>| {
-            seen.0.extend(failed.read().cloned());
-            seen.1.extend(problems.read().cloned());
-        },
-    );
+    collect::<RigFailed>(&mut app);
+    collect::<CageProblem>(&mut app);
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
     assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
@@ -167,9 +158,9 @@ fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve(
         mismatched_frames > 0,
         "the frames between reload and re-solve were seen"
     );
-    let seen = app.world().resource::<Seen>();
-    assert!(seen.0.is_empty(), "no RigFailed: {:?}", seen.0);
-    assert!(seen.1.is_empty(), "no problems: {:?}", seen.1);
+    let (failed, problems) = (seen::<RigFailed>(&app), seen::<CageProblem>(&app));
+    assert!(failed.is_empty(), "no RigFailed: {failed:?}");
+    assert!(problems.is_empty(), "no problems: {problems:?}");
     // The binding reports which grid solver ran (a 128-cell grid: Cholesky, by `Auto`).
     let report = app.world().get::<RigBinding>(rig).unwrap();
     assert_eq!(
@@ -184,29 +175,22 @@ fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve(
 
 #[test]
 fn a_pose_of_the_wrong_length_is_reported_and_replaced() {
-    #[derive(Resource, Default)]
-    struct Seen(Vec<RigFailed>);
     let dir = asset_dir("wrong-pose");
     std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
     let mut app = app(&dir);
-    app.init_resource::<Seen>().add_systems(
-        Last,
-        |mut failed: MessageReader<RigFailed>, mut seen: ResMut<Seen>| {
-            seen.0.extend(failed.read().cloned())
-        },
-    );
+    collect::<RigFailed>(&mut app);
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
     assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
     assert!(
-        app.world().resource::<Seen>().0.is_empty(),
+        seen::<RigFailed>(&app).is_empty(),
         "a new rig's empty pose is expected"
     );
     let before = mesh_positions(&mut app, rig);
     // Game code writes a pose one vertex short.
     app.world_mut().get_mut::<CagePose>(rig).unwrap().0.pop();
     app.update();
-    let seen = &app.world().resource::<Seen>().0;
+    let seen = seen::<RigFailed>(&app);
     assert_eq!(seen.len(), 1, "{seen:?}");
     assert_eq!(seen[0].entity, rig);
     assert!(
@@ -225,23 +209,16 @@ fn a_pose_of_the_wrong_length_is_reported_and_replaced() {
 
 #[test]
 fn a_folding_pose_is_reported_and_validation_can_wait() {
-    #[derive(Resource, Default)]
-    struct Seen(Vec<CageProblem>);
     let dir = asset_dir("folding");
     std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
     let mut app = app(&dir);
-    app.init_resource::<Seen>().add_systems(
-        Last,
-        |mut problems: MessageReader<CageProblem>, mut seen: ResMut<Seen>| {
-            seen.0.extend(problems.read().cloned());
-        },
-    );
+    collect::<CageProblem>(&mut app);
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
     assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
     app.update();
     let pose_problems = |app: &mut App| -> Vec<ProblemKind> {
-        std::mem::take(&mut app.world_mut().resource_mut::<Seen>().0)
+        take_seen::<CageProblem>(app)
             .into_iter()
             .filter(|p| p.entity == rig && p.stage == ProblemStage::Pose)
             .map(|p| p.kind)

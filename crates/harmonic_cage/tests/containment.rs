@@ -115,6 +115,13 @@ fn posed_frames_report_flips_crossings_and_a_tangled_cage() {
     );
 }
 
+/// The square `[0, side]^2` as a posed cage, counter-clockwise.
+fn square(side: f32) -> Vec<Vec2> {
+    [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        .map(|[x, y]| Vec2::new(x, y) * side)
+        .to_vec()
+}
+
 /// An `n x n` grid mesh over `[lo, hi]^2`.
 fn grid_mesh(n: u32, lo: f64, hi: f64) -> (Vec<DVec2>, Vec<[u32; 3]>) {
     let h = (hi - lo) / n as f64;
@@ -191,9 +198,7 @@ fn checking_the_boundary_finds_every_mesh_that_leaves_the_cage() {
 
 #[test]
 fn pose_checks_see_lone_vertices_two_sided_meshes_and_keep_triangle_indices() {
-    let square: Vec<Vec2> = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]
-        .map(|[x, y]| Vec2::new(x, y))
-        .to_vec();
+    let square = square(4.0);
     // Vertices in no triangle are checked on their own.
     let rest = [DVec2::new(1.0, 1.0), DVec2::new(2.0, 2.0)];
     let check = PoseCheck::new(&rest, &[]);
@@ -312,13 +317,7 @@ fn an_edge_that_leaves_through_two_cage_vertices_is_found() {
 
     // A triangle wholly outside, one edge ending on the line of a cage edge: its vertices are
     // outside, but no edge leaves the cage (none ever was in it).
-    let square = harmonic_cage::Cage::from_vec2(&[
-        Vec2::new(0.0, 0.0),
-        Vec2::new(10.0, 0.0),
-        Vec2::new(10.0, 10.0),
-        Vec2::new(0.0, 10.0),
-    ])
-    .unwrap();
+    let square = harmonic_cage::Cage::from_vec2(&square(10.0)).unwrap();
     let outside = [
         DVec2::new(5.0, -1.0),
         DVec2::new(12.0, 0.0),
@@ -358,9 +357,7 @@ fn an_edge_that_leaves_through_two_cage_vertices_is_found() {
 #[test]
 fn every_outside_boundary_vertex_is_named_when_a_whole_piece_leaves() {
     // Two separate squares; the second is moved wholly outside the cage without crossing it.
-    let square: Vec<Vec2> = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
-        .map(|[x, y]| Vec2::new(x, y))
-        .to_vec();
+    let square = square(10.0);
     let (first, triangles) = grid_mesh(3, 1.0, 2.0);
     let (second, _) = grid_mesh(3, 5.0, 6.0);
     let offset = first.len() as u32;
@@ -399,9 +396,7 @@ fn every_outside_boundary_vertex_is_named_when_a_whole_piece_leaves() {
 fn huge_infinite_and_nan_positions_are_problems_not_panics() {
     // A four-vertex cage leaves four of the box test's eight lanes empty; a point beyond `f32`
     // range makes an infinite box, which must not reach them.
-    let square: Vec<Vec2> = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
-        .map(|[x, y]| Vec2::new(x, y))
-        .to_vec();
+    let square = square(1.0);
     let cage = harmonic_cage::Cage::from_vec2(&square).unwrap();
     let far = [
         DVec2::new(-1e39, -1e39),

@@ -222,47 +222,42 @@ fn auto_picks_multigrid_for_large_grids_and_bind_uses_it() {
 }
 
 #[test]
-fn a_budget_too_small_for_cholesky_still_fits_a_multigrid_solve() {
-    // The humanoid: 19 vertices, where multigrid's estimate is the smaller.
-    let [.., cage] = common::test_cages();
-    let cells = 256u64;
-    let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
-    let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
-    assert!(multigrid_needs < cholesky_needs);
-    let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
-    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)
-        .expect("the grid fits the leaner solver's budget");
-    let cholesky = CholeskySolver {
-        memory_budget: budget,
-        ..CholeskySolver::with_tolerance(1e-8)
-    };
-    assert!(matches!(
-        cholesky.solve(&cage, &grid),
-        Err(SolveError::Settings(
-            harmonic_cage::SettingsError::OverMemoryBudget { .. }
-        ))
-    ));
-    let multigrid = MultigridSolver {
-        memory_budget: budget,
-        ..MultigridSolver::with_tolerance(1e-8)
-    };
-    assert!(multigrid.solve(&cage, &grid).is_ok());
-}
-
-#[test]
-fn a_small_cage_fits_by_the_cholesky_estimate() {
-    // The convex cage's five vertices: here the direct solve's estimate is the smaller one.
-    let [cage, ..] = common::test_cages();
-    let cells = 256u64;
-    let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
-    let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
-    assert!(cholesky_needs < multigrid_needs, "{} vertices", cage.len());
-    let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
-    let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)
-        .expect("the grid fits the direct solver's budget");
-    let cholesky = CholeskySolver {
-        memory_budget: budget,
-        ..CholeskySolver::with_tolerance(1e-8)
-    };
-    assert!(cholesky.solve(&cage, &grid).is_ok());
+fn a_budget_between_the_solvers_estimates_fits_the_grid_and_the_leaner_solver() {
+    // The humanoid (19 vertices), where multigrid's estimate is the smaller, and the convex
+    // cage (5), where the direct solve's is.
+    let [convex, .., humanoid] = common::test_cages();
+    for (cage, multigrid_leaner) in [(humanoid, true), (convex, false)] {
+        let cells = 256u64;
+        let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
+        let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
+        assert_eq!(
+            multigrid_needs < cholesky_needs,
+            multigrid_leaner,
+            "{} vertices",
+            cage.len()
+        );
+        let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
+        let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)
+            .expect("the grid fits the leaner solver's budget");
+        let cholesky = CholeskySolver {
+            memory_budget: budget,
+            ..CholeskySolver::with_tolerance(1e-8)
+        }
+        .solve(&cage, &grid);
+        if multigrid_leaner {
+            assert!(matches!(
+                cholesky,
+                Err(SolveError::Settings(
+                    harmonic_cage::SettingsError::OverMemoryBudget { .. }
+                ))
+            ));
+            let multigrid = MultigridSolver {
+                memory_budget: budget,
+                ..MultigridSolver::with_tolerance(1e-8)
+            };
+            assert!(multigrid.solve(&cage, &grid).is_ok());
+        } else {
+            assert!(cholesky.is_ok());
+        }
+    }
 }

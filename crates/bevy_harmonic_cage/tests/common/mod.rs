@@ -30,6 +30,29 @@ pub fn app(dir: &Path) -> App {
     app
 }
 
+/// Every message of type `M` sent after [`collect`], for a test to read.
+#[derive(Resource)]
+pub struct Seen<M: Send + Sync + 'static>(pub Vec<M>);
+
+/// Keeps every `M` message the app sends from now on in [`Seen<M>`].
+pub fn collect<M: Message + Clone>(app: &mut App) {
+    fn gather<M: Message + Clone>(mut reader: MessageReader<M>, mut seen: ResMut<Seen<M>>) {
+        seen.0.extend(reader.read().cloned());
+    }
+    app.insert_resource(Seen::<M>(Vec::new()))
+        .add_systems(Last, gather::<M>);
+}
+
+/// The `M` messages collected so far.
+pub fn seen<M: Message>(app: &App) -> &[M] {
+    &app.world().resource::<Seen<M>>().0
+}
+
+/// The `M` messages collected since the last call, taken.
+pub fn take_seen<M: Message>(app: &mut App) -> Vec<M> {
+    std::mem::take(&mut app.world_mut().resource_mut::<Seen<M>>().0)
+}
+
 /// Runs frames until `done` or a frame limit; returns whether `done` became true.
 pub fn run_until(app: &mut App, mut done: impl FnMut(&mut App) -> bool) -> bool {
     for _ in 0..2000 {
