@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use bevy::asset::{AssetEvent, LoadState, RenderAssetUsages};
+use bevy::asset::{AssetEvent, AssetEventSystems, LoadState, RenderAssetUsages};
 use bevy::camera::visibility::VisibilitySystems;
 use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
@@ -14,8 +14,10 @@ use crate::asset::CageAsset;
 use crate::components::{CagePose, CageRig, Deformed, RigBinding, RigState, RigStatus};
 use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 
-/// The plugin's stages, in `PostUpdate`, in this order, all before Bevy computes 2D bounds
-/// (`VisibilitySystems::CalculateBounds`), so culling sees the deformed mesh:
+/// The plugin's stages, in `PostUpdate`, in this order, all after Bevy sends the frame's asset
+/// messages (`AssetEventSystems`, so a reloaded cage file is seen the frame it is replaced) and
+/// before Bevy computes 2D bounds (`VisibilitySystems::CalculateBounds`, so culling sees the
+/// deformed mesh):
 ///
 /// 1. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
 ///    own mesh and a rest [`CagePose`], and starts what must be (re)solved.
@@ -110,6 +112,11 @@ impl Plugin for CageRigPlugin {
                     CageSystems::Validate,
                 )
                     .chain()
+                    // Bevy replaces a reloaded asset in `PreUpdate` but sends its `Modified`
+                    // message in `PostUpdate`; labelling after that sees both in the same frame
+                    // (before, a rig could report `Ready` for a frame with the new file loaded
+                    // and its solve not yet started).
+                    .after(AssetEventSystems)
                     .before(VisibilitySystems::CalculateBounds),
             )
             .add_systems(

@@ -98,6 +98,9 @@ fn hot_reload_resolves_and_keeps_the_last_good_version() {
     app.world().resource::<AssetServer>().reload("u.cage.ron");
     assert!(run_until(&mut app, |app| cage_top(app) == 6.0
         && status(app, rig) == RigStatus::Ready));
+    // Ready means the new file's solve is done: none starts a frame later.
+    app.update();
+    assert_eq!(status(&app, rig), RigStatus::Ready);
     assert_eq!(
         app.world().get::<CagePose>(rig).unwrap().0[2].y,
         8.0,

@@ -122,8 +122,8 @@ impl Grid {
     /// A grid around `cage` at the given resolution, with at least one cell of margin on each side
     /// and the cage centred. Refuses grids whose solve would need more than `memory_budget` bytes
     /// with either solver (the smaller of [`estimated_solve_bytes`] and
-    /// [`estimated_multigrid_bytes`] on one thread: multigrid's, for a cage of more than a few
-    /// vertices); each solver checks its own estimate again when it runs.
+    /// [`estimated_multigrid_bytes`] on one thread, which is multigrid's); each solver checks its
+    /// own estimate again when it runs.
     pub fn fit(
         cage: &Cage,
         resolution: Resolution,
@@ -249,10 +249,10 @@ pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u12
 }
 
 /// Bytes a [`crate::MultigridSolver`] solve needs, at most: the weights (8 bytes per node and
-/// vertex), the node maps (8 bytes per node), the hierarchy (measured: about 75 bytes per unknown,
-/// a third of it the coarse levels) and, per thread, conjugate gradients' vectors of
-/// [`crate::LANES`] lanes (two `f64`, two `f32`) plus the coarse levels' scratch (about 110 bytes
-/// per unknown). Every node is counted as an unknown.
+/// vertex), the node maps (8 bytes per node), the hierarchy (measured: 50-53 bytes per unknown,
+/// most of it the coarse levels' stencils; counted as 56) and, per thread, its solution vector of
+/// [`crate::LANES`] `f64` lanes plus the coarse levels' scratch (43 bytes per unknown; counted as
+/// 48). Every node is counted as an unknown.
 pub fn estimated_multigrid_bytes(
     cells_x: u64,
     cells_y: u64,
@@ -260,8 +260,8 @@ pub fn estimated_multigrid_bytes(
     threads: usize,
 ) -> u128 {
     let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
-    let per_thread = 110 * threads.max(1) as u128;
-    nodes.saturating_mul(8 * vertices as u128 + 8 + 75 + per_thread)
+    let per_thread = 48 * threads.max(1) as u128;
+    nodes.saturating_mul(8 * vertices as u128 + 8 + 56 + per_thread)
 }
 
 /// The budget check of [`Grid::fit`]: whether either solver could solve this grid.

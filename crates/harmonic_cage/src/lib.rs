@@ -24,8 +24,9 @@
 //!    - [`CholeskySolver`]: cut-cell boundary distances (symmetric Shortley-Weller), exact linear
 //!      boundary values, one sparse Cholesky factorisation for all vertices; fastest on small and
 //!      medium grids, exact to round-off;
-//!    - [`MultigridSolver`]: the same system by multigrid-preconditioned conjugate gradients, four
-//!      vertices per pass; its peak memory stays within a few times the weights on any grid
+//!    - [`MultigridSolver`]: the same system by geometric multigrid V-cycles in mixed precision,
+//!      four vertices per pass; beyond the weights it keeps the coarse levels and one solution
+//!      vector per thread (1.6x the weights in all at 1024 x 1024 with the human cage)
 //!      ([`GridSolver`] picks between the two; `Auto` switches at [`MULTIGRID_FROM_NODES`]);
 //!    - [`PrototypeSolver`], the student prototype's Gauss-Seidel, reproduced exactly as a baseline.
 //! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in

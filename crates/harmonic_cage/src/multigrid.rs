@@ -1,39 +1,47 @@
-//! The memory-lean real solver: conjugate gradients on the cut-cell Laplacian of
-//! [`crate::laplacian`], preconditioned by one geometric multigrid V-cycle, four cage vertices
-//! per pass, each solution written straight into the weights table.
+//! The memory-lean real solver: geometric multigrid V-cycles on the cut-cell Laplacian of
+//! [`crate::laplacian`], four cage vertices per pass, in mixed precision, until each vertex's true
+//! residual meets the tolerance.
 //!
 //! # Why it exists beside the Cholesky solver
 //! A sparse Cholesky factor of a 2D grid Laplacian holds O(N log N) entries: at 1024 x 1024 cells
-//! it is 404 MiB for 60 MiB of weights. This solver keeps the stencils, the hierarchy's coarser
-//! stencils and a few vectors per thread: 132 MiB in all at that size on one thread (README,
-//! "Benchmarks"). [`crate::bind`] uses it from [`MULTIGRID_FROM_NODES`] grid nodes on; the direct
-//! solve stays the default for smaller grids, where it is faster and exact to round-off.
+//! it is 404 MiB for 60 MiB of weights. This solver keeps little beyond the weights themselves:
+//! no stored matrix on the finest grid, the coarser levels' stencils, and one solution vector per
+//! thread (README, "Benchmarks", has the measured peak). [`crate::bind`] uses it from
+//! [`MULTIGRID_FROM_NODES`] grid nodes on; the direct solve stays the default for smaller grids,
+//! where it is faster and exact to round-off.
 //!
 //! # The hierarchy
-//! Level 0 is the solve's grid. Each coarser level keeps every other node of the one above along
-//! both axes, and a coarse node is an unknown when the fine node it sits on is one. Fine and coarse
-//! levels are linked by bilinear interpolation `P` (restricted to the unknowns on both sides, which
-//! makes the coarse-grid correction vanish at the boundary, as the error does); the coarse operator
-//! is the Galerkin product `P^T A P`, a nine-point stencil that stays symmetric positive definite
-//! (each column of `P` has a 1 at its own fine node, where no other column reaches, so `P` has
-//! full rank) however the cage cuts the coarse cells. Coarsening stops at a few hundred unknowns,
-//! and that level is factorised (column by column: see [`Factor::simplicial`]).
+//! Level 0 is the solve's grid. Its five-point stencil is not stored: an unknown's neighbours are
+//! read from the grid's node map (the field keeps that map anyway), with one bit per arm saying
+//! where the arm ends on the boundary instead, and its parents on level 1 from level 1's node map.
+//! Each coarser level keeps every other node of the one above along both axes, and a coarse node
+//! is an unknown when the fine node it sits on is one. Fine and coarse levels are linked by
+//! bilinear interpolation `P` (restricted to the unknowns on both sides, which makes the
+//! coarse-grid correction vanish at the boundary, as the error does); the coarse operator is the
+//! Galerkin product `P^T A P`, a nine-point stencil that stays symmetric positive definite (each
+//! column of `P` has a 1 at its own fine node, where no other column reaches, so `P` has full
+//! rank) however the cage cuts the coarse cells. Coarsening stops at a few hundred unknowns, and
+//! that level is factorised (column by column: see [`Factor::simplicial`]).
 //!
-//! # The preconditioner
-//! One V-cycle from a zero guess: [`SWEEPS`] forward Gauss-Seidel sweeps, restriction of the
-//! residual (`P^T`), the cycle on the next level, interpolation of its correction, as many
-//! backward sweeps. A backward sweep is the forward one's adjoint and the coarsest solve is exact,
-//! so the cycle is a symmetric positive definite operator: what conjugate gradients require.
+//! # The cycle
+//! [`SWEEPS`] red-black Gauss-Seidel sweeps on the current solution, the residual `b - A x`
+//! restricted (`P^T`), a V-cycle on the coarser levels for the correction (the same sweeps,
+//! four-colour on the nine-point stencils, from a zero guess), its interpolation added with the
+//! step length that minimises the error's energy norm ([`step_length`]), as many sweeps in the
+//! reverse colour order. The cycle works on the solution in place: the finest level keeps no
+//! residual, search direction or preconditioned vector, the three vectors per thread that
+//! conjugate gradients with this cycle as preconditioner need (this solver was that until
+//! measured otherwise: the plain cycle takes more rounds, 10 against 8 at 1024 x 1024 and
+//! tolerance 1e-8, each cheaper, in the same time, with 35 MiB less).
 //!
 //! # Precision
-//! The preconditioner runs in `f32`: the hierarchy's coefficients, the V-cycle's vectors, and
-//! the search direction. Conjugate gradients keep the solution and the residual in `f64`, and
-//! every product with the fine operator is formed in `f64` from the stored (`f32`) search
-//! direction, so the residual stays that of the `f64` system and the solve reaches any
-//! tolerance `f64` can: the preconditioner only has to be a good approximate inverse, which a
-//! few digits give. It halves the bytes the cycle moves, and the solve is bound by memory
-//! bandwidth. (The cycle's rounding makes it very slightly non-linear; at the tolerances here
-//! that costs no iterations: `tests/multigrid.rs` bounds them.)
+//! The finest level runs in `f64`: its sweeps and residual are those of the `f64` system, so the
+//! iteration's fixed point is the `f64` solution and it reaches any tolerance `f64` can. A sweep
+//! computes each unknown's residual in `f64` and adds it times an `f32` inverse diagonal (the
+//! rounding of that factor only scales the step; it does not move the fixed point). The coarse
+//! levels run in `f32`: the correction they compute need only be a good approximation, which a few
+//! digits give, and they move half the bytes. This is mixed-precision iterative refinement with a
+//! multigrid inner solve.
 //!
 //! # Three vertices for free
 //! The exact discrete weights sum to one and reproduce each node's position, so the weights of
@@ -41,14 +49,17 @@
 //! ([`derive_three`]): `n - 3` solves instead of `n`, none for a triangle cage.
 //!
 //! # Stopping, and the finish
-//! Each vertex's solve stops when its *true* residual `||b - A x|| / ||b||` (recomputed, not the
-//! recurrence's) is below a quarter of the tolerance. The exact discrete weights are non-negative
-//! and sum to one; the iterates are within the solve's error of them, so each node's row is then
-//! projected back (negative round-off set to zero, the row divided by its sum). That moves no
-//! weight by more than the error already there and makes both properties hold to round-off, as
-//! they do for the direct solve. The reported residual is that of the final table; if the derived
-//! vertices pushed it over the tolerance, they are solved as well.
+//! Every cycle computes the true residual `||b - A x|| / ||b||` of each vertex's current
+//! solution (not a recurrence's estimate) on its way to the coarse levels; a block of vertices
+//! stops at the first cycle where all of them are below a quarter of the tolerance, with the
+//! solution that residual belongs to. The exact discrete weights are non-negative and sum to
+//! one; the iterates are within the solve's error of them, so each node's row is then projected
+//! back (negative round-off set to zero, the row divided by its sum). That moves no weight by
+//! more than the error already there and makes both properties hold to round-off, as they do for
+//! the direct solve. The reported residual is that of the final table; if the derived vertices
+//! pushed it over the tolerance, they are solved as well.
 
+use std::ops::Range;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -71,22 +82,22 @@ use crate::solver::{SolveReport, Solver, check_tolerance};
 /// by the Cholesky solver (measured crossover on the 2-core reference machine: README).
 pub const MULTIGRID_FROM_NODES: usize = 400 * 400;
 
-/// Gauss-Seidel sweeps before and after each coarse-grid correction (measured: 2 take 9
-/// iterations where 1 takes 11, and are a little faster overall).
+/// Gauss-Seidel sweeps before and after each coarse-grid correction (measured on the human cage,
+/// 256 x 256: 1 sweep takes 21 cycles, 2 take 11, 3 and 4 take 10; 2 are the fastest).
 const SWEEPS: usize = 2;
 
 /// Coarsening stops at this many unknowns; that level is factorised.
 const COARSEST: usize = 400;
 
-/// Multigrid-preconditioned conjugate gradients for all cage vertices, one after another.
+/// Multigrid V-cycles for all cage vertices, four side by side, in mixed precision.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MultigridSolver {
     /// Required relative residual `||B - A X||_F / ||B||_F` of the final weights.
     pub tolerance: f64,
-    /// At most this many iterations per cage vertex.
+    /// At most this many V-cycles per cage vertex.
     pub max_iterations: usize,
     /// Threads solving vertices side by side (1: the calling thread only). Each thread adds its
-    /// own few vectors to the peak memory.
+    /// own solution vector to the peak memory.
     pub threads: usize,
     /// Refuse grids whose solve would need more bytes than this.
     pub memory_budget: u64,
@@ -113,348 +124,500 @@ impl MultigridSolver {
     }
 }
 
-/// One level's off-diagonal couplings. Neighbour indices equal to the level's unknown count point
-/// at a zero kept at the end of every vector, so the stencil loops never branch.
-enum Couplings {
-    /// Level 0's five-point stencil: four neighbours, each with coefficient `-1`.
-    Unit(Vec<[u32; 4]>),
-    /// The coarse levels' Galerkin nine-point stencils.
-    Weighted {
-        neighbours: Vec<[u32; 8]>,
-        coefficients: Vec<[f32; 8]>,
-    },
+/// How many cage vertices one thread solves side by side: every stencil pass reads the
+/// hierarchy's arrays once for all of them, and the lanes fill the vector unit. Measured at
+/// 1024 x 1024: 4 lanes are 1.4-2x faster than 1 and faster than 8; each lane adds one `f64`
+/// per unknown to a thread's solution vector.
+pub const LANES: usize = 4;
+
+/// `f64` lanes: the finest level's solution, residual and right-hand side.
+type Lanes = [f64; LANES];
+/// `f32` lanes: the coarse levels' vectors.
+type Lanes32 = [f32; LANES];
+
+/// An array of lanes from a function of the lane: one value per cage vertex solved side by side.
+#[inline(always)]
+fn lanes<T>(f: impl FnMut(usize) -> T) -> [T; LANES] {
+    std::array::from_fn(f)
 }
 
-/// One level of the hierarchy.
-struct Level {
-    /// Nodes along x and y (level 0: the grid's; each coarser level about half).
-    nx: usize,
-    ny: usize,
-    /// Per node: its unknown, or `NONE`.
-    ids: Vec<u32>,
-    /// Per unknown: its node `(i, j)`.
-    coords: Vec<[u32; 2]>,
-    /// The unknowns are numbered colour by colour; these are the colours' ranges. No two unknowns
-    /// of one colour are coupled (level 0: red-black, by `(i + j) % 2`; coarser levels, whose
-    /// stencils have diagonal arms: four colours by the parities of `i` and `j`), so a sweep
-    /// over one colour has no chain of dependent updates and the processor overlaps them.
-    colors: Vec<std::ops::Range<usize>>,
-    diag: Vec<f32>,
-    inverse_diag: Vec<f32>,
-    couplings: Couplings,
-    /// Per unknown, its parents on the next coarser level (filled when that level is built): the
-    /// coarse unknowns at `(i/2, j/2)`, one to the east, one to the north and the diagonal one,
-    /// the coarser level's unknown count where there is none. The interpolation weight is
-    /// [`PARENT_WEIGHT`] of the node's parities.
-    parents: Vec<[u32; 4]>,
-    /// Per unknown, `(i & 1) | (j & 1) << 1` of its node (the node coordinates themselves are
-    /// dropped once the hierarchy is built).
-    parity: Vec<u8>,
-}
-
-/// The bilinear weight of every parent of a fine node, by its parity: 1 where both indices are
-/// even (one parent), 1/2 where one is odd (two), 1/4 where both are (four).
+/// The bilinear weight of every parent of a fine node, by its parity `(i & 1) | (j & 1) << 1`:
+/// 1 where both indices are even (one parent), 1/2 where one is odd (two), 1/4 where both are
+/// (four).
 const PARENT_WEIGHT: [f32; 4] = [1.0, 0.5, 0.5, 0.25];
 
-impl Level {
+/// The parents of the fine node `(i, j)` on the coarser level whose node map is `ids` (`nx`
+/// nodes wide, `count` unknowns): the coarse unknowns at `(i/2, j/2)`, one to the east, one to
+/// the north and the diagonal one, where the node's parity gives it those, and `count` (a zero
+/// kept past the end of every coarse vector) where there is none. Also their common weight.
+#[inline(always)]
+fn parents_at(i: usize, j: usize, ids: &[u32], nx: usize, count: usize) -> ([u32; 4], f32) {
+    let none = count as u32;
+    let at = |ci: usize, cj: usize| {
+        let c = if ci < nx {
+            ids.get(cj * nx + ci).copied().unwrap_or(NONE)
+        } else {
+            NONE
+        };
+        if c == NONE { none } else { c }
+    };
+    let (ci, cj) = (i >> 1, j >> 1);
+    let (odd_i, odd_j) = (i & 1 == 1, j & 1 == 1);
+    let parents = [
+        at(ci, cj),
+        if odd_i { at(ci + 1, cj) } else { none },
+        if odd_j { at(ci, cj + 1) } else { none },
+        if odd_i && odd_j {
+            at(ci + 1, cj + 1)
+        } else {
+            none
+        },
+    ];
+    (parents, PARENT_WEIGHT[(i & 1) | ((j & 1) << 1)])
+}
+
+/// What building the next coarser level needs of a level.
+trait Fine {
+    /// Nodes along x and y.
+    fn nodes(&self) -> (usize, usize);
+    /// Per node: its unknown, or `NONE`.
+    fn node_ids(&self) -> &[u32];
+    /// Unknowns.
+    fn len(&self) -> usize;
+    /// Row `p` of the level's matrix: `(q, a_pq)` for every coupling of `p`, the diagonal
+    /// included.
+    fn row(&self, p: usize, out: &mut Vec<(usize, f64)>);
+    /// Links the level to the coarser one numbered by `ids` (`nx` nodes wide, `count` unknowns).
+    fn link(&mut self, ids: &[u32], nx: usize, count: usize);
+    /// Once linked: the parents of unknown `u` and their weight (see [`parents_at`]).
+    fn parents(&self, u: usize) -> ([u32; 4], f32);
+}
+
+/// Level 0, the solve's own grid (see the module docs: its stencil is read from the node map).
+struct Finest {
+    /// Nodes along x and y. The stencil's arms east, west, north and south are the node index
+    /// offsets `1, -1, nx, -nx` ([`Laplacian`]'s order).
+    nx: usize,
+    ny: usize,
+    /// Per grid node: its unknown, or `NONE`. Handed to the field when the solve is done.
+    ids: Vec<u32>,
+    /// Per unknown: its grid node.
+    nodes: Vec<u32>,
+    /// Per unknown: bit `d` set where arm `d` ends on the boundary (the node beyond need not be
+    /// exterior: a slit of the cage can pass between two unknowns).
+    cut: Vec<u8>,
+    /// Red unknowns (`(i + j)` even), then black ones, each in node order: no two of one colour
+    /// are coupled, so a sweep over one colour has no chain of dependent updates.
+    colors: [Range<usize>; 2],
+    /// The diagonal, in `f64`: the finest level's operator is the `f64` system's.
+    diag: Vec<f64>,
+    /// `1 / diag` in `f32`: it only scales each relaxation's step.
+    inverse_diag: Vec<f32>,
+    /// Level 1's node map, nodes along x and unknowns (empty while level 0 is the coarsest).
+    coarse_ids: Vec<u32>,
+    coarse_nx: usize,
+    coarse_len: usize,
+}
+
+/// Node-index offsets of the five-point stencil's arms, in [`Laplacian`]'s order.
+fn arm_offsets(nx: usize) -> [isize; 4] {
+    [1, -1, nx as isize, -(nx as isize)]
+}
+
+impl Finest {
+    /// Level 0 from the assembled system, whose diagonal it takes over (the neighbour lists it
+    /// only reads, to mark the cut arms).
+    fn new(grid: &Grid, ids: Vec<u32>, colors: [Range<usize>; 2], system: &mut Laplacian) -> Self {
+        let count = system.len();
+        let mut nodes = vec![0; count];
+        for (k, &id) in ids.iter().enumerate() {
+            if id != NONE {
+                nodes[id as usize] = k as u32;
+            }
+        }
+        let cut = system
+            .neighbours
+            .iter()
+            .map(|arms| {
+                arms.iter()
+                    .enumerate()
+                    .filter(|(_, q)| **q == NONE)
+                    .fold(0u8, |bits, (d, _)| bits | 1 << d)
+            })
+            .collect();
+        let diag = std::mem::take(&mut system.diag);
+        Self {
+            nx: grid.nodes_x(),
+            ny: grid.nodes_y(),
+            inverse_diag: diag.iter().map(|d| (1.0 / d) as f32).collect(),
+            diag,
+            ids,
+            nodes,
+            cut,
+            colors,
+            coarse_ids: Vec::new(),
+            coarse_nx: 0,
+            coarse_len: 0,
+        }
+    }
+
+    /// The neighbours of unknown `p` east, west, north and south, the unknown count where an arm
+    /// ends on the boundary (vectors keep a zero there).
+    #[inline(always)]
+    fn neighbours(&self, p: usize) -> [usize; 4] {
+        let (k, cut, none) = (self.nodes[p] as usize, self.cut[p], self.len());
+        let offsets = arm_offsets(self.nx);
+        std::array::from_fn(|d| {
+            if cut & (1 << d) != 0 {
+                none
+            } else {
+                // An arm that is not cut ends at an unknown, one node away: always in the map.
+                self.ids[k.wrapping_add_signed(offsets[d])] as usize
+            }
+        })
+    }
+
+    /// `(A x)_p`.
+    #[inline(always)]
+    fn apply(&self, p: usize, x: &impl Fn(usize) -> Lanes) -> Lanes {
+        let [a, b, c, d] = self.neighbours(p).map(x);
+        let xp = x(p);
+        lanes(|k| self.diag[p] * xp[k] - (a[k] + b[k] + c[k] + d[k]))
+    }
+
+    /// One Gauss-Seidel update of unknown `p`: its `f64` residual, times the `f32` inverse
+    /// diagonal, added.
+    #[inline(always)]
+    fn relax(&self, p: usize, b: Lanes, x: &mut [Lanes]) {
+        let ax = self.apply(p, &|q| x[q]);
+        let scale = f64::from(self.inverse_diag[p]);
+        for k in 0..LANES {
+            x[p][k] += (b[k] - ax[k]) * scale;
+        }
+    }
+
+    /// A Gauss-Seidel sweep, red then black (`reverse`: black then red, the adjoint order).
+    fn sweep(&self, rhs: &Rhs, x: &mut [Lanes], reverse: bool) {
+        let order = if reverse { [1, 0] } else { [0, 1] };
+        for color in order {
+            let range = self.colors[color].clone();
+            let mut b = RhsCursor::new(rhs, range.start);
+            for p in range {
+                self.relax(p, b.at(p), x);
+            }
+        }
+    }
+
+    /// The lanes' true `||b - A x||^2`, with `x_q` given by `x(q)` (zero for `q` = the unknown
+    /// count).
+    fn residual_norm(&self, rhs: &Rhs, x: impl Fn(usize) -> Lanes) -> Lanes {
+        let mut sum = [0.0; LANES];
+        let mut b = RhsCursor::new(rhs, 0);
+        for p in 0..self.len() {
+            let (bp, ax) = (b.at(p), self.apply(p, &x));
+            for k in 0..LANES {
+                let r = bp[k] - ax[k];
+                sum[k] += r * r;
+            }
+        }
+        sum
+    }
+
+    /// Calls `f(p, parents, weight)` for every unknown in order, with its parents on level 1.
+    /// (The node coordinates come from a cursor over the rows, not a division per unknown: within
+    /// a colour the unknowns are in node order.)
+    #[inline(always)]
+    fn each_with_parents(&self, mut f: impl FnMut(usize, [u32; 4], f32)) {
+        for range in self.colors.clone() {
+            let (mut j, mut row) = (0, 0);
+            for p in range {
+                let k = self.nodes[p] as usize;
+                while k >= row + self.nx {
+                    row += self.nx;
+                    j += 1;
+                }
+                let (parents, w) = parents_at(
+                    k - row,
+                    j,
+                    &self.coarse_ids,
+                    self.coarse_nx,
+                    self.coarse_len,
+                );
+                f(p, parents, w);
+            }
+        }
+    }
+
+    /// Bytes this level holds (the node map included: the field keeps it).
+    fn bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        size_of_val(&self.ids[..])
+            + size_of_val(&self.nodes[..])
+            + size_of_val(&self.cut[..])
+            + size_of_val(&self.diag[..])
+            + size_of_val(&self.inverse_diag[..])
+            + size_of_val(&self.coarse_ids[..])
+    }
+}
+
+impl Fine for Finest {
+    fn nodes(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    fn node_ids(&self) -> &[u32] {
+        &self.ids
+    }
+
     fn len(&self) -> usize {
         self.diag.len()
     }
 
+    fn row(&self, p: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        out.push((p, self.diag[p]));
+        out.extend(
+            self.neighbours(p)
+                .into_iter()
+                .filter(|&q| q < self.len())
+                .map(|q| (q, -1.0)),
+        );
+    }
+
+    fn link(&mut self, ids: &[u32], nx: usize, count: usize) {
+        self.coarse_ids = ids.to_vec();
+        self.coarse_nx = nx;
+        self.coarse_len = count;
+    }
+
+    fn parents(&self, u: usize) -> ([u32; 4], f32) {
+        let k = self.nodes[u] as usize;
+        parents_at(
+            k % self.nx,
+            k / self.nx,
+            &self.coarse_ids,
+            self.coarse_nx,
+            self.coarse_len,
+        )
+    }
+}
+
+/// A coarse level: Galerkin nine-point stencils, in `f32`.
+struct Level {
+    /// Nodes along x and y (about half the finer level's).
+    nx: usize,
+    ny: usize,
+    /// Per node: its unknown, or `NONE` (dropped once the hierarchy is built).
+    ids: Vec<u32>,
+    /// Per unknown: its node `(i, j)` (dropped once the hierarchy is built).
+    coords: Vec<[u32; 2]>,
+    /// The unknowns are numbered colour by colour, four colours by the parities of `i` and `j`
+    /// (the stencils have diagonal arms); these are the colours' ranges.
+    colors: Vec<Range<usize>>,
+    diag: Vec<f32>,
+    inverse_diag: Vec<f32>,
+    /// Per unknown, its eight neighbours; indices equal to the unknown count point at a zero kept
+    /// at the end of every vector, so the stencil loops never branch.
+    neighbours: Vec<[u32; 8]>,
+    coefficients: Vec<[f32; 8]>,
+    /// Per unknown, its parents on the next coarser level (filled when that level is built; see
+    /// [`parents_at`]) and its parity, which gives their weight.
+    parents: Vec<[u32; 4]>,
+    parity: Vec<u8>,
+}
+
+impl Level {
     /// Bytes this level holds.
     fn bytes(&self) -> usize {
         use std::mem::size_of_val;
-        let couplings = match &self.couplings {
-            Couplings::Unit(n) => size_of_val(&n[..]),
-            Couplings::Weighted {
-                neighbours,
-                coefficients,
-            } => size_of_val(&neighbours[..]) + size_of_val(&coefficients[..]),
-        };
         size_of_val(&self.ids[..])
             + size_of_val(&self.coords[..])
             + size_of_val(&self.diag[..])
             + size_of_val(&self.inverse_diag[..])
+            + size_of_val(&self.neighbours[..])
+            + size_of_val(&self.coefficients[..])
             + size_of_val(&self.parents[..])
             + size_of_val(&self.parity[..])
-            + couplings
+    }
+
+    /// `sum_{q != p} a_pq x_q`.
+    #[inline(always)]
+    fn off_diagonal(&self, p: usize, x: &[Lanes32]) -> Lanes32 {
+        let mut sum = [0.0; LANES];
+        for (&q, &a) in self.neighbours[p].iter().zip(&self.coefficients[p]) {
+            let xq = &x[q as usize];
+            for k in 0..LANES {
+                sum[k] += a * xq[k];
+            }
+        }
+        sum
     }
 
     /// A Gauss-Seidel sweep colour by colour. Backwards it is the adjoint of forwards (the same
-    /// ordering reversed), which keeps the V-cycle symmetric.
-    fn sweep<B: Real>(&self, x: &mut [Lanes32], b: &[[B; LANES]], backwards: bool) {
+    /// ordering reversed).
+    fn sweep(&self, x: &mut [Lanes32], b: &[Lanes32], backwards: bool) {
         for c in 0..self.colors.len() {
-            let range = self.colors[if backwards {
+            let color = if backwards {
                 self.colors.len() - 1 - c
             } else {
                 c
-            }]
-            .clone();
-            match &self.couplings {
-                Couplings::Unit(nb) => {
-                    for p in range {
-                        let off = unit(&nb[p], x);
-                        x[p] = lanes(|k| (b[p][k].to_f32() - off[k]) * self.inverse_diag[p]);
-                    }
-                }
-                Couplings::Weighted {
-                    neighbours,
-                    coefficients,
-                } => {
-                    for p in range {
-                        let off = weighted(&neighbours[p], &coefficients[p], x);
-                        x[p] = lanes(|k| (b[p][k].to_f32() - off[k]) * self.inverse_diag[p]);
-                    }
-                }
+            };
+            for p in self.colors[color].clone() {
+                let off = self.off_diagonal(p, x);
+                x[p] = lanes(|k| (b[p][k] - off[k]) * self.inverse_diag[p]);
             }
         }
     }
+}
 
-    /// The first forward sweep from `x = 0`. On a red-black level the red half needs no
-    /// neighbour (they are all black, still zero) and the black half reads only red ones, so `x`
-    /// need not be cleared first; other levels clear it and sweep.
-    fn sweep_from_zero<B: Real>(&self, x: &mut [Lanes32], b: &[[B; LANES]]) {
-        match (&self.couplings, &self.colors[..]) {
-            (Couplings::Unit(nb), [red, black]) => {
-                for p in red.clone() {
-                    x[p] = lanes(|k| b[p][k].to_f32() * self.inverse_diag[p]);
-                }
-                for p in black.clone() {
-                    let off = unit(&nb[p], x);
-                    x[p] = lanes(|k| (b[p][k].to_f32() - off[k]) * self.inverse_diag[p]);
-                }
-            }
-            _ => {
-                x[..self.len()].fill([0.0; LANES]);
-                self.sweep(x, b, false);
-            }
-        }
+impl Fine for Level {
+    fn nodes(&self) -> (usize, usize) {
+        (self.nx, self.ny)
     }
 
-    /// Calls `f(p, off)` for every row `p`, where `off` is `sum_{q != p} a_pq x_q`; the match on
-    /// the stencil kind is outside the loop, so each loop body inlines its own stencil.
-    #[inline(always)]
-    fn each_row(&self, x: &[Lanes32], mut f: impl FnMut(usize, Lanes32)) {
-        match &self.couplings {
-            Couplings::Unit(nb) => {
-                for (p, q) in nb.iter().enumerate() {
-                    f(p, unit(q, x));
-                }
-            }
-            Couplings::Weighted {
-                neighbours,
-                coefficients,
-            } => {
-                for (p, (q, a)) in neighbours.iter().zip(coefficients).enumerate() {
-                    f(p, weighted(q, a, x));
-                }
-            }
-        }
+    fn node_ids(&self) -> &[u32] {
+        &self.ids
     }
 
-    /// Level 0, from the assembled system (whose neighbour lists it takes over; the diagonal it
-    /// copies in `f32`).
-    fn finest(
-        grid: &Grid,
-        ids: Vec<u32>,
-        colors: Vec<std::ops::Range<usize>>,
-        system: &mut Laplacian,
-    ) -> Self {
-        let count = system.len();
-        let mut coords = vec![[0, 0]; count];
-        for (k, &id) in ids.iter().enumerate() {
-            if id != NONE {
-                coords[id as usize] = [(k % grid.nodes_x()) as u32, (k / grid.nodes_x()) as u32];
-            }
-        }
-        let mut neighbours = std::mem::take(&mut system.neighbours);
-        for q in neighbours.iter_mut().flatten() {
-            if *q == NONE {
-                *q = count as u32;
-            }
-        }
-        Self {
-            nx: grid.nodes_x(),
-            ny: grid.nodes_y(),
-            ids,
-            coords,
-            colors,
-            inverse_diag: system.diag.iter().map(|d| (1.0 / d) as f32).collect(),
-            diag: system.diag.iter().map(|&d| d as f32).collect(),
-            couplings: Couplings::Unit(neighbours),
-            parents: Vec::new(),
-            parity: Vec::new(),
-        }
+    fn len(&self) -> usize {
+        self.diag.len()
     }
 
-    /// The unknowns of this level with their stencil rows: `(q, a_pq)` for every coupling of `p`,
-    /// the diagonal included.
     fn row(&self, p: usize, out: &mut Vec<(usize, f64)>) {
         out.clear();
         out.push((p, f64::from(self.diag[p])));
-        match &self.couplings {
-            Couplings::Unit(neighbours) => {
-                for &q in &neighbours[p] {
-                    if (q as usize) < self.len() {
-                        out.push((q as usize, -1.0));
-                    }
-                }
-            }
-            Couplings::Weighted {
-                neighbours,
-                coefficients,
-            } => {
-                for (&q, &a) in neighbours[p].iter().zip(&coefficients[p]) {
-                    if (q as usize) < self.len() && a != 0.0 {
-                        out.push((q as usize, f64::from(a)));
-                    }
-                }
+        for (&q, &a) in self.neighbours[p].iter().zip(&self.coefficients[p]) {
+            if (q as usize) < self.len() && a != 0.0 {
+                out.push((q as usize, f64::from(a)));
             }
         }
     }
 
-    /// The next coarser level (`P^T A P`), or `None` when no fine unknown sits on a coarse node.
-    /// Fills this level's [`Level::parents`] towards it on the way.
-    fn coarsen(&mut self) -> Option<Self> {
-        let (nx, ny) = (self.nx.div_ceil(2), self.ny.div_ceil(2));
-        let on_fine_unknown = |ci: usize, cj: usize| {
-            let (fi, fj) = (2 * ci, 2 * cj);
-            fi < self.nx && fj < self.ny && self.ids[fj * self.nx + fi] != NONE
-        };
-        let (ids, coords, colors) =
-            number_by_color(nx, ny, 4, on_fine_unknown, |i, j| (i & 1) | ((j & 1) << 1));
-        if coords.is_empty() {
-            return None;
-        }
-        let count = coords.len();
-        self.link(&ids, nx, ny, count);
-        // Slot of the coupling from coarse node `c` to coarse node `d`: 3 * (dj + 1) + (di + 1).
-        let slot = |c: usize, d: usize| {
-            let (a, b) = (coords[c], coords[d]);
-            let di = b[0] as i64 - a[0] as i64;
-            let dj = b[1] as i64 - a[1] as i64;
-            debug_assert!(di.abs() <= 1 && dj.abs() <= 1);
-            (3 * (dj + 1) + (di + 1)) as usize
-        };
-        let mut stencils = vec![[0.0f64; 9]; count];
-        let mut row = Vec::with_capacity(5);
-        // The parents of fine unknown `u` that exist, with their bilinear weight.
-        let parents_of = |u: usize| {
-            let w = f64::from(PARENT_WEIGHT[self.parity[u] as usize]);
-            self.parents[u]
-                .into_iter()
-                .filter(move |&c| (c as usize) < count)
-                .map(move |c| (c as usize, w))
-        };
-        for u in 0..self.len() {
-            if parents_of(u).next().is_none() {
-                continue;
-            }
-            self.row(u, &mut row);
-            for &(g, a) in &row {
-                for (d, wd) in parents_of(g) {
-                    for (c, wc) in parents_of(u) {
-                        stencils[c][slot(c, d)] += wc * a * wd;
-                    }
-                }
-            }
-        }
-        let mut diag = Vec::with_capacity(count);
-        let mut neighbours = Vec::with_capacity(count);
-        let mut coefficients = Vec::with_capacity(count);
-        const OFF: [usize; 8] = [0, 1, 2, 3, 5, 6, 7, 8];
-        for (c, stencil) in stencils.iter().enumerate() {
-            let [ci, cj] = coords[c].map(|v| v as i64);
-            diag.push(stencil[4]);
-            let row = OFF.map(|s| {
-                let (i, j) = (ci + (s % 3) as i64 - 1, cj + (s / 3) as i64 - 1);
-                let inside = i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny;
-                let d = if inside {
-                    ids[j as usize * nx + i as usize]
-                } else {
-                    NONE
-                };
-                if d == NONE { count as u32 } else { d }
-            });
-            // The coupling seen from the other end sits in the opposite slot, `8 - s`; the two
-            // sums can differ in their last bit, so both ends store their mean, rounded once:
-            // the stored stencil is exactly symmetric.
-            coefficients.push(std::array::from_fn(|k| {
-                let (s, d) = (OFF[k], row[k] as usize);
-                let across = if d < count { stencils[d][8 - s] } else { 0.0 };
-                (0.5 * (stencil[s] + across)) as f32
-            }));
-            neighbours.push(row);
-        }
-        Some(Self {
-            nx,
-            ny,
-            ids,
-            coords,
-            colors,
-            inverse_diag: diag.iter().map(|d| (1.0 / d) as f32).collect(),
-            diag: diag.iter().map(|&d| d as f32).collect(),
-            couplings: Couplings::Weighted {
-                neighbours,
-                coefficients,
-            },
-            parents: Vec::new(),
-            parity: Vec::new(),
-        })
-    }
-
-    /// Fills [`Level::parents`] and [`Level::parity`] towards the coarser level whose node map is
-    /// `ids` (`nx` x `ny` nodes, `count` unknowns).
-    fn link(&mut self, ids: &[u32], nx: usize, ny: usize, count: usize) {
-        let none = count as u32;
-        let at = |i: usize, j: usize| {
-            if i < nx && j < ny {
-                let c = ids[j * nx + i];
-                if c == NONE { none } else { c }
-            } else {
-                none
-            }
-        };
-        self.parents = self
+    fn link(&mut self, ids: &[u32], nx: usize, count: usize) {
+        let (parents, parity) = self
             .coords
             .iter()
             .map(|&[i, j]| {
-                let (ci, cj) = ((i >> 1) as usize, (j >> 1) as usize);
-                let (odd_i, odd_j) = (i & 1 == 1, j & 1 == 1);
-                [
-                    at(ci, cj),
-                    if odd_i { at(ci + 1, cj) } else { none },
-                    if odd_j { at(ci, cj + 1) } else { none },
-                    if odd_i && odd_j {
-                        at(ci + 1, cj + 1)
-                    } else {
-                        none
-                    },
-                ]
+                let (i, j) = (i as usize, j as usize);
+                (
+                    parents_at(i, j, ids, nx, count).0,
+                    ((i & 1) | ((j & 1) << 1)) as u8,
+                )
             })
-            .collect();
-        self.parity = self
-            .coords
-            .iter()
-            .map(|&[i, j]| ((i & 1) | ((j & 1) << 1)) as u8)
-            .collect();
+            .unzip();
+        self.parents = parents;
+        self.parity = parity;
     }
 
-    /// The upper triangle of this level's matrix, for the coarsest level's factorisation.
-    fn upper_matrix(&self) -> Result<SparseColMat<usize, f64>, SolveError> {
-        let mut triplets = Vec::new();
-        let mut row = Vec::new();
-        for p in 0..self.len() {
-            self.row(p, &mut row);
-            triplets.extend(
-                row.iter()
-                    .filter(|(q, _)| *q <= p)
-                    .map(|&(q, a)| Triplet::new(q, p, a)),
-            );
-        }
-        SparseColMat::try_new_from_triplets(self.len(), self.len(), &triplets)
-            .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
+    fn parents(&self, u: usize) -> ([u32; 4], f32) {
+        (self.parents[u], PARENT_WEIGHT[self.parity[u] as usize])
     }
+}
+
+/// The upper triangle of a level's matrix, for a factorisation.
+fn upper_matrix(level: &impl Fine) -> Result<SparseColMat<usize, f64>, SolveError> {
+    let mut triplets = Vec::new();
+    let mut row = Vec::new();
+    for p in 0..level.len() {
+        level.row(p, &mut row);
+        triplets.extend(
+            row.iter()
+                .filter(|(q, _)| *q <= p)
+                .map(|&(q, a)| Triplet::new(q, p, a)),
+        );
+    }
+    SparseColMat::try_new_from_triplets(level.len(), level.len(), &triplets)
+        .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
+}
+
+/// The level coarser than `fine` (`P^T A P`), or `None` when no fine unknown sits on a coarse
+/// node. Links `fine` to it on the way.
+fn coarsen(fine: &mut impl Fine) -> Option<Level> {
+    let (fine_nx, fine_ny) = fine.nodes();
+    let (nx, ny) = (fine_nx.div_ceil(2), fine_ny.div_ceil(2));
+    let fine_ids = fine.node_ids();
+    let on_fine_unknown = |ci: usize, cj: usize| {
+        let (fi, fj) = (2 * ci, 2 * cj);
+        fi < fine_nx && fj < fine_ny && fine_ids[fj * fine_nx + fi] != NONE
+    };
+    let (ids, coords, colors) =
+        number_by_color(nx, ny, 4, on_fine_unknown, |i, j| (i & 1) | ((j & 1) << 1));
+    if coords.is_empty() {
+        return None;
+    }
+    let count = coords.len();
+    fine.link(&ids, nx, count);
+    // Slot of the coupling from coarse node `c` to coarse node `d`: 3 * (dj + 1) + (di + 1).
+    let slot = |c: usize, d: usize| {
+        let (a, b) = (coords[c], coords[d]);
+        let di = b[0] as i64 - a[0] as i64;
+        let dj = b[1] as i64 - a[1] as i64;
+        debug_assert!(di.abs() <= 1 && dj.abs() <= 1);
+        (3 * (dj + 1) + (di + 1)) as usize
+    };
+    let mut stencils = vec![[0.0f64; 9]; count];
+    let mut row = Vec::with_capacity(5);
+    // The parents of fine unknown `u` that exist, with their bilinear weight.
+    let parents_of = |u: usize| {
+        let (parents, w) = fine.parents(u);
+        parents
+            .into_iter()
+            .filter(move |&c| (c as usize) < count)
+            .map(move |c| (c as usize, f64::from(w)))
+    };
+    for u in 0..fine.len() {
+        if parents_of(u).next().is_none() {
+            continue;
+        }
+        fine.row(u, &mut row);
+        for &(g, a) in &row {
+            for (d, wd) in parents_of(g) {
+                for (c, wc) in parents_of(u) {
+                    stencils[c][slot(c, d)] += wc * a * wd;
+                }
+            }
+        }
+    }
+    let mut diag = Vec::with_capacity(count);
+    let mut neighbours = Vec::with_capacity(count);
+    let mut coefficients = Vec::with_capacity(count);
+    const OFF: [usize; 8] = [0, 1, 2, 3, 5, 6, 7, 8];
+    for (c, stencil) in stencils.iter().enumerate() {
+        let [ci, cj] = coords[c].map(|v| v as i64);
+        diag.push(stencil[4]);
+        let row = OFF.map(|s| {
+            let (i, j) = (ci + (s % 3) as i64 - 1, cj + (s / 3) as i64 - 1);
+            let inside = i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny;
+            let d = if inside {
+                ids[j as usize * nx + i as usize]
+            } else {
+                NONE
+            };
+            if d == NONE { count as u32 } else { d }
+        });
+        // The coupling seen from the other end sits in the opposite slot, `8 - s`; the two sums
+        // can differ in their last bit, so both ends store their mean, rounded once: the stored
+        // stencil is exactly symmetric.
+        coefficients.push(std::array::from_fn(|k| {
+            let (s, d) = (OFF[k], row[k] as usize);
+            let across = if d < count { stencils[d][8 - s] } else { 0.0 };
+            (0.5 * (stencil[s] + across)) as f32
+        }));
+        neighbours.push(row);
+    }
+    Some(Level {
+        nx,
+        ny,
+        ids,
+        coords,
+        colors,
+        inverse_diag: diag.iter().map(|d| (1.0 / d) as f32).collect(),
+        diag: diag.iter().map(|&d| d as f32).collect(),
+        neighbours,
+        coefficients,
+        parents: Vec::new(),
+        parity: Vec::new(),
+    })
 }
 
 /// Numbers the nodes of an `nx` x `ny` grid for which `unknown(i, j)` holds, colour by colour
@@ -485,110 +648,91 @@ fn number_by_color(
     (ids, coords, ranges)
 }
 
-/// An array of lanes from a function of the lane: one value per cage vertex solved side by side.
-#[inline(always)]
-fn lanes<T>(f: impl FnMut(usize) -> T) -> [T; LANES] {
-    std::array::from_fn(f)
+/// One block's right-hand sides, sparse: `(unknown, lanes)` for the unknowns next to the
+/// boundary, in order (see [`rhs_lanes`]).
+type Rhs = [(u32, Lanes)];
+
+/// Reads a sparse right-hand side at increasing unknowns.
+struct RhsCursor<'a> {
+    terms: std::iter::Peekable<std::slice::Iter<'a, (u32, Lanes)>>,
 }
 
-/// The two float types the solver mixes (see the module docs, "Precision"): what a sweep reads
-/// its right-hand side from (the `f64` residual on the finest level, `f32` below).
-trait Real: Copy + Into<f64> {
-    fn to_f32(self) -> f32;
-}
-
-impl Real for f32 {
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self
-    }
-}
-
-impl Real for f64 {
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
-}
-
-/// The five-point stencil's off-diagonal sum.
-#[inline(always)]
-fn unit(q: &[u32; 4], x: &[Lanes32]) -> Lanes32 {
-    let [a, b, c, d] = q.map(|q| &x[q as usize]);
-    lanes(|k| -(a[k] + b[k] + c[k] + d[k]))
-}
-
-/// The nine-point stencil's off-diagonal sum.
-#[inline(always)]
-fn weighted(q: &[u32; 8], a: &[f32; 8], x: &[Lanes32]) -> Lanes32 {
-    let mut sum = [0.0; LANES];
-    for (&q, &a) in q.iter().zip(a) {
-        let xq = &x[q as usize];
-        for k in 0..LANES {
-            sum[k] += a * xq[k];
+impl<'a> RhsCursor<'a> {
+    /// A cursor starting at unknown `p`.
+    fn new(rhs: &'a Rhs, p: usize) -> Self {
+        let start = rhs.partition_point(|(q, _)| (*q as usize) < p);
+        Self {
+            terms: rhs[start..].iter().peekable(),
         }
     }
-    sum
+
+    /// `b_p`; `p` must not decrease between calls.
+    #[inline(always)]
+    fn at(&mut self, p: usize) -> Lanes {
+        match self.terms.peek() {
+            Some((q, b)) if *q as usize == p => {
+                let b = *b;
+                self.terms.next();
+                b
+            }
+            _ => [0.0; LANES],
+        }
+    }
 }
 
 /// The multigrid hierarchy and the coarsest level's factor.
 struct Hierarchy {
+    finest: Finest,
+    /// The coarse levels, finest first (none for a grid of a few hundred unknowns).
     levels: Vec<Level>,
+    /// The factor of the last coarse level, or of level 0 when there is none.
     coarsest: Factor,
-    /// The finest level's diagonal in `f64`, for conjugate gradients' products with the
-    /// operator (the levels keep `f32` copies for the cycle).
-    fine_diag: Vec<f64>,
 }
 
-/// How many cage vertices one thread solves side by side: every stencil pass reads the
-/// hierarchy's arrays once for all of them, and the lanes fill the vector unit. Measured at
-/// 1024 x 1024: 4 lanes are 1.4-2x faster than 1 and faster than 8; each lane adds four vectors
-/// of the grid's unknowns to the peak.
-pub const LANES: usize = 4;
-
-/// `f64` lanes: conjugate gradients' solution and residual.
-type Lanes = [f64; LANES];
-/// `f32` lanes: the preconditioner's vectors and the search direction.
-type Lanes32 = [f32; LANES];
-
 /// One thread's scratch vectors for one coarse level (each one entry longer than the level: the
-/// zero that absent neighbours point at).
+/// zero that absent neighbours and parents point at).
 struct LevelWork {
     b: Vec<Lanes32>,
     x: Vec<Lanes32>,
 }
 
 impl Hierarchy {
-    fn new(finest: Level, fine_diag: Vec<f64>) -> Result<Self, SolveError> {
-        let mut levels = vec![finest];
-        while let Some(last) = levels.last_mut().filter(|l| l.len() > COARSEST) {
-            let Some(next) = last.coarsen() else {
-                break;
-            };
-            levels.push(next);
+    fn new(mut finest: Finest) -> Result<Self, SolveError> {
+        let mut levels: Vec<Level> = Vec::new();
+        if finest.len() > COARSEST {
+            levels.extend(coarsen(&mut finest));
+            while let Some(last) = levels.last_mut().filter(|l| l.len() > COARSEST) {
+                let Some(next) = coarsen(last) else {
+                    break;
+                };
+                levels.push(next);
+            }
         }
-        // The node maps and coordinates were needed only to build the links.
+        // The coarse levels' node maps and coordinates were needed only to build the links.
         for level in &mut levels {
             level.ids = Vec::new();
             level.coords = Vec::new();
         }
-        let coarsest = Factor::simplicial(&levels.last().expect("level 0").upper_matrix()?)?;
+        let coarsest = match levels.last() {
+            Some(level) => Factor::simplicial(&upper_matrix(level)?)?,
+            None => Factor::simplicial(&upper_matrix(&finest)?)?,
+        };
         Ok(Self {
+            finest,
             levels,
             coarsest,
-            fine_diag,
         })
     }
 
     fn bytes(&self) -> usize {
-        self.levels.iter().map(Level::bytes).sum::<usize>()
+        self.finest.bytes()
+            + self.levels.iter().map(Level::bytes).sum::<usize>()
             + self.coarsest.bytes()
-            + std::mem::size_of_val(&self.fine_diag[..])
     }
 
-    /// Scratch for the coarse levels (level 0's vectors are the conjugate gradients').
+    /// One thread's scratch for the coarse levels.
     fn work(&self) -> Vec<LevelWork> {
-        self.levels[1..]
+        self.levels
             .iter()
             .map(|l| LevelWork {
                 b: vec![[0.0; LANES]; l.len() + 1],
@@ -597,49 +741,121 @@ impl Hierarchy {
             .collect()
     }
 
-    /// `x = M^-1 b`: one V-cycle on level `l` from a zero guess. `work[0]` belongs to level
-    /// `l + 1`.
-    fn cycle<B: Real>(
-        &self,
-        l: usize,
-        b: &[[B; LANES]],
-        x: &mut [Lanes32],
-        work: &mut [LevelWork],
-    ) {
-        let level = &self.levels[l];
-        let Some(coarse) = self.levels.get(l + 1) else {
-            let mut m = Mat::<f64>::from_fn(level.len(), LANES, |p, k| b[p][k].into());
-            self.coarsest.solve_in_place(m.as_mut());
-            for (p, xp) in x[..level.len()].iter_mut().enumerate() {
-                *xp = lanes(|k| m[(p, k)] as f32);
-            }
-            return;
+    /// One cycle on the finest level, in place on `x` (see the module docs); returns the lanes'
+    /// true `||b - A x||^2` of the solution after the first sweeps. Where every lane is within
+    /// `goal`, the cycle stops right there: `x` is the solution that residual belongs to.
+    fn fine_cycle(&self, rhs: &Rhs, x: &mut [Lanes], work: &mut [LevelWork], goal: Lanes) -> Lanes {
+        let fine = &self.finest;
+        let Some((next, below)) = work.split_first_mut() else {
+            return self.direct_correction(rhs, x, goal);
         };
-        level.sweep_from_zero(x, b);
-        for _ in 1..SWEEPS {
-            level.sweep(x, b, false);
+        for _ in 0..SWEEPS {
+            fine.sweep(rhs, x, false);
         }
-        let (next, below) = work
-            .split_first_mut()
-            .expect("one work entry per coarse level");
+        // The residual, its norm, and its restriction b_c = P^T (b - A x), in one pass (the entry
+        // past the end collects the absent parents' shares and is cleared after).
         let (mut cb, mut cx) = (std::mem::take(&mut next.b), std::mem::take(&mut next.x));
-        // Restrict the residual, b_c = P^T (b - A x), without storing it (the entry past the
-        // end collects the absent parents' shares and is cleared after).
         cb.fill([0.0; LANES]);
-        level.each_row(x, |u, off| {
-            let w = PARENT_WEIGHT[level.parity[u] as usize];
-            let share: Lanes32 =
-                lanes(|k| w * (b[u][k].to_f32() - level.diag[u] * x[u][k] - off[k]));
-            for &c in &level.parents[u] {
+        let mut r2 = [0.0; LANES];
+        let mut b = RhsCursor::new(rhs, 0);
+        fine.each_with_parents(|u, parents, w| {
+            let (bu, ax) = (b.at(u), fine.apply(u, &|q| x[q]));
+            let residual: Lanes = lanes(|k| bu[k] - ax[k]);
+            for k in 0..LANES {
+                r2[k] += residual[k] * residual[k];
+            }
+            let share: Lanes32 = lanes(|k| w * residual[k] as f32);
+            for c in parents {
                 let target = &mut cb[c as usize];
                 for k in 0..LANES {
                     target[k] += share[k];
                 }
             }
         });
+        if (0..LANES).all(|k| r2[k] <= goal[k]) {
+            (next.b, next.x) = (cb, cx);
+            return r2;
+        }
+        let coarse_len = self.levels[0].len();
+        cb[coarse_len] = [0.0; LANES];
+        self.cycle(0, &cb, &mut cx, below);
+        let alpha = step_length(&self.levels[0], &cb, &cx);
+        // Interpolate the correction: x += P x_c (absent parents read the zero past the end).
+        fine.each_with_parents(|u, parents, w| {
+            let [a, b, c, d] = parents.map(|c| &cx[c as usize]);
+            for k in 0..LANES {
+                x[u][k] += alpha[k] * f64::from(w * (a[k] + b[k] + c[k] + d[k]));
+            }
+        });
+        (next.b, next.x) = (cb, cx);
+        for _ in 0..SWEEPS {
+            fine.sweep(rhs, x, true);
+        }
+        r2
+    }
+
+    /// The cycle of a hierarchy without coarse levels: the residual, and unless it is within
+    /// `goal`, its exact correction by the factor (a step of iterative refinement).
+    fn direct_correction(&self, rhs: &Rhs, x: &mut [Lanes], goal: Lanes) -> Lanes {
+        let fine = &self.finest;
+        let mut residual = Mat::<f64>::zeros(fine.len(), LANES);
+        let mut r2 = [0.0; LANES];
+        let mut b = RhsCursor::new(rhs, 0);
+        for p in 0..fine.len() {
+            let (bp, ax) = (b.at(p), fine.apply(p, &|q| x[q]));
+            for k in 0..LANES {
+                residual[(p, k)] = bp[k] - ax[k];
+                r2[k] += residual[(p, k)] * residual[(p, k)];
+            }
+        }
+        if (0..LANES).all(|k| r2[k] <= goal[k]) {
+            return r2;
+        }
+        self.coarsest.solve_in_place(residual.as_mut());
+        for (p, xp) in x[..fine.len()].iter_mut().enumerate() {
+            for k in 0..LANES {
+                xp[k] += residual[(p, k)];
+            }
+        }
+        r2
+    }
+
+    /// `x = M^-1 b`: one V-cycle on coarse level `l` from a zero guess. `work[0]` belongs to
+    /// level `l + 1`.
+    fn cycle(&self, l: usize, b: &[Lanes32], x: &mut [Lanes32], work: &mut [LevelWork]) {
+        let level = &self.levels[l];
+        let Some(coarse) = self.levels.get(l + 1) else {
+            let mut m = Mat::<f64>::from_fn(level.len(), LANES, |p, k| f64::from(b[p][k]));
+            self.coarsest.solve_in_place(m.as_mut());
+            for (p, xp) in x[..level.len()].iter_mut().enumerate() {
+                *xp = lanes(|k| m[(p, k)] as f32);
+            }
+            return;
+        };
+        x[..level.len()].fill([0.0; LANES]);
+        for _ in 0..SWEEPS {
+            level.sweep(x, b, false);
+        }
+        let (next, below) = work
+            .split_first_mut()
+            .expect("one work entry per coarse level");
+        let (mut cb, mut cx) = (std::mem::take(&mut next.b), std::mem::take(&mut next.x));
+        // Restrict the residual, b_c = P^T (b - A x), without storing it.
+        cb.fill([0.0; LANES]);
+        for u in 0..level.len() {
+            let off = level.off_diagonal(u, x);
+            let w = PARENT_WEIGHT[level.parity[u] as usize];
+            let share: Lanes32 = lanes(|k| w * (b[u][k] - level.diag[u] * x[u][k] - off[k]));
+            for &c in &level.parents[u] {
+                let target = &mut cb[c as usize];
+                for k in 0..LANES {
+                    target[k] += share[k];
+                }
+            }
+        }
         cb[coarse.len()] = [0.0; LANES];
         self.cycle(l + 1, &cb, &mut cx, below);
-        // Interpolate the correction: x += P x_c (absent parents read the zero past the end).
+        // Interpolate the correction: x += P x_c.
         for (u, xu) in x[..level.len()].iter_mut().enumerate() {
             let w = PARENT_WEIGHT[level.parity[u] as usize];
             let [a, b, c, d] = level.parents[u].map(|c| &cx[c as usize]);
@@ -654,83 +870,23 @@ impl Hierarchy {
     }
 }
 
-/// Conjugate gradients' products with the finest level's operator, formed in `f64`.
-impl Hierarchy {
-    fn fine_neighbours(&self) -> &[[u32; 4]] {
-        match &self.levels[0].couplings {
-            Couplings::Unit(nb) => nb,
-            Couplings::Weighted { .. } => unreachable!("level 0 has the five-point stencil"),
+/// The step length that makes the coarse-grid correction `P x_c` minimise the error's energy
+/// norm, per lane: `(r . P x_c) / (P x_c . A P x_c)`. With Galerkin coarse levels both are
+/// coarse-level products, `b_c . x_c` and `x_c . A_c x_c` (one coarse stencil pass). It would be
+/// 1 if the coarse solve were exact; the V-cycle's approximate one is measured 5-13 % short, and
+/// the longer step takes 10 cycles instead of 13 at 1024 x 1024 (tolerance 1e-8, human cage).
+/// A lane with no correction keeps step 1.
+fn step_length(coarse: &Level, b: &[Lanes32], x: &[Lanes32]) -> Lanes {
+    let (mut bx, mut xax) = ([0.0; LANES], [0.0; LANES]);
+    for c in 0..coarse.len() {
+        let off = coarse.off_diagonal(c, x);
+        for k in 0..LANES {
+            let ax = coarse.diag[c] * x[c][k] + off[k];
+            bx[k] += f64::from(b[c][k]) * f64::from(x[c][k]);
+            xax[k] += f64::from(x[c][k]) * f64::from(ax);
         }
     }
-
-    /// `(A v)_p`, with `v_q` given by `v(q)`: the products of conjugate gradients (from the
-    /// stored vectors) and of the true residual (from the solution, wherever it is kept).
-    #[inline(always)]
-    fn fine_row(&self, p: usize, q: &[u32; 4], v: impl Fn(usize) -> Lanes) -> Lanes {
-        let (vp, [a, b, c, d]) = (v(p), q.map(|q| v(q as usize)));
-        lanes(|k| self.fine_diag[p] * vp[k] - (a[k] + b[k] + c[k] + d[k]))
-    }
-
-    /// The lanes' `p . A p`.
-    fn p_dot_ap(&self, p: &[Lanes32]) -> Lanes {
-        let mut dot = [0.0; LANES];
-        for (u, q) in self.fine_neighbours().iter().enumerate() {
-            let ap = self.fine_row(u, q, |i| widen(p[i]));
-            for k in 0..LANES {
-                dot[k] += f64::from(p[u][k]) * ap[k];
-            }
-        }
-        dot
-    }
-
-    /// One conjugate-gradient step: `x += alpha p`, `r -= alpha A p`; returns the lanes' `r . r`.
-    /// `A p` is formed again here, the same sums as in [`Hierarchy::p_dot_ap`], rather than
-    /// stored and read back (that would move more bytes than the stencil costs).
-    fn step(&self, alpha: Lanes, p: &[Lanes32], x: &mut [Lanes], r: &mut [Lanes]) -> Lanes {
-        let mut r2 = [0.0; LANES];
-        for (u, q) in self.fine_neighbours().iter().enumerate() {
-            let ap = self.fine_row(u, q, |i| widen(p[i]));
-            for k in 0..LANES {
-                x[u][k] += alpha[k] * f64::from(p[u][k]);
-                r[u][k] -= alpha[k] * ap[k];
-                r2[k] += r[u][k] * r[u][k];
-            }
-        }
-        r2
-    }
-
-    /// The lanes' true `||b - A x||^2`, with `x_q` given by `x(q)` (zero for the absent
-    /// neighbour index, the unknown count); where `reset` is set, that lane of `r` becomes the
-    /// true residual.
-    fn true_residual(
-        &self,
-        rhs: &[(u32, Lanes)],
-        x: impl Fn(usize) -> Lanes,
-        mut r: Option<(&mut [Lanes], [bool; LANES])>,
-    ) -> Lanes {
-        let mut sum = [0.0; LANES];
-        let mut next = rhs.iter().peekable();
-        for (u, q) in self.fine_neighbours().iter().enumerate() {
-            let b = match next.peek() {
-                Some((p, b)) if *p as usize == u => {
-                    next.next();
-                    *b
-                }
-                _ => [0.0; LANES],
-            };
-            let ax = self.fine_row(u, q, &x);
-            let res: Lanes = lanes(|k| b[k] - ax[k]);
-            for k in 0..LANES {
-                sum[k] += res[k] * res[k];
-            }
-            if let Some((r, reset)) = r.as_mut() {
-                for k in (0..LANES).filter(|&k| reset[k]) {
-                    r[u][k] = res[k];
-                }
-            }
-        }
-        sum
-    }
+    lanes(|k| if xax[k] > 0.0 { bx[k] / xax[k] } else { 1.0 })
 }
 
 /// What every block's solve reads.
@@ -742,33 +898,6 @@ struct Context<'a> {
     count: usize,
     /// Cage vertices (the table's row length).
     n: usize,
-}
-
-/// One thread's conjugate-gradient vectors, `LANES` cage vertices wide: the solution and the
-/// residual (`f64`), the search direction and the preconditioned residual (`f32`). `A p` is
-/// never stored: [`Hierarchy::step`] forms it again where it is used.
-struct Krylov {
-    x: Vec<Lanes>,
-    r: Vec<Lanes>,
-    p: Vec<Lanes32>,
-    z: Vec<Lanes32>,
-}
-
-/// `f32` lanes as `f64`.
-#[inline(always)]
-fn widen(v: Lanes32) -> Lanes {
-    v.map(f64::from)
-}
-
-/// Per-lane dot products over the first `len` entries, summed in `f64`.
-fn dots<A: Real, B: Real>(a: &[[A; LANES]], b: &[[B; LANES]], len: usize) -> Lanes {
-    let mut sum = [0.0; LANES];
-    for (a, b) in a[..len].iter().zip(&b[..len]) {
-        for k in 0..LANES {
-            sum[k] += a[k].into() * b[k].into();
-        }
-    }
-    sum
 }
 
 /// The right-hand sides of cage vertices `columns` (at most `LANES`; zero for lanes past them),
@@ -885,8 +1014,11 @@ impl MultigridSolver {
         }
         progress.set(0.05 * SOLVED);
         let mut system = Laplacian::assemble(cage, grid, &labels, &ids, count);
-        let finest = Level::finest(grid, ids.clone(), colors, &mut system);
-        let hierarchy = Hierarchy::new(finest, std::mem::take(&mut system.diag))?;
+        let colors = [colors[0].clone(), colors[1].clone()];
+        let finest = Finest::new(grid, ids, colors, &mut system);
+        // The stencils now live in the hierarchy (the neighbour lists as the cut bits).
+        system.neighbours = Vec::new();
+        let hierarchy = Hierarchy::new(finest)?;
         progress.set(0.15 * SOLVED);
 
         let n = cage.len();
@@ -905,10 +1037,9 @@ impl MultigridSolver {
         };
         let mut rounds = self.solve_columns(&ctx, &solved, &mut table, progress, (0.15, 0.9))?;
         let mut points = vec![DVec2::ZERO; count];
-        for (k, &id) in ids.iter().enumerate() {
-            if id != NONE {
-                points[id as usize] = grid.node_position(k % grid.nodes_x(), k / grid.nodes_x());
-            }
+        for (&k, point) in hierarchy.finest.nodes.iter().zip(&mut points) {
+            let k = k as usize;
+            *point = grid.node_position(k % grid.nodes_x(), k / grid.nodes_x());
         }
         derive_three(&mut table, n, derived, points.into_iter(), cage);
         project_rows(&mut table, n);
@@ -923,7 +1054,8 @@ impl MultigridSolver {
             residual = table_residual(&hierarchy, &system, &table, n);
         }
         let factor_bytes = hierarchy.bytes();
-        drop((hierarchy, system));
+        let ids = hierarchy.finest.ids;
+        drop((hierarchy.levels, hierarchy.coarsest, system));
         // A NaN residual is a failure too.
         if residual.is_nan() || residual > self.tolerance {
             return Err(SolveError::NotConverged {
@@ -949,7 +1081,7 @@ impl MultigridSolver {
 
     /// Solves cage vertices `columns` block by block on `self.threads` threads, writing each
     /// block's solution into its columns of `table`; moves `progress` across `share` (of
-    /// [`SOLVED`]). Returns the most iterations any block took.
+    /// [`SOLVED`]). Returns the most cycles any block took.
     fn solve_columns(
         &self,
         ctx: &Context<'_>,
@@ -973,23 +1105,19 @@ impl MultigridSolver {
         let target = 0.25 * self.tolerance;
         let worker = || {
             let mut work = hierarchy.work();
-            let mut k = Krylov {
-                x: vec![[0.0; LANES]; count + 1],
-                r: vec![[0.0; LANES]; count + 1],
-                p: vec![[0.0; LANES]; count + 1],
-                z: vec![[0.0; LANES]; count + 1],
-            };
+            let mut x = vec![[0.0; LANES]; count + 1];
             loop {
                 let block = next.fetch_add(1, Ordering::Relaxed);
                 if block >= blocks || failure.lock().map_or(true, |f| f.is_some()) {
                     return;
                 }
                 let lanes = &columns[block * LANES..((block + 1) * LANES).min(columns.len())];
-                match self.solve_lanes(hierarchy, system, lanes, target, &mut k, &mut work) {
-                    Ok(iterations) => {
-                        rounds.fetch_max(iterations, Ordering::Relaxed);
+                let rhs = rhs_lanes(system, lanes);
+                match self.solve_block(hierarchy, &rhs, target, &mut x, &mut work) {
+                    Ok(cycles) => {
+                        rounds.fetch_max(cycles, Ordering::Relaxed);
                         if let Ok(mut table) = shared.lock() {
-                            for (row, x) in table.chunks_exact_mut(n).zip(&k.x[..count]) {
+                            for (row, x) in table.chunks_exact_mut(n).zip(&x[..count]) {
                                 for (&c, value) in lanes.iter().zip(x) {
                                     row[c] = *value;
                                 }
@@ -1020,81 +1148,38 @@ impl MultigridSolver {
         }
     }
 
-    /// Preconditioned conjugate gradients for cage vertices `columns` (at most `LANES`) side by side,
-    /// into `k.x`; returns the iterations the slowest lane took. Each lane has its own step
-    /// lengths and stops on its own (a stopped lane's steps are zero).
-    fn solve_lanes(
+    /// V-cycles for one block of cage vertices side by side (right-hand sides `rhs`, zero for
+    /// lanes past the block), into `x`, until every lane's relative residual is within `target`;
+    /// returns the cycles it took.
+    fn solve_block(
         &self,
         hierarchy: &Hierarchy,
-        system: &Laplacian,
-        columns: &[usize],
+        rhs: &Rhs,
         target: f64,
-        k: &mut Krylov,
+        x: &mut [Lanes],
         work: &mut [LevelWork],
     ) -> Result<usize, SolveError> {
-        let len = hierarchy.levels[0].len();
-        let rhs = rhs_lanes(system, columns);
-        k.r.fill([0.0; LANES]);
-        for &(u, b) in &rhs {
-            k.r[u as usize] = b;
+        let mut b2 = [0.0; LANES];
+        for (_, b) in rhs {
+            for k in 0..LANES {
+                b2[k] += b[k] * b[k];
+            }
         }
-        let b2 = dots(&k.r, &k.r, len);
-        let goal: Lanes = lanes(|l| target * target * b2[l]);
-        let mut active: [bool; LANES] = std::array::from_fn(|l| b2[l] > 0.0);
-        let mut restart = [true; LANES];
-        k.x.fill([0.0; LANES]);
-        hierarchy.cycle(0, &k.r, &mut k.z, work);
-        let mut rz = dots(&k.r, &k.z, len);
-        let mut beta = [0.0; LANES];
-        for iteration in 1..=self.max_iterations {
-            if !active.contains(&true) {
-                return Ok(iteration - 1);
+        let goal: Lanes = lanes(|k| target * target * b2[k]);
+        let within = |r2: Lanes| (0..LANES).all(|k| r2[k] <= goal[k]);
+        x.fill([0.0; LANES]);
+        for cycles in 0..self.max_iterations {
+            if within(hierarchy.fine_cycle(rhs, x, work, goal)) {
+                return Ok(cycles);
             }
-            // p = z + beta p (beta = 0 where a lane starts or restarts).
-            let step: Lanes32 = lanes(|l| {
-                if restart[l] || !active[l] {
-                    0.0
-                } else {
-                    beta[l] as f32
-                }
-            });
-            for (p, z) in k.p[..len].iter_mut().zip(&k.z) {
-                *p = lanes(|l| z[l] + step[l] * p[l]);
-            }
-            restart = [false; LANES];
-            let pq = hierarchy.p_dot_ap(&k.p);
-            let alpha: Lanes = lanes(|l| if active[l] { rz[l] / pq[l] } else { 0.0 });
-            let r2 = hierarchy.step(alpha, &k.p, &mut k.x, &mut k.r);
-            let candidates: [bool; LANES] = std::array::from_fn(|l| active[l] && r2[l] <= goal[l]);
-            if candidates.contains(&true) {
-                // The recurrence says a lane is done: check its true residual; a lane that is not
-                // goes on from the true residual with a fresh direction.
-                // (Every candidate lane's recurrence residual is replaced by the true one, in the
-                // same pass; for the lanes that stop it is never read again.)
-                let x = &k.x;
-                let true_r2 = hierarchy.true_residual(&rhs, |q| x[q], Some((&mut k.r, candidates)));
-                for l in (0..LANES).filter(|&l| candidates[l]) {
-                    if true_r2[l] <= goal[l] {
-                        active[l] = false;
-                    } else {
-                        restart[l] = true;
-                    }
-                }
-            }
-            hierarchy.cycle(0, &k.r, &mut k.z, work);
-            let rz_next = dots(&k.r, &k.z, len);
-            // Fletcher-Reeves form of beta, applied at the top of the next iteration.
-            beta = lanes(|l| rz_next[l] / rz[l]);
-            rz = rz_next;
         }
-        if !active.contains(&true) {
+        let r2 = hierarchy.finest.residual_norm(rhs, |q| x[q]);
+        if within(r2) {
             return Ok(self.max_iterations);
         }
-        // Report the worst unfinished lane's true residual.
-        let r2 = hierarchy.true_residual(&rhs, |q| k.x[q], None);
+        // Report the worst lane's residual.
         let residual = (0..LANES)
-            .filter(|&l| active[l])
-            .map(|l| relative(r2[l], b2[l]))
+            .map(|k| relative(r2[k], b2[k]))
             .fold(0.0, f64::max);
         Err(SolveError::NotConverged {
             residual,
@@ -1118,7 +1203,7 @@ fn project_rows(table: &mut [f64], n: usize) {
 
 /// `||B - A X||_F / ||B||_F` of the final table (rows of `n`), read from the table itself.
 fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &[f64], n: usize) -> f64 {
-    let count = hierarchy.levels[0].len();
+    let count = hierarchy.finest.len();
     let (mut r2, mut b2) = (0.0, 0.0);
     let all: Vec<usize> = (0..n).collect();
     for columns in all.chunks(LANES) {
@@ -1134,7 +1219,7 @@ fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &[f64], n: u
                 _ => 0.0,
             })
         };
-        r2 += hierarchy.true_residual(&rhs, x, None).iter().sum::<f64>();
+        r2 += hierarchy.finest.residual_norm(&rhs, x).iter().sum::<f64>();
     }
     relative(r2, b2)
 }

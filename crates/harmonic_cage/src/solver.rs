@@ -17,7 +17,7 @@ pub struct SolveReport {
     /// Unknowns: interior cells (prototype) or interior nodes (real solver).
     pub interior: usize,
     /// Gauss-Seidel rounds (prototype), solves (Cholesky: one factorised solve plus refinement
-    /// steps) or conjugate-gradient iterations of the slowest vertex (multigrid).
+    /// steps) or V-cycles of the slowest block of vertices (multigrid).
     pub rounds: usize,
     /// Relative residual `||B - A X||_F / ||B||_F` of the discrete system the solver solved.
     pub residual: f64,

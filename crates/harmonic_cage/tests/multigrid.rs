@@ -65,6 +65,46 @@ fn multigrid_solves_the_same_system_as_cholesky() {
 }
 
 #[test]
+fn a_slit_between_two_unknowns_cuts_their_link() {
+    // A square with a slit from the top, narrower than a cell and between two columns of nodes:
+    // the nodes on either side are both unknowns, but the link between them crosses the cage
+    // twice. Multigrid reads its finest stencil from the node map, so it must still see the cut
+    // (the direct solver assembles the matrix from the same arms).
+    let cage = common::cage(&[
+        [0.0, 0.0],
+        [4.0, 0.0],
+        [4.0, 4.0],
+        [2.08, 4.0],
+        [2.08, 1.5],
+        [2.02, 1.5],
+        [2.02, 4.0],
+        [0.0, 4.0],
+    ]);
+    let grid = Grid::new(DVec2::new(-0.25, -0.25), 0.125, 36, 36).unwrap();
+    let (direct, _) = CholeskySolver::with_tolerance(1e-13)
+        .solve(&cage, &grid)
+        .unwrap();
+    let (iterative, report) = MultigridSolver::with_tolerance(1e-11)
+        .solve(&cage, &grid)
+        .unwrap();
+    // Nodes x = 2.0 and x = 2.125 (columns 18 and 19) at y = 3.0 (row 26) are both valued.
+    assert_eq!(grid.node_position(18, 26), DVec2::new(2.0, 3.0));
+    assert!(iterative.node_weights(18, 26).is_some() && iterative.node_weights(19, 26).is_some());
+    assert!(
+        report.interior > 400,
+        "coarse levels exist: {}",
+        report.interior
+    );
+    let difference = node_difference(&direct, &iterative);
+    assert!(difference < 1e-8, "{difference:e}");
+    // Across the slit the two sides are far apart in the interior: the left side of the slit
+    // top hardly sees the right one's top vertex.
+    let right_top = iterative.node_weights(19, 32).unwrap()[3];
+    let left_top = iterative.node_weights(18, 32).unwrap()[3];
+    assert!(right_top > 5.0 * left_top, "{right_top} vs {left_top}");
+}
+
+#[test]
 fn iterations_do_not_grow_with_the_grid() {
     // Multigrid's point: the work per unknown stays flat under refinement.
     let cage = common::humanoid();
@@ -222,20 +262,17 @@ fn auto_picks_multigrid_for_large_grids_and_bind_uses_it() {
 }
 
 #[test]
-fn a_budget_between_the_solvers_estimates_fits_the_grid_and_the_leaner_solver() {
-    // The humanoid (19 vertices), where multigrid's estimate is the smaller, and the convex
-    // cage (5), where the direct solve's is.
+fn a_budget_between_the_solvers_estimates_fits_the_grid_and_the_multigrid_solve() {
+    // Multigrid's estimate is the smaller for any cage (8 bytes per node and vertex against the
+    // direct solve's 16, and less fixed overhead): checked on the humanoid (19 vertices) and the
+    // convex cage (5). A budget between the two fits the grid, which the direct solve then refuses
+    // with a typed error and multigrid solves.
     let [convex, .., humanoid] = common::test_cages();
-    for (cage, multigrid_leaner) in [(humanoid, true), (convex, false)] {
+    for cage in [humanoid, convex] {
         let cells = 256u64;
         let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
         let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
-        assert_eq!(
-            multigrid_needs < cholesky_needs,
-            multigrid_leaner,
-            "{} vertices",
-            cage.len()
-        );
+        assert!(multigrid_needs < cholesky_needs, "{} vertices", cage.len());
         let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
         let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)
             .expect("the grid fits the leaner solver's budget");
@@ -244,20 +281,16 @@ fn a_budget_between_the_solvers_estimates_fits_the_grid_and_the_leaner_solver() 
             ..CholeskySolver::with_tolerance(1e-8)
         }
         .solve(&cage, &grid);
-        if multigrid_leaner {
-            assert!(matches!(
-                cholesky,
-                Err(SolveError::Settings(
-                    harmonic_cage::SettingsError::OverMemoryBudget { .. }
-                ))
-            ));
-            let multigrid = MultigridSolver {
-                memory_budget: budget,
-                ..MultigridSolver::with_tolerance(1e-8)
-            };
-            assert!(multigrid.solve(&cage, &grid).is_ok());
-        } else {
-            assert!(cholesky.is_ok());
-        }
+        assert!(matches!(
+            cholesky,
+            Err(SolveError::Settings(
+                harmonic_cage::SettingsError::OverMemoryBudget { .. }
+            ))
+        ));
+        let multigrid = MultigridSolver {
+            memory_budget: budget,
+            ..MultigridSolver::with_tolerance(1e-8)
+        };
+        assert!(multigrid.solve(&cage, &grid).is_ok());
     }
 }

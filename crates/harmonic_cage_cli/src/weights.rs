@@ -29,7 +29,7 @@ pub enum SolverArg {
     Auto,
     /// Sparse Cholesky: fastest up to about 512 x 512, about 7x the weights' memory.
     Cholesky,
-    /// Multigrid-preconditioned conjugate gradients: peak memory about 2.2x the weights.
+    /// Multigrid V-cycles: peak memory about 1.6x the weights.
     Multigrid,
 }
 
