@@ -272,7 +272,7 @@ impl CholeskySolver {
             });
         }
         progress.set(0.9 * SOLVED);
-        let field = HarmonicCoordinates::from_solution(cage.clone(), labels, &ids, &x);
+        let field = HarmonicCoordinates::from_solution(cage.clone(), labels, &ids, &x)?;
         progress.set(SOLVED);
         let report = SolveReport {
             solver: "cholesky",

@@ -18,10 +18,11 @@ use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use crate::cage::{Cage, point_on_edge};
 use crate::coordinates::Coordinates;
-use crate::error::LookupError;
+use crate::error::{LookupError, SolveError};
 use crate::geometry::{barycentric, clip_segment_to_box};
 use crate::grid::Grid;
 use crate::labels::{Label, Labels, SNAP};
+use crate::table::WeightTable;
 
 use crate::laplacian::NONE;
 
@@ -33,7 +34,7 @@ pub struct HarmonicCoordinates {
     /// Per node: its row in `weights`, or `NONE` for exterior nodes.
     slots: Vec<u32>,
     /// One row of `n` weights per valued node (interior nodes first, then boundary nodes).
-    weights: Vec<f64>,
+    weights: WeightTable,
 }
 
 impl HarmonicCoordinates {
@@ -44,55 +45,45 @@ impl HarmonicCoordinates {
         labels: Labels,
         ids: &[u32],
         x: &faer::Mat<f64>,
-    ) -> Self {
-        let n = cage.len();
-        let mut weights = Vec::with_capacity(Self::table_len(&labels, x.nrows(), n));
-        weights.resize(x.nrows() * n, 0.0);
-        // Transposed a block of rows at a time: column by column over the whole table would
-        // write every cache line of it once per column.
-        const ROWS: usize = 256;
-        for (b, block) in weights.chunks_mut(ROWS * n).enumerate() {
-            for c in 0..n {
-                let column = &x.col_as_slice(c)[b * ROWS..];
-                for (row, value) in block.chunks_exact_mut(n).zip(column) {
-                    row[c] = *value;
-                }
-            }
-        }
-        Self::from_rows(cage, labels, ids, weights)
+    ) -> Result<Self, SolveError> {
+        let rows = Self::table_rows(&labels, x.nrows());
+        let mut table = WeightTable::zeros(rows, (0..cage.len()).collect())?;
+        table.fill_from_columns(x);
+        Ok(Self::from_table(cage, labels, ids, table, x.nrows()))
     }
 
-    /// The length of the weights table for `unknowns` solved nodes: one row of `n` per unknown
-    /// and per boundary node. A solver that writes its rows straight into a table reserved with
-    /// this size never copies it.
-    pub(crate) fn table_len(labels: &Labels, unknowns: usize, n: usize) -> usize {
+    /// The rows of the weights table for `unknowns` solved nodes: one per unknown and one per
+    /// boundary node, and at least one past the unknowns (see [`crate::table`]). A solver that
+    /// writes its rows straight into a table of this size never copies it.
+    pub(crate) fn table_rows(labels: &Labels, unknowns: usize) -> usize {
         let boundary_nodes = labels
             .nodes()
             .iter()
             .filter(|l| **l == Label::Boundary)
             .count();
-        (unknowns + boundary_nodes) * n
+        unknowns + boundary_nodes.max(1)
     }
 
-    /// Builds the field from the unknowns' rows (`weights`: row `ids[node]` holds that node's `n`
-    /// weights), appending the boundary nodes' exact boundary values.
-    pub(crate) fn from_rows(
+    /// Builds the field from a table of [`HarmonicCoordinates::table_rows`] rows whose first
+    /// `unknowns` rows are solved (row `ids[node]` holds that node's weights), filling the
+    /// boundary nodes' rows with their exact boundary values.
+    pub(crate) fn from_table(
         cage: Cage,
         labels: Labels,
         ids: &[u32],
-        mut weights: Vec<f64>,
+        mut weights: WeightTable,
+        unknowns: usize,
     ) -> Self {
-        let n = cage.len();
-        let unknowns = weights.len() / n;
         let grid = *labels.grid();
-        weights.resize(Self::table_len(&labels, unknowns, n), 0.0);
         let mut slots = ids.to_vec();
         let mut next = unknowns;
+        let mut values = vec![0.0; cage.len()];
         for (k, label) in labels.nodes().iter().enumerate() {
             if *label == Label::Boundary {
                 let p = grid.node_position(k % grid.nodes_x(), k / grid.nodes_x());
                 let at = cage.closest_boundary_point(p);
-                cage.boundary_coordinates(&at, &mut weights[next * n..(next + 1) * n]);
+                cage.boundary_coordinates(&at, &mut values);
+                weights.set_row(next, &values);
                 slots[k] = next as u32;
                 next += 1;
             }
@@ -115,27 +106,31 @@ impl HarmonicCoordinates {
         &self.labels
     }
 
-    /// The weights at node `(i, j)`, or `None` outside the cage.
-    pub fn node_weights(&self, i: usize, j: usize) -> Option<&[f64]> {
-        let slot = self.slots[self.grid().node_index(i, j)];
-        (slot != NONE).then(|| self.slot_weights(slot))
+    /// The weights at node `(i, j)` (a copy, in vertex order), or `None` outside the cage.
+    pub fn node_weights(&self, i: usize, j: usize) -> Option<Vec<f64>> {
+        self.slot(i, j).map(|slot| {
+            let mut out = vec![0.0; self.cage.len()];
+            self.weights.row(slot, &mut out);
+            out
+        })
     }
 
-    fn slot_weights(&self, slot: u32) -> &[f64] {
-        let n = self.cage.len();
-        &self.weights[slot as usize * n..(slot as usize + 1) * n]
+    /// The row of node `(i, j)` in the table, or `None` outside the cage.
+    fn slot(&self, i: usize, j: usize) -> Option<usize> {
+        let slot = self.slots[self.grid().node_index(i, j)];
+        (slot != NONE).then_some(slot as usize)
     }
 
     /// Bytes held by the weights table.
     pub fn weights_bytes(&self) -> usize {
-        self.weights.len() * std::mem::size_of::<f64>()
+        self.weights.bytes()
     }
 
     /// Values at a cell corner: solved or boundary values, or, for a corner outside the cage (which
     /// an inside triangle can only touch through rounding), its closest boundary point's values.
     fn corner_values(&self, i: usize, j: usize, out: &mut [f64]) {
-        match self.node_weights(i, j) {
-            Some(w) => out.copy_from_slice(w),
+        match self.slot(i, j) {
+            Some(slot) => self.weights.row(slot, out),
             None => {
                 let p = self.grid().node_position(i, j);
                 let at = self.cage.closest_boundary_point(p);
@@ -147,10 +142,7 @@ impl HarmonicCoordinates {
     /// Whether cell `(i, j)` can be interpolated bilinearly (see the module docs).
     fn is_full(&self, i: usize, j: usize, lo: DVec2, hi: DVec2) -> bool {
         let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
-        if corners
-            .iter()
-            .any(|&(a, b)| self.node_weights(a, b).is_none())
-        {
+        if corners.iter().any(|&(a, b)| self.slot(a, b).is_none()) {
             return false;
         }
         let snap = SNAP * self.grid().spacing;
@@ -179,13 +171,9 @@ impl HarmonicCoordinates {
         ];
         out.fill(0.0);
         for ((a, b), f) in corners {
-            if f != 0.0 {
-                let w = self
-                    .node_weights(a, b)
-                    .expect("full cells have valued corners");
-                for (o, w) in out.iter_mut().zip(w) {
-                    *o += f * w;
-                }
+            // (Full cells have valued corners: `is_full` checked.)
+            if let (true, Some(slot)) = (f != 0.0, self.slot(a, b)) {
+                self.weights.add_row(slot, f, out);
             }
         }
     }

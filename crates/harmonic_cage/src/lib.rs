@@ -25,8 +25,8 @@
 //!      boundary values, one sparse Cholesky factorisation for all vertices; fastest on small and
 //!      medium grids, exact to round-off;
 //!    - [`MultigridSolver`]: the same system by geometric multigrid V-cycles in mixed precision,
-//!      four vertices per pass; beyond the weights it keeps the coarse levels and one solution
-//!      vector per thread (1.6x the weights in all at 1024 x 1024 with the human cage)
+//!      four vertices per pass, in the weights table itself; beyond the weights it keeps the
+//!      coarse levels (1.4x the weights in all at 1024 x 1024 with the human cage)
 //!      ([`GridSolver`] picks between the two; `Auto` switches at [`MULTIGRID_FROM_NODES`]);
 //!    - [`PrototypeSolver`], the student prototype's Gauss-Seidel, reproduced exactly as a baseline.
 //! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in
@@ -82,6 +82,7 @@ mod multigrid;
 mod progress;
 mod prototype;
 mod solver;
+mod table;
 
 pub use baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_baked};
 pub use binding::{BindError, Binding, DeformError};

@@ -5,8 +5,9 @@
 //! # Why it exists beside the Cholesky solver
 //! A sparse Cholesky factor of a 2D grid Laplacian holds O(N log N) entries: at 1024 x 1024 cells
 //! it is 404 MiB for 60 MiB of weights. This solver keeps little beyond the weights themselves:
-//! no stored matrix on the finest grid, the coarser levels' stencils, and one solution vector per
-//! thread (README, "Benchmarks", has the measured peak). [`crate::bind`] uses it from
+//! it solves in the weights table ([`crate::table`]), stores no matrix for the finest grid, and
+//! adds the coarser levels' stencils and their scratch vectors: 1.4x the weights in all at that
+//! size (README, "Benchmarks"). [`crate::bind`] uses it from
 //! [`MULTIGRID_FROM_NODES`] grid nodes on; the direct solve stays the default for smaller grids,
 //! where it is faster and exact to round-off.
 //!
@@ -32,7 +33,7 @@
 //! residual, search direction or preconditioned vector, the three vectors per thread that
 //! conjugate gradients with this cycle as preconditioner need (this solver was that until
 //! measured otherwise: the plain cycle takes more rounds, 10 against 8 at 1024 x 1024 and
-//! tolerance 1e-8, each cheaper, in the same time, with 35 MiB less).
+//! tolerance 1e-8, but each is cheaper: 1.2 s against 1.4 s, in 35 MiB less).
 //!
 //! # Precision
 //! The finest level runs in `f64`: its sweeps and residual are those of the `f64` system, so the
@@ -77,6 +78,7 @@ use crate::labels::{Label, Labels};
 use crate::laplacian::{Laplacian, NONE, relative};
 use crate::progress::Progress;
 use crate::solver::{SolveReport, Solver, check_tolerance};
+use crate::table::WeightTable;
 
 /// Grids with at least this many nodes are solved by multigrid in [`crate::bind`]; smaller ones
 /// by the Cholesky solver (measured crossover on the 2-core reference machine: README).
@@ -97,7 +99,7 @@ pub struct MultigridSolver {
     /// At most this many V-cycles per cage vertex.
     pub max_iterations: usize,
     /// Threads solving vertices side by side (1: the calling thread only). Each thread adds its
-    /// own solution vector to the peak memory.
+    /// own coarse-level scratch to the peak memory (a tenth of the weights' size for 19 vertices).
     pub threads: usize,
     /// Refuse grids whose solve would need more bytes than this.
     pub memory_budget: u64,
@@ -126,8 +128,8 @@ impl MultigridSolver {
 
 /// How many cage vertices one thread solves side by side: every stencil pass reads the
 /// hierarchy's arrays once for all of them, and the lanes fill the vector unit. Measured at
-/// 1024 x 1024: 4 lanes are 1.4-2x faster than 1 and faster than 8; each lane adds one `f64`
-/// per unknown to a thread's solution vector.
+/// 1024 x 1024: 4 lanes are 1.4-2x faster than 1 and faster than 8. The weights table stores
+/// its columns in blocks of as many, so a block is solved where it is kept.
 pub const LANES: usize = 4;
 
 /// `f64` lanes: the finest level's solution, residual and right-hand side.
@@ -896,8 +898,8 @@ struct Context<'a> {
     system: &'a Laplacian,
     /// Unknowns.
     count: usize,
-    /// Cage vertices (the table's row length).
-    n: usize,
+    /// Vertices solved (the table's first columns; the other three are derived).
+    solved: usize,
 }
 
 /// The right-hand sides of cage vertices `columns` (at most `LANES`; zero for lanes past them),
@@ -940,38 +942,31 @@ fn wide_triangle(cage: &Cage) -> [usize; 3] {
     [a, b, c]
 }
 
-/// Fills the coordinates of the three vertices `derived` from the others at every unknown, using
+/// Fills the coordinates of the three vertices `derived` from the others in the row of a node at
+/// `p`, using
 /// the two identities the exact discrete solution satisfies: the weights sum to one, and they
 /// reproduce the node's position (`sum_i w_i C_i = p`; the scheme reproduces linear functions).
 /// With `C` measured from the first derived vertex, that is a 2 x 2 system for the other two, as
 /// well conditioned as their triangle is wide. Three fewer solves (16 instead of 19 for a human
 /// cage: four blocks of four lanes instead of five).
-fn derive_three(
-    table: &mut [f64],
-    n: usize,
-    derived: [usize; 3],
-    points: impl Iterator<Item = DVec2>,
-    cage: &Cage,
-) {
+fn derive_three(row: &mut [f64], p: DVec2, derived: [usize; 3], cage: &Cage) {
     let v = cage.vertices();
     let origin = v[derived[0]];
     let (e1, e2) = (v[derived[1]] - origin, v[derived[2]] - origin);
     let det = e1.perp_dot(e2);
-    for (row, p) in table.chunks_exact_mut(n).zip(points) {
-        let (mut sum, mut at) = (0.0, DVec2::ZERO);
-        for (i, w) in row.iter().enumerate() {
-            if !derived.contains(&i) {
-                sum += w;
-                at += *w * (v[i] - origin);
-            }
+    let (mut sum, mut at) = (0.0, DVec2::ZERO);
+    for (i, w) in row.iter().enumerate() {
+        if !derived.contains(&i) {
+            sum += w;
+            at += *w * (v[i] - origin);
         }
-        let rest = p - origin - at;
-        let w1 = rest.perp_dot(e2) / det;
-        let w2 = e1.perp_dot(rest) / det;
-        row[derived[1]] = w1;
-        row[derived[2]] = w2;
-        row[derived[0]] = 1.0 - sum - w1 - w2;
     }
+    let rest = p - origin - at;
+    let w1 = rest.perp_dot(e2) / det;
+    let w2 = e1.perp_dot(rest) / det;
+    row[derived[1]] = w1;
+    row[derived[2]] = w2;
+    row[derived[0]] = 1.0 - sum - w1 - w2;
 }
 
 impl MultigridSolver {
@@ -1021,37 +1016,37 @@ impl MultigridSolver {
         let hierarchy = Hierarchy::new(finest)?;
         progress.set(0.15 * SOLVED);
 
-        let n = cage.len();
-        let mut table = Vec::new();
-        table
-            .try_reserve_exact(HarmonicCoordinates::table_len(&labels, count, n))
-            .map_err(|e| SolveError::Factorisation(format!("weights table: {e}")))?;
-        table.resize(count * n, 0.0);
+        // The solved vertices are stored first, in blocks of lanes, so each block is solved in
+        // the table itself; the derived ones last.
         let derived = wide_triangle(cage);
-        let solved: Vec<usize> = (0..n).filter(|c| !derived.contains(c)).collect();
+        let solved: Vec<usize> = (0..cage.len()).filter(|c| !derived.contains(c)).collect();
+        let order = solved.iter().chain(&derived).copied().collect();
+        let rows = HarmonicCoordinates::table_rows(&labels, count);
+        let mut table = WeightTable::zeros(rows, order)?;
         let ctx = Context {
             hierarchy: &hierarchy,
             system: &system,
             count,
-            n,
+            solved: solved.len(),
         };
-        let mut rounds = self.solve_columns(&ctx, &solved, &mut table, progress, (0.15, 0.9))?;
-        let mut points = vec![DVec2::ZERO; count];
-        for (&k, point) in hierarchy.finest.nodes.iter().zip(&mut points) {
-            let k = k as usize;
-            *point = grid.node_position(k % grid.nodes_x(), k / grid.nodes_x());
-        }
-        derive_three(&mut table, n, derived, points.into_iter(), cage);
-        project_rows(&mut table, n);
-        let mut residual = table_residual(&hierarchy, &system, &table, n);
+        let mut rounds = self.solve_in_table(&ctx, &mut table, progress, (0.15, 0.9))?;
+        let position = |u: usize| {
+            let k = hierarchy.finest.nodes[u] as usize;
+            grid.node_position(k % grid.nodes_x(), k / grid.nodes_x())
+        };
+        table.map_rows(0..count, |u, row| {
+            derive_three(row, position(u), derived, cage);
+            project_row(row);
+        });
+        let mut residual = table_residual(&hierarchy, &system, &table);
         if residual.is_nan() || residual > self.tolerance {
             // The derived columns carry every solved column's error; where that adds up past the
             // tolerance (many vertices, or the boundary nodes' own tiny departure from linear
             // precision), solve them too.
-            let again = self.solve_columns(&ctx, &derived, &mut table, progress, (0.9, 0.95))?;
+            let again = self.solve_apart(&ctx, &derived, &mut table)?;
             rounds = rounds.max(again);
-            project_rows(&mut table, n);
-            residual = table_residual(&hierarchy, &system, &table, n);
+            table.map_rows(0..count, |_, row| project_row(row));
+            residual = table_residual(&hierarchy, &system, &table);
         }
         let factor_bytes = hierarchy.bytes();
         let ids = hierarchy.finest.ids;
@@ -1065,7 +1060,7 @@ impl MultigridSolver {
             });
         }
         progress.set(0.95 * SOLVED);
-        let field = HarmonicCoordinates::from_rows(cage.clone(), labels, &ids, table);
+        let field = HarmonicCoordinates::from_table(cage.clone(), labels, &ids, table, count);
         progress.set(SOLVED);
         let report = SolveReport {
             solver: "multigrid",
@@ -1079,50 +1074,56 @@ impl MultigridSolver {
         Ok((field, report))
     }
 
-    /// Solves cage vertices `columns` block by block on `self.threads` threads, writing each
-    /// block's solution into its columns of `table`; moves `progress` across `share` (of
+    /// Solves the table's solved vertices (its first `ctx.solved` columns) block by block on
+    /// `self.threads` threads, each block in place; moves `progress` across `share` (of
     /// [`SOLVED`]). Returns the most cycles any block took.
-    fn solve_columns(
+    fn solve_in_table(
         &self,
         ctx: &Context<'_>,
-        columns: &[usize],
-        table: &mut [f64],
+        table: &mut WeightTable,
         progress: &Progress,
         share: (f32, f32),
     ) -> Result<usize, SolveError> {
-        let Context {
-            hierarchy,
-            system,
-            count,
-            n,
-        } = *ctx;
-        let shared = Mutex::new(table);
-        let blocks = columns.len().div_ceil(LANES);
-        let next = AtomicUsize::new(0);
+        let blocks = ctx.solved.div_ceil(LANES);
+        let vertices: Vec<Vec<usize>> = (0..blocks)
+            .map(|b| (b * LANES..((b + 1) * LANES).min(ctx.solved)).collect())
+            .collect();
+        let vertices: Vec<Vec<usize>> = vertices
+            .into_iter()
+            .map(|stored| stored.into_iter().map(|s| table.vertex(s)).collect())
+            .collect();
+        // Every solved block is a full block of the table (see `WeightTable`): the solved
+        // columns come first and the three derived ones fill any block's spare lanes.
+        let queue: Vec<_> = table
+            .lane_blocks_mut(ctx.count + 1)
+            .into_iter()
+            .take(blocks)
+            .zip(vertices)
+            .collect();
+        if queue.iter().any(|(x, _)| x.is_none()) {
+            return Err(SolveError::Factorisation(
+                "multigrid: a solved block is not a full block of the table".into(),
+            ));
+        }
+        let queue = Mutex::new(queue);
         let done = AtomicUsize::new(0);
         let rounds = AtomicUsize::new(0);
         let failure = Mutex::new(None);
         let target = 0.25 * self.tolerance;
         let worker = || {
-            let mut work = hierarchy.work();
-            let mut x = vec![[0.0; LANES]; count + 1];
+            let mut work = ctx.hierarchy.work();
             loop {
-                let block = next.fetch_add(1, Ordering::Relaxed);
-                if block >= blocks || failure.lock().map_or(true, |f| f.is_some()) {
+                let next = queue.lock().ok().and_then(|mut q| q.pop());
+                let Some((Some(x), vertices)) = next else {
+                    return;
+                };
+                if failure.lock().map_or(true, |f| f.is_some()) {
                     return;
                 }
-                let lanes = &columns[block * LANES..((block + 1) * LANES).min(columns.len())];
-                let rhs = rhs_lanes(system, lanes);
-                match self.solve_block(hierarchy, &rhs, target, &mut x, &mut work) {
+                let rhs = rhs_lanes(ctx.system, &vertices);
+                match self.solve_block(ctx.hierarchy, &rhs, target, x, &mut work) {
                     Ok(cycles) => {
                         rounds.fetch_max(cycles, Ordering::Relaxed);
-                        if let Ok(mut table) = shared.lock() {
-                            for (row, x) in table.chunks_exact_mut(n).zip(&x[..count]) {
-                                for (&c, value) in lanes.iter().zip(x) {
-                                    row[c] = *value;
-                                }
-                            }
-                        }
                         let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                         let at = share.0 + (share.1 - share.0) * finished as f32 / blocks as f32;
                         progress.set(at * SOLVED);
@@ -1146,6 +1147,34 @@ impl MultigridSolver {
             Some(e) => Err(e),
             None => Ok(rounds.into_inner()),
         }
+    }
+
+    /// Solves cage vertices `vertices` (at most [`LANES`]) on this thread into a vector of their
+    /// own, then copies them into the table: the rare second solve of the derived vertices,
+    /// whose columns do not make a full block of the table. Returns the cycles it took.
+    fn solve_apart(
+        &self,
+        ctx: &Context<'_>,
+        vertices: &[usize],
+        table: &mut WeightTable,
+    ) -> Result<usize, SolveError> {
+        debug_assert!(vertices.len() <= LANES);
+        let mut x = vec![[0.0; LANES]; ctx.count + 1];
+        let rhs = rhs_lanes(ctx.system, vertices);
+        let mut work = ctx.hierarchy.work();
+        let cycles = self.solve_block(
+            ctx.hierarchy,
+            &rhs,
+            0.25 * self.tolerance,
+            &mut x,
+            &mut work,
+        )?;
+        for (u, lanes) in x[..ctx.count].iter().enumerate() {
+            for (&v, &value) in vertices.iter().zip(lanes) {
+                table.set(u, v, value);
+            }
+        }
+        Ok(cycles)
     }
 
     /// V-cycles for one block of cage vertices side by side (right-hand sides `rhs`, zero for
@@ -1189,23 +1218,21 @@ impl MultigridSolver {
     }
 }
 
-/// Each row: negative round-off to zero, then divided by its sum (see the module docs).
-fn project_rows(table: &mut [f64], n: usize) {
-    for row in table.chunks_exact_mut(n) {
-        // (`if w < 0`, not `max`: a NaN must stay NaN for the residual check to see it.)
-        row.iter_mut().filter(|w| **w < 0.0).for_each(|w| *w = 0.0);
-        let sum: f64 = row.iter().sum();
-        if sum > 0.0 {
-            row.iter_mut().for_each(|w| *w /= sum);
-        }
+/// A row: negative round-off to zero, then divided by its sum (see the module docs).
+fn project_row(row: &mut [f64]) {
+    // (`if w < 0`, not `max`: a NaN must stay NaN for the residual check to see it.)
+    row.iter_mut().filter(|w| **w < 0.0).for_each(|w| *w = 0.0);
+    let sum: f64 = row.iter().sum();
+    if sum > 0.0 {
+        row.iter_mut().for_each(|w| *w /= sum);
     }
 }
 
-/// `||B - A X||_F / ||B||_F` of the final table (rows of `n`), read from the table itself.
-fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &[f64], n: usize) -> f64 {
+/// `||B - A X||_F / ||B||_F` of the final table, read from the table itself.
+fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &WeightTable) -> f64 {
     let count = hierarchy.finest.len();
     let (mut r2, mut b2) = (0.0, 0.0);
-    let all: Vec<usize> = (0..n).collect();
+    let all: Vec<usize> = (0..table.vertices()).collect();
     for columns in all.chunks(LANES) {
         let rhs = rhs_lanes(system, columns);
         b2 += rhs
@@ -1215,7 +1242,7 @@ fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &[f64], n: u
             .sum::<f64>();
         let x = |q: usize| -> Lanes {
             lanes(|k| match columns.get(k) {
-                Some(&c) if q < count => table[q * n + c],
+                Some(&c) if q < count => table.get(q, c),
                 _ => 0.0,
             })
         };

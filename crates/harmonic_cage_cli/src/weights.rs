@@ -29,7 +29,7 @@ pub enum SolverArg {
     Auto,
     /// Sparse Cholesky: fastest up to about 512 x 512, about 7x the weights' memory.
     Cholesky,
-    /// Multigrid V-cycles: peak memory about 1.6x the weights.
+    /// Multigrid V-cycles: peak memory about 1.4x the weights.
     Multigrid,
 }
 
