@@ -5,13 +5,15 @@
 //! An edge between two inside vertices can still leave a concave cage (the prototype's model poked
 //! out of the cage like that), so edges are checked against every cage edge, not just vertices.
 
-use glam::{DVec2, Vec2};
+use glam::{DVec2, Vec2, Vec4};
 use serde::{Deserialize, Serialize};
 
 use crate::cage::{Cage, Location};
 use crate::coordinates::BOUNDARY_TOLERANCE;
 use crate::error::CageError;
-use crate::geometry::{orient, orient_fast, orient_fast_f32, surely_counter_clockwise, within_box};
+use crate::geometry::{
+    orient, orient_fast, orient_fast_f32, surely_counter_clockwise_x4, within_box,
+};
 
 /// One containment problem.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -488,12 +490,21 @@ const FLIP_LANES: usize = 4;
 /// bound, without a branch per triangle.
 #[inline]
 fn surely_positive(block: &[[u32; 3]; FLIP_LANES], posed: &[Vec2]) -> bool {
-    let mut all = true;
-    for tri in block {
-        let [a, b, c] = tri.map(|v| posed[v as usize]);
-        all &= surely_counter_clockwise(a, b, c);
-    }
-    all
+    let [t0, t1, t2, t3] = block;
+    // Corner `k` of the four triangles, as x and y lane vectors.
+    let corner = |k: usize| {
+        let (p0, p1, p2, p3) = (
+            posed[t0[k] as usize],
+            posed[t1[k] as usize],
+            posed[t2[k] as usize],
+            posed[t3[k] as usize],
+        );
+        (
+            Vec4::new(p0.x, p1.x, p2.x, p3.x),
+            Vec4::new(p0.y, p1.y, p2.y, p3.y),
+        )
+    };
+    surely_counter_clockwise_x4(corner(0), corner(1), corner(2))
 }
 
 /// `edges` reordered along a Z-order curve through their rest midpoints, so that runs of

@@ -36,12 +36,24 @@ pub(crate) fn orient_fast_f32(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> Op
     certain.then_some(det)
 }
 
-/// Whether [`orient_fast_f32`] says surely positive, without a branch (a flip-test block
-/// computes four of these side by side).
+/// Whether [`orient_fast_f32`] says surely positive for four triangles at once (lane `k` of
+/// each corner's x and y vectors is triangle `k`): the same operations lane by lane, and one
+/// mask test for all four, without a branch. A NaN anywhere is "not surely".
 #[inline(always)]
-pub(crate) fn surely_counter_clockwise(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> bool {
-    let (det, certain) = orient_f32_filtered(a, b, c);
-    certain & (det > 0.0)
+pub(crate) fn surely_counter_clockwise_x4(
+    (ax, ay): (glam::Vec4, glam::Vec4),
+    (bx, by): (glam::Vec4, glam::Vec4),
+    (cx, cy): (glam::Vec4, glam::Vec4),
+) -> bool {
+    const EPSILON: f32 = f32::EPSILON / 2.0;
+    const BOUND: f32 = (3.0 + 16.0 * EPSILON) * EPSILON;
+    let left = (ax - cx) * (by - cy);
+    let right = (ay - cy) * (bx - cx);
+    let det = left - right;
+    let sum = left.abs() + right.abs();
+    // Certain and positive: `det > BOUND * sum` with `sum` at least `1e-30` (see
+    // `orient_f32_filtered`) implies `det > 0`.
+    (sum.cmpge(glam::Vec4::splat(1e-30)) & det.cmpgt(sum * BOUND)).all()
 }
 
 /// The `f32` determinant and whether its sign is certain.
@@ -170,7 +182,12 @@ mod tests {
                 if let Some(det) = orient_fast_f32(a, b, c) {
                     prop_assert_eq!(f64::from(det.signum()), exact.signum());
                 }
-                if surely_counter_clockwise(a, b, c) {
+                // The four-lane test, every lane this triangle: "surely" exactly when the
+                // filter is certain and positive, and then truly positive.
+                let lanes = |p: glam::Vec2| (glam::Vec4::splat(p.x), glam::Vec4::splat(p.y));
+                let surely = surely_counter_clockwise_x4(lanes(a), lanes(b), lanes(c));
+                prop_assert_eq!(surely, orient_fast_f32(a, b, c).is_some_and(|d| d > 0.0));
+                if surely {
                     prop_assert!(exact > 0.0);
                 }
             }

@@ -9,9 +9,11 @@ use harmonic_cage_examples::editor::write_keyframe;
 fn saved_keyframes_read_back_in_order() {
     let source = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/flag.cage.ron");
     let file = parse("flag", &std::fs::read_to_string(source).unwrap()).unwrap();
-    let dir = std::env::temp_dir().join(format!("harmonic-cage-keys-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("flag.cage.ron");
+    let dir = tempfile::Builder::new()
+        .prefix("harmonic-cage-keys-")
+        .tempdir()
+        .unwrap();
+    let path = dir.path().join("flag.cage.ron");
     let rest: Vec<Vec2> = file.cage.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
     let mut raised = rest.clone();
     raised[5].y += 0.5;

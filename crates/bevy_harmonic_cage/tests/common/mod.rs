@@ -1,18 +1,26 @@
 //! A headless app and cage files for the plugin's tests.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bevy::prelude::*;
 use bevy_harmonic_cage::prelude::*;
 
+/// A fresh asset folder for one test, removed when the test ends (it reads as a [`Path`]).
+pub struct AssetDir(tempfile::TempDir);
+
+impl std::ops::Deref for AssetDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
 /// A fresh asset folder for one test.
-pub fn asset_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("bevy_harmonic_cage_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+pub fn asset_dir(name: &str) -> AssetDir {
+    let prefix = format!("bevy_harmonic_cage_{name}_");
+    AssetDir(tempfile::Builder::new().prefix(&prefix).tempdir().unwrap())
 }
 
 /// A headless app: MinimalPlugins, assets from `dir`, meshes, and the plugin.
