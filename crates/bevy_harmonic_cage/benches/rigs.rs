@@ -7,6 +7,10 @@
 //!
 //! Two configurations: Bevy's default task pools, and a compute pool with one thread per core
 //! (the deform and validate stages iterate rigs in parallel on the compute pool).
+//!
+//! With `STAGES=1` in the environment, each configuration also prints (on stderr) the time of
+//! each of the plugin's stages per frame; the timing systems add hand-offs of their own, so the
+//! table's frame times from such a run are not comparable with a plain run's.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -107,6 +111,9 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
         .world_mut()
         .resource_mut::<Assets<CageAsset>>()
         .add(asset);
+    if std::env::var_os("STAGES").is_some() {
+        add_stage_timers(&mut app);
+    }
     for k in 0..rigs {
         let mut player = ClipPlayer::new("pulse");
         player.time = k as f32 * 0.01; // every rig at its own phase
@@ -114,6 +121,43 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
             .spawn((CageRig::new(handle.clone()), player));
     }
     app
+}
+
+/// With `STAGES` set: when each of the plugin's stages starts and ends this frame, and the sums
+/// over the frames so far (label, solve, deform, validate).
+#[derive(Resource, Default)]
+struct Stages {
+    at: [Option<Instant>; 5],
+    sum: [f64; 4],
+    frames: usize,
+}
+
+/// Marker systems between the plugin's system sets, timing each stage. They add hand-offs of
+/// their own, so a run with them measures the stages, not the table's frame times.
+fn add_stage_timers(app: &mut App) {
+    use bevy_harmonic_cage::CageSystems as S;
+    fn mark<const K: usize>(mut stages: ResMut<Stages>) {
+        stages.at[K] = Some(Instant::now());
+        if K == 4 {
+            let at = stages.at;
+            for k in 0..4 {
+                if let (Some(a), Some(b)) = (at[k], at[k + 1]) {
+                    stages.sum[k] += (b - a).as_secs_f64();
+                }
+            }
+            stages.frames += 1;
+        }
+    }
+    app.init_resource::<Stages>().add_systems(
+        PostUpdate,
+        (
+            mark::<0>.before(S::Label),
+            mark::<1>.after(S::Label).before(S::Solve),
+            mark::<2>.after(S::Solve).before(S::Deform),
+            mark::<3>.after(S::Deform).before(S::Validate),
+            mark::<4>.after(S::Validate),
+        ),
+    );
 }
 
 /// Median and 95th percentile of a list of seconds.
@@ -163,6 +207,15 @@ fn measure(compute_threads: Option<usize>) -> Row {
                 .validate_poses = validate;
             times.push(timed(&mut rigs));
         }
+    }
+    if let Some(stages) = rigs.world().get_resource::<Stages>() {
+        // Validated and unvalidated frames alternate: the validate stage's mean is half its cost
+        // on a validated frame.
+        let ms = stages.sum.map(|s| s / stages.frames as f64 * 1e3);
+        eprintln!(
+            "stages, ms per frame (all frames): label {:.3}, solve {:.3}, deform {:.3}, validate {:.3}",
+            ms[0], ms[1], ms[2], ms[3]
+        );
     }
     let (base_times, validated, unvalidated) =
         (stats(base_times), stats(validated), stats(unvalidated));

@@ -23,11 +23,11 @@
 //!
 //! ## What happens each frame
 //! In `PostUpdate`, four [`CageSystems`] sets run in order (label, solve, deform, validate), all
-//! after Bevy sends the frame's asset messages and before it computes 2D bounds. Solves run on
-//! Bevy's async compute pool and never stall a frame; a rig keeps its last good shape while a
-//! hot-reloaded cage re-solves, and stale results are dropped. Deformation writes the rig's own
-//! mesh only when its [`CagePose`] or binding changed; it is a pure function of the rest mesh,
-//! the weights and the pose.
+//! before Bevy announces the frame's changed assets, so a pose is drawn and culled the frame it is
+//! set. Solves run on Bevy's async compute pool and never stall a frame; a rig keeps its last
+//! good shape while a hot-reloaded cage re-solves, and stale results are dropped. Deformation
+//! writes the rig's own mesh only when its [`CagePose`] or binding changed; it is a pure function
+//! of the rest mesh, the weights and the pose.
 //!
 //! ## Problems
 //! Nothing here panics on user data. A bad cage file fails to load with a [`CageFileError`] naming

@@ -14,10 +14,11 @@ use crate::asset::CageAsset;
 use crate::components::{CagePose, CageRig, Deformed, RigBinding, RigState, RigStatus};
 use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 
-/// The plugin's stages, in `PostUpdate`, in this order, all after Bevy sends the frame's asset
-/// messages (`AssetEventSystems`, so a reloaded cage file is seen the frame it is replaced) and
-/// before Bevy computes 2D bounds (`VisibilitySystems::CalculateBounds`, so culling sees the
-/// deformed mesh):
+/// The plugin's stages, in `PostUpdate`, in this order, all before Bevy announces the frame's
+/// changed assets (`AssetEventSystems`) and so before it computes 2D bounds
+/// (`VisibilitySystems::CalculateBounds`): the renderer and culling see a deformed mesh the frame
+/// its pose is set. (A hot-reloaded cage file is noticed the frame after Bevy replaces it, when
+/// its message has been sent; the rig keeps its last good binding meanwhile.)
 ///
 /// 1. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
 ///    own mesh and a rest [`CagePose`], and starts what must be (re)solved.
@@ -112,11 +113,10 @@ impl Plugin for CageRigPlugin {
                     CageSystems::Validate,
                 )
                     .chain()
-                    // Bevy replaces a reloaded asset in `PreUpdate` but sends its `Modified`
-                    // message in `PostUpdate`; labelling after that sees both in the same frame
-                    // (before, a rig could report `Ready` for a frame with the new file loaded
-                    // and its solve not yet started).
-                    .after(AssetEventSystems)
+                    // Bevy announces changed assets in `AssetEventSystems`, and the renderer and
+                    // the 2D bounds learn of changed meshes from those messages: deforming before
+                    // it gets a pose on screen (and into culling) the frame it is set.
+                    .before(AssetEventSystems)
                     .before(VisibilitySystems::CalculateBounds),
             )
             .add_systems(

@@ -93,14 +93,26 @@ fn hot_reload_resolves_and_keeps_the_last_good_version() {
     };
     assert_eq!(cage_top(&app), 8.0);
 
-    // A changed file (shorter right leg) re-solves.
+    // A changed file (shorter right leg) re-solves: a new binding arrives. (Bevy announces the
+    // reloaded asset after the plugin's stages, so for one frame the new file is loaded and the
+    // rig still `Ready` with the old binding; waiting for the status alone would be a race.)
+    let binding = |app: &App| app.world().get::<RigBinding>(rig).unwrap().binding.clone();
+    let first = binding(&app).expect("solved");
     std::fs::write(&path, u_file(32, 6.0)).unwrap();
     app.world().resource::<AssetServer>().reload("u.cage.ron");
-    assert!(run_until(&mut app, |app| cage_top(app) == 6.0
-        && status(app, rig) == RigStatus::Ready));
-    // Ready means the new file's solve is done: none starts a frame later.
-    app.update();
-    assert_eq!(status(&app, rig), RigStatus::Ready);
+    assert!(run_until(&mut app, |app| {
+        status(app, rig) == RigStatus::Ready
+            && binding(app).is_some_and(|b| !std::sync::Arc::ptr_eq(&b, &first))
+    }));
+    assert_eq!(cage_top(&app), 6.0);
+    for _ in 0..10 {
+        app.update();
+        assert_eq!(
+            status(&app, rig),
+            RigStatus::Ready,
+            "no second solve of one reload"
+        );
+    }
     assert_eq!(
         app.world().get::<CagePose>(rig).unwrap().0[2].y,
         8.0,

@@ -51,6 +51,40 @@ fn posed_mesh_equals_the_cores_deformation() {
 }
 
 #[test]
+fn a_posed_mesh_is_announced_the_frame_it_changes() {
+    // The renderer and the 2D bounds learn of changed meshes from Bevy's `AssetEvent<Mesh>`
+    // messages, which Bevy sends in `PostUpdate`: the deform stage must run before that, or a
+    // pose would be drawn (and culled) a frame late.
+    let dir = asset_dir("announced");
+    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
+    let mut app = app(&dir);
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
+    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    app.update();
+    let mesh = app.world().get::<Mesh2d>(rig).unwrap().0.id();
+    // (A cursor, not the current buffer: headless frames are far shorter than a fixed time
+    // step, and Bevy swaps message buffers on fixed steps.)
+    let mut cursor = app
+        .world()
+        .resource::<Messages<AssetEvent<Mesh>>>()
+        .get_cursor_current();
+    let mut modified = |app: &App| {
+        let messages = app.world().resource::<Messages<AssetEvent<Mesh>>>();
+        let new: Vec<_> = cursor.read(messages).collect();
+        new.contains(&&AssetEvent::Modified { id: mesh })
+    };
+    app.update();
+    assert!(!modified(&app), "an unchanged pose writes nothing");
+    app.world_mut().get_mut::<CagePose>(rig).unwrap().0[6].x += 0.3;
+    app.update();
+    assert!(
+        modified(&app),
+        "the frame's pose is announced the same frame"
+    );
+}
+
+#[test]
 fn two_rigs_sharing_an_asset_own_their_meshes() {
     let dir = asset_dir("shared");
     std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();

@@ -251,8 +251,9 @@ pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u12
 /// Bytes a [`crate::MultigridSolver`] solve needs, at most: the weights (8 bytes per node and
 /// vertex; the solver works in them), the node maps (8 bytes per node), the hierarchy (measured:
 /// 50-53 bytes per unknown, most of it the coarse levels' stencils; counted as 56) and, per
-/// thread, the coarse levels' scratch vectors (about 11 bytes per unknown; counted as 16). Every
-/// node is counted as an unknown.
+/// thread, the coarse levels' scratch vectors (about 11 bytes per unknown; counted as 16), or, if
+/// more, what the rare second solve of the derived vertices takes on its own (its own solution
+/// vector and scratch: 43 bytes per unknown; counted as 48). Every node is counted as an unknown.
 pub fn estimated_multigrid_bytes(
     cells_x: u64,
     cells_y: u64,
@@ -260,8 +261,8 @@ pub fn estimated_multigrid_bytes(
     threads: usize,
 ) -> u128 {
     let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
-    let per_thread = 16 * threads.max(1) as u128;
-    nodes.saturating_mul(8 * vertices as u128 + 8 + 56 + per_thread)
+    let solving = (16 * threads.max(1) as u128).max(48);
+    nodes.saturating_mul(8 * vertices as u128 + 8 + 56 + solving)
 }
 
 /// The budget check of [`Grid::fit`]: whether either solver could solve this grid.

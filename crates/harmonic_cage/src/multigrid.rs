@@ -1049,8 +1049,13 @@ impl MultigridSolver {
             residual = table_residual(&hierarchy, &system, &table);
         }
         let factor_bytes = hierarchy.bytes();
-        let ids = hierarchy.finest.ids;
-        drop((hierarchy.levels, hierarchy.coarsest, system));
+        let Hierarchy {
+            mut finest,
+            levels,
+            coarsest,
+        } = hierarchy;
+        let ids = std::mem::take(&mut finest.ids);
+        drop((finest, levels, coarsest, system));
         // A NaN residual is a failure too.
         if residual.is_nan() || residual > self.tolerance {
             return Err(SolveError::NotConverged {
@@ -1209,7 +1214,10 @@ impl MultigridSolver {
         // Report the worst lane's residual.
         let residual = (0..LANES)
             .map(|k| relative(r2[k], b2[k]))
-            .fold(0.0, f64::max);
+            .fold(
+                0.0,
+                |worst: f64, r| if r.is_nan() || r > worst { r } else { worst },
+            );
         Err(SolveError::NotConverged {
             residual,
             tolerance: self.tolerance,
