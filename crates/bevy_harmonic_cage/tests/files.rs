@@ -75,13 +75,8 @@ fn a_broken_file_is_a_message_and_the_app_keeps_running() {
 
 #[test]
 fn hot_reload_resolves_and_keeps_the_last_good_version() {
-    let dir = asset_dir("reload");
+    let (dir, mut app, handle, rig) = ready_rig("reload", &u_file(32, 8.0), |_| {});
     let path = dir.join("u.cage.ron");
-    std::fs::write(&path, u_file(32, 8.0)).unwrap();
-    let mut app = app(&dir);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
     let cage_top = |app: &App| {
         app.world()
             .resource::<Assets<CageAsset>>()

@@ -10,16 +10,7 @@ use common::*;
 
 #[test]
 fn posed_mesh_equals_the_cores_deformation() {
-    let dir = asset_dir("posed");
-    std::fs::write(dir.join("u.cage.ron"), u_file(64, 8.0)).unwrap();
-    let mut app = app(&dir);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
-    assert!(
-        run_until(&mut app, |app| status(app, rig) == RigStatus::Ready),
-        "{:?}",
-        status(&app, rig)
-    );
+    let (_dir, mut app, handle, rig) = ready_rig("posed", &u_file(64, 8.0), |_| {});
 
     // Pose the cage: the left leg's top moves right.
     let mut pose = app.world().get::<CagePose>(rig).unwrap().0.clone();
@@ -55,12 +46,7 @@ fn a_posed_mesh_is_announced_the_frame_it_changes() {
     // The renderer and the 2D bounds learn of changed meshes from Bevy's `AssetEvent<Mesh>`
     // messages, which Bevy sends in `PostUpdate`: the deform stage must run before that, or a
     // pose would be drawn (and culled) a frame late.
-    let dir = asset_dir("announced");
-    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
-    let mut app = app(&dir);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (_dir, mut app, _, rig) = ready_rig("announced", &u_file(32, 8.0), |_| {});
     app.update();
     let mesh = app.world().get::<Mesh2d>(rig).unwrap().0.id();
     // (A cursor, not the current buffer: headless frames are far shorter than a fixed time
@@ -153,14 +139,10 @@ fn two_hundred_rigs_in_one_app() {
 
 #[test]
 fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve() {
-    let dir = asset_dir("more-vertices");
-    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
-    let mut app = app(&dir);
-    collect::<RigFailed>(&mut app);
-    collect::<CageProblem>(&mut app);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (dir, mut app, _, rig) = ready_rig("more-vertices", &u_file(32, 8.0), |app| {
+        collect::<RigFailed>(app);
+        collect::<CageProblem>(app);
+    });
     let before = mesh_positions(&mut app, rig);
     // The same U with a ninth vertex halfway along the bottom.
     let nine = r#"(
@@ -209,13 +191,9 @@ fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve(
 
 #[test]
 fn a_pose_of_the_wrong_length_is_reported_and_replaced() {
-    let dir = asset_dir("wrong-pose");
-    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
-    let mut app = app(&dir);
-    collect::<RigFailed>(&mut app);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (_dir, mut app, _, rig) = ready_rig("wrong-pose", &u_file(32, 8.0), |app| {
+        collect::<RigFailed>(app);
+    });
     assert!(
         seen::<RigFailed>(&app).is_empty(),
         "a new rig's empty pose is expected"
@@ -243,13 +221,9 @@ fn a_pose_of_the_wrong_length_is_reported_and_replaced() {
 
 #[test]
 fn a_folding_pose_is_reported_and_validation_can_wait() {
-    let dir = asset_dir("folding");
-    std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
-    let mut app = app(&dir);
-    collect::<CageProblem>(&mut app);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (_dir, mut app, _, rig) = ready_rig("folding", &u_file(32, 8.0), |app| {
+        collect::<CageProblem>(app);
+    });
     app.update();
     let pose_problems = |app: &mut App| -> Vec<ProblemKind> {
         take_seen::<CageProblem>(app)

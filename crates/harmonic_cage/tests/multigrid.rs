@@ -7,7 +7,8 @@ mod common;
 use glam::DVec2;
 use harmonic_cage::{
     BindSettings, CholeskySolver, Coordinates, Grid, GridSolver, HarmonicCoordinates,
-    MULTIGRID_FROM_NODES, MultigridSolver, Outside, Resolution, SolveError, Solver, bind,
+    MULTIGRID_FROM_NODES, MultigridSolver, Outside, Resolution, SolveError, SolveReport, Solver,
+    bind,
 };
 
 fn grid(cage: &harmonic_cage::Cage, cells: u32) -> Grid {
@@ -39,6 +40,20 @@ fn node_difference(a: &HarmonicCoordinates, b: &HarmonicCoordinates) -> f64 {
     worst
 }
 
+/// The direct solve to round-off and the multigrid solve to 1e-11, on the same grid.
+fn both_solves(
+    cage: &harmonic_cage::Cage,
+    grid: &Grid,
+) -> (HarmonicCoordinates, HarmonicCoordinates, SolveReport) {
+    let (direct, _) = CholeskySolver::with_tolerance(1e-13)
+        .solve(cage, grid)
+        .unwrap();
+    let (iterative, report) = MultigridSolver::with_tolerance(1e-11)
+        .solve(cage, grid)
+        .unwrap();
+    (direct, iterative, report)
+}
+
 #[test]
 fn multigrid_solves_the_same_system_as_cholesky() {
     for (name, cage) in ["convex", "star", "U", "humanoid"]
@@ -46,12 +61,7 @@ fn multigrid_solves_the_same_system_as_cholesky() {
         .zip(common::test_cages())
     {
         let grid = grid(&cage, 128);
-        let (direct, _) = CholeskySolver::with_tolerance(1e-13)
-            .solve(&cage, &grid)
-            .unwrap();
-        let (iterative, report) = MultigridSolver::with_tolerance(1e-11)
-            .solve(&cage, &grid)
-            .unwrap();
+        let (direct, iterative, report) = both_solves(&cage, &grid);
         let difference = node_difference(&direct, &iterative);
         eprintln!(
             "{name}: {} iterations, residual {:.1e}, max difference {difference:.1e}",
@@ -81,12 +91,7 @@ fn a_slit_between_two_unknowns_cuts_their_link() {
         [0.0, 4.0],
     ]);
     let grid = Grid::new(DVec2::new(-0.25, -0.25), 0.125, 36, 36).unwrap();
-    let (direct, _) = CholeskySolver::with_tolerance(1e-13)
-        .solve(&cage, &grid)
-        .unwrap();
-    let (iterative, report) = MultigridSolver::with_tolerance(1e-11)
-        .solve(&cage, &grid)
-        .unwrap();
+    let (direct, iterative, report) = both_solves(&cage, &grid);
     // Nodes x = 2.0 and x = 2.125 (columns 18 and 19) at y = 3.0 (row 26) are both valued.
     assert_eq!(grid.node_position(18, 26), DVec2::new(2.0, 3.0));
     assert!(iterative.node_weights(18, 26).is_some() && iterative.node_weights(19, 26).is_some());

@@ -23,6 +23,28 @@ pub fn asset_dir(name: &str) -> AssetDir {
     AssetDir(tempfile::Builder::new().prefix(&prefix).tempdir().unwrap())
 }
 
+/// A rig of the cage file `file`, written as `u.cage.ron` in a fresh folder, and solved: the
+/// folder (keep it for the test's length), the app, the rig's asset and its entity. `setup` runs
+/// on the app before the rig is spawned (to register message collectors, say).
+pub fn ready_rig(
+    name: &str,
+    file: &str,
+    setup: impl FnOnce(&mut App),
+) -> (AssetDir, App, Handle<CageAsset>, Entity) {
+    let dir = asset_dir(name);
+    std::fs::write(dir.join("u.cage.ron"), file).unwrap();
+    let mut app = app(&dir);
+    setup(&mut app);
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
+    assert!(
+        run_until(&mut app, |app| status(app, rig) == RigStatus::Ready),
+        "{:?}",
+        status(&app, rig)
+    );
+    (dir, app, handle, rig)
+}
+
 /// A headless app: MinimalPlugins, assets from `dir`, meshes, and the plugin.
 pub fn app(dir: &Path) -> App {
     let mut app = App::new();
