@@ -7,9 +7,9 @@
 //! it is 404 MiB for 60 MiB of weights. This solver keeps little beyond the weights themselves:
 //! it solves in the weights table ([`crate::table`]), stores no matrix for the finest grid, and
 //! adds the coarser levels' stencils and their scratch vectors: 1.4x the weights in all at that
-//! size (README, "Benchmarks"). [`crate::bind`] uses it from
-//! [`MULTIGRID_FROM_NODES`] grid nodes on; the direct solve stays the default for smaller grids,
-//! where it is faster and exact to round-off.
+//! size (README, "Benchmarks"). [`crate::bind`] uses it from [`MULTIGRID_FROM_NODES`] grid nodes
+//! on; the direct solve stays the default for smaller grids, where it is faster and exact to
+//! round-off.
 //!
 //! # The hierarchy
 //! Level 0 is the solve's grid. Its five-point stencil is not stored: an unknown's neighbours are
@@ -31,9 +31,9 @@
 //! step length that minimises the error's energy norm ([`step_length`]), as many sweeps in the
 //! reverse colour order. The cycle works on the solution in place: the finest level keeps no
 //! residual, search direction or preconditioned vector, the three vectors per thread that
-//! conjugate gradients with this cycle as preconditioner need (this solver was that until
-//! measured otherwise: the plain cycle takes more rounds, 10 against 8 at 1024 x 1024 and
-//! tolerance 1e-8, but each is cheaper: 1.2 s against 1.4 s, in 35 MiB less).
+//! conjugate gradients with this cycle as preconditioner need. Measured against that design at
+//! 1024 x 1024 and tolerance 1e-8: 10 cycles against 8 iterations, but each cheaper, 1.2 s
+//! against 1.4 s, in 35 MiB less.
 //!
 //! # Precision
 //! The finest level runs in `f64`: its sweeps and residual are those of the `f64` system, so the
