@@ -221,7 +221,8 @@ mod random_cages {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
 
-        /// Random star-shaped cages (random radii at sorted angles): the properties hold everywhere.
+        /// Random star-shaped cages (random radii at sorted angles): the properties hold everywhere,
+        /// for both solvers, and the two agree.
         #[test]
         fn properties_hold_on_random_star_shaped_cages(
             radii in proptest::collection::vec(0.3f64..3.0, 3..14),
@@ -235,13 +236,21 @@ mod random_cages {
                 })
                 .collect();
             let cage = Cage::new(points).unwrap();
-            let (field, grid) = solve(&cage, 48);
-            let mut w = vec![0.0; k];
+            let (direct, grid) = solve_with(&cage, 48, Which::Cholesky);
+            let (iterative, _) = solve_with(&cage, 48, Which::Multigrid);
+            let (mut w, mut v) = (vec![0.0; k], vec![0.0; k]);
             for p in common::sample_points(&cage, 200, grid.spacing) {
-                field.coordinates_at(p, Outside::Error, &mut w).unwrap();
-                prop_assert!((w.iter().sum::<f64>() - 1.0).abs() <= 1e-12);
-                prop_assert!(w.iter().all(|x| *x >= -1e-12));
-                prop_assert!(reproduce(&w, cage.vertices()).distance(p) <= 1e-9 * cage.diagonal());
+                direct.coordinates_at(p, Outside::Error, &mut v).unwrap();
+                iterative.coordinates_at(p, Outside::Error, &mut w).unwrap();
+                for w in [&w, &v] {
+                    prop_assert!((w.iter().sum::<f64>() - 1.0).abs() <= 1e-12);
+                    prop_assert!(w.iter().all(|x| *x >= -1e-12));
+                    prop_assert!(
+                        reproduce(w, cage.vertices()).distance(p) <= 1e-9 * cage.diagonal()
+                    );
+                }
+                let apart = w.iter().zip(&v).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                prop_assert!(apart <= 1e-8, "solvers {apart:e} apart at {p}");
             }
         }
     }
