@@ -172,7 +172,9 @@ impl HarmonicCoordinates {
         out.fill(0.0);
         for ((a, b), f) in corners {
             // (Full cells have valued corners: `is_full` checked.)
-            if let (true, Some(slot)) = (f != 0.0, self.slot(a, b)) {
+            if f != 0.0
+                && let Some(slot) = self.slot(a, b)
+            {
                 self.weights.add_row(slot, f, out);
             }
         }

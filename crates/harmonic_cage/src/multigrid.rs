@@ -310,19 +310,30 @@ impl Finest {
         }
     }
 
-    /// The lanes' true `||b - A x||^2`, with `x_q` given by `x(q)` (zero for `q` = the unknown
-    /// count).
-    fn residual_norm(&self, rhs: &Rhs, x: impl Fn(usize) -> Lanes) -> Lanes {
+    /// Calls `f(p, r_p)` for every unknown in order, `r = b - A x` with `x_q` given by `x(q)`
+    /// (zero for `q` = the unknown count); returns the lanes' `||r||^2`.
+    fn residuals(
+        &self,
+        rhs: &Rhs,
+        x: impl Fn(usize) -> Lanes,
+        mut f: impl FnMut(usize, Lanes),
+    ) -> Lanes {
         let mut sum = [0.0; LANES];
         let mut b = RhsCursor::new(rhs, 0);
         for p in 0..self.len() {
             let (bp, ax) = (b.at(p), self.apply(p, &x));
+            let r: Lanes = lanes(|k| bp[k] - ax[k]);
             for k in 0..LANES {
-                let r = bp[k] - ax[k];
-                sum[k] += r * r;
+                sum[k] += r[k] * r[k];
             }
+            f(p, r);
         }
         sum
+    }
+
+    /// The lanes' true `||b - A x||^2` (see [`Finest::residuals`]).
+    fn residual_norm(&self, rhs: &Rhs, x: impl Fn(usize) -> Lanes) -> Lanes {
+        self.residuals(rhs, x, |_, _| {})
     }
 
     /// Calls `f(p, parents, weight)` for every unknown in order, with its parents on level 1.
@@ -801,15 +812,15 @@ impl Hierarchy {
     fn direct_correction(&self, rhs: &Rhs, x: &mut [Lanes], goal: Lanes) -> Lanes {
         let fine = &self.finest;
         let mut residual = Mat::<f64>::zeros(fine.len(), LANES);
-        let mut r2 = [0.0; LANES];
-        let mut b = RhsCursor::new(rhs, 0);
-        for p in 0..fine.len() {
-            let (bp, ax) = (b.at(p), fine.apply(p, &|q| x[q]));
-            for k in 0..LANES {
-                residual[(p, k)] = bp[k] - ax[k];
-                r2[k] += residual[(p, k)] * residual[(p, k)];
-            }
-        }
+        let r2 = fine.residuals(
+            rhs,
+            |q| x[q],
+            |p, r| {
+                for (k, r) in r.into_iter().enumerate() {
+                    residual[(p, k)] = r;
+                }
+            },
+        );
         if (0..LANES).all(|k| r2[k] <= goal[k]) {
             return r2;
         }
@@ -1090,12 +1101,13 @@ impl MultigridSolver {
         share: (f32, f32),
     ) -> Result<usize, SolveError> {
         let blocks = ctx.solved.div_ceil(LANES);
+        // Block `b`'s cage vertices: those stored in its columns.
         let vertices: Vec<Vec<usize>> = (0..blocks)
-            .map(|b| (b * LANES..((b + 1) * LANES).min(ctx.solved)).collect())
-            .collect();
-        let vertices: Vec<Vec<usize>> = vertices
-            .into_iter()
-            .map(|stored| stored.into_iter().map(|s| table.vertex(s)).collect())
+            .map(|b| {
+                (b * LANES..((b + 1) * LANES).min(ctx.solved))
+                    .map(|s| table.vertex(s))
+                    .collect()
+            })
             .collect();
         // Every solved block is a full block of the table (see `WeightTable`): the solved
         // columns come first and the three derived ones fill any block's spare lanes.
