@@ -5,6 +5,9 @@
 //! cargo bench -p bevy_harmonic_cage --bench rigs
 //! ```
 //!
+//! Clips advance 1/60 s per update (a 60 Hz game's frame), so each frame's pose differs from the
+//! last by what it would in a game, not by this machine's frame time.
+//!
 //! Two configurations: Bevy's default task pools, and a compute pool with one thread per core
 //! (the deform and validate stages iterate rigs in parallel on the compute pool).
 //!
@@ -13,9 +16,10 @@
 //! table's frame times from such a run are not comparable with a plain run's.
 
 use std::collections::BTreeMap;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{CageFile, ClipSpec, KeySpec, MeshSpec, SolverSpec};
 
@@ -104,6 +108,10 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
         bevy::mesh::MeshPlugin,
         HarmonicCagePlugins,
     ));
+    // Clips advance a 60 Hz frame per update, as in a game, whatever this machine's frame time.
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )));
     let rig =
         bevy_harmonic_cage::Rig::from_file("bench", cage_file(), None).expect("valid bench cage");
     let asset = bevy_harmonic_cage::CageAsset::from_rig(rig);
@@ -182,7 +190,14 @@ struct Row {
 
 fn measure(compute_threads: Option<usize>) -> Row {
     let mut base = app(0, compute_threads);
+    // Two apps of rigs, one validating every pose and one not (its validate stage off), so that
+    // each validated frame's pose is one 60 Hz frame on from the last validated one.
     let mut rigs = app(RIGS, compute_threads);
+    let mut unchecked = app(RIGS, compute_threads);
+    unchecked
+        .world_mut()
+        .resource_mut::<CageSettings>()
+        .validate_poses = false;
     let ready = |app: &mut App| {
         let mut q = app.world_mut().query::<&RigStatus>();
         q.iter(app.world()).all(|s| *s == RigStatus::Ready)
@@ -192,7 +207,10 @@ fn measure(compute_threads: Option<usize>) -> Row {
         rigs.update();
     }
     let solve_all = started.elapsed().as_secs_f64();
-    for app in [&mut base, &mut rigs] {
+    while !ready(&mut unchecked) {
+        unchecked.update();
+    }
+    for app in [&mut base, &mut rigs, &mut unchecked] {
         for _ in 0..20 {
             app.update();
         }
@@ -201,19 +219,13 @@ fn measure(compute_threads: Option<usize>) -> Row {
     let (mut base_times, mut validated, mut unvalidated) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..FRAMES {
         base_times.push(timed(&mut base));
-        for (validate, times) in [(true, &mut validated), (false, &mut unvalidated)] {
-            rigs.world_mut()
-                .resource_mut::<CageSettings>()
-                .validate_poses = validate;
-            times.push(timed(&mut rigs));
-        }
+        validated.push(timed(&mut rigs));
+        unvalidated.push(timed(&mut unchecked));
     }
     if let Some(stages) = rigs.world().get_resource::<Stages>() {
-        // Validated and unvalidated frames alternate: the validate stage's mean is half its cost
-        // on a validated frame.
         let ms = stages.sum.map(|s| s / stages.frames as f64 * 1e3);
         eprintln!(
-            "stages, ms per frame (all frames): label {:.3}, solve {:.3}, deform {:.3}, validate {:.3}",
+            "stages, ms per frame (validated app): label {:.3}, solve {:.3}, deform {:.3}, validate {:.3}",
             ms[0], ms[1], ms[2], ms[3]
         );
     }

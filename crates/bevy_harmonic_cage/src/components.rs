@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use harmonic_cage::{Binding, PoseCheck, Problem};
+use harmonic_cage::{Binding, Clearance, PoseCheck, Problem};
 
 use crate::asset::CageAsset;
 
@@ -85,8 +85,11 @@ pub struct RigBinding {
 pub(crate) struct RigState {
     /// The binding in use (the last good one during a re-solve).
     pub binding: Option<Arc<Binding>>,
-    /// Per-frame containment checks for the bound mesh.
+    /// Per-frame containment checks for the bound mesh (made for its binding, so that poses
+    /// that cannot have problems are skipped).
     pub pose_check: Option<Arc<PoseCheck>>,
+    /// What this rig's last clean full check proved about the poses near it.
+    pub clearance: Clearance,
     /// The mesh this rig owns.
     pub mesh: Option<Handle<Mesh>>,
     /// Which version of the asset the binding is for (0: none yet).

@@ -8,7 +8,9 @@ use bevy::camera::visibility::VisibilitySystems;
 use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
-use harmonic_cage::{BindReport, Binding, PoseCheck, Progress, RigError, bind_with_progress};
+use harmonic_cage::{
+    BindReport, Binding, Clearance, PoseCheck, Progress, RigError, bind_with_progress,
+};
 
 use crate::asset::CageAsset;
 use crate::components::{CagePose, CageRig, Deformed, RigBinding, RigState, RigStatus};
@@ -290,7 +292,12 @@ fn collect_solves(
         };
         let result = result
             .map_err(|e| format!("{}: {e}", asset.name))
-            .map(|(binding, report)| {
+            .and_then(|(binding, report)| {
+                let check = PoseCheck::for_binding(&asset.rest_mesh(), &asset.triangles, &binding)
+                    .map_err(|e| format!("{}: {e}", asset.name))?;
+                Ok((binding, report, check))
+            })
+            .map(|(binding, report, check)| {
                 let binding = Arc::new(binding);
                 let solve = report.as_ref().and_then(|r| r.solve.as_ref());
                 let info = RigBinding {
@@ -304,11 +311,7 @@ fn collect_solves(
                     solve_seconds: solve.map_or(0.0, |s| s.seconds),
                     bind_seconds: report.map_or(0.0, |r| r.seconds),
                 };
-                (
-                    binding,
-                    Arc::new(PoseCheck::new(&asset.rest_mesh(), &asset.triangles)),
-                    info,
-                )
+                (binding, Arc::new(check), info)
             });
         solves.done.insert(id, Solved { version, result });
     }
@@ -352,6 +355,7 @@ fn apply_solves(
                     meshes.insert(handle.id(), build_mesh(asset)).ok();
                 }
                 state.pose_check = Some(check.clone());
+                state.clearance = Clearance::default();
                 state.binding = Some(binding.clone());
                 state.dirty = true;
                 state.revalidate = true;
@@ -439,15 +443,17 @@ fn validate_rigs(
 ) {
     // Check every changed pose in parallel, keeping what each found on its rig ...
     rigs.par_iter_mut().for_each(|(_, pose, mut state)| {
+        let state = &mut *state;
         // A new binding deforms the same pose differently: check it again.
         let revalidate = std::mem::take(&mut state.revalidate);
-        let Some(check) = state.pose_check.clone() else {
+        let Some(check) = &state.pose_check else {
             return;
         };
         if !(pose.is_changed() || revalidate) || state.posed.is_empty() {
             return;
         }
-        state.found = check.check(&pose.0, &state.posed);
+        // A pose the last clean full check vouches for is skipped (see `check_moving`).
+        state.found = check.check_moving(&mut state.clearance, &pose.0, &state.posed);
     });
     // ... then report them in entity order.
     for (entity, _, mut state) in &mut rigs {

@@ -265,3 +265,56 @@ fn a_folding_pose_is_reported_and_validation_can_wait() {
     app.update();
     assert_eq!(pose_problems(&mut app), found);
 }
+
+#[test]
+fn a_pose_walked_slowly_into_a_fold_gets_a_full_checks_messages_every_frame() {
+    // The plugin skips the check of poses its last clean check vouches for; frame by frame, the
+    // messages must still be those of a full check of that frame's positions.
+    let (_dir, mut app, handle, rig) = ready_rig("walked", &u_file(32, 8.0), |app| {
+        collect::<CageProblem>(app);
+    });
+    app.update();
+    let asset = app
+        .world()
+        .resource::<Assets<CageAsset>>()
+        .get(&handle)
+        .unwrap()
+        .clone();
+    let check = harmonic_cage::PoseCheck::new(&asset.rest_mesh(), &asset.triangles);
+    let rest = app.world().get::<CagePose>(rig).unwrap().0.clone();
+    let mut folded = rest.clone();
+    folded[6] = Vec2::new(-1.0, 8.0);
+    folded[7] = Vec2::new(2.0, 8.0);
+    take_seen::<CageProblem>(&mut app);
+    let (mut clean, mut troubled) = (0, 0);
+    for frame in 0..=300 {
+        let t = frame as f32 / 300.0;
+        let pose: Vec<Vec2> = rest
+            .iter()
+            .zip(&folded)
+            .map(|(a, b)| a.lerp(*b, t))
+            .collect();
+        app.world_mut().get_mut::<CagePose>(rig).unwrap().0 = pose.clone();
+        app.update();
+        let found: Vec<ProblemKind> = take_seen::<CageProblem>(&mut app)
+            .into_iter()
+            .filter(|p| p.entity == rig && p.stage == ProblemStage::Pose)
+            .map(|p| p.kind)
+            .collect();
+        let expected: Vec<ProblemKind> = check
+            .check(&pose, &mesh_positions(&mut app, rig))
+            .iter()
+            .map(ProblemKind::from)
+            .collect();
+        assert_eq!(found, expected, "frame {frame}");
+        if expected.is_empty() {
+            clean += 1;
+        } else {
+            troubled += 1;
+        }
+    }
+    assert!(
+        clean > 10 && troubled > 10,
+        "{clean} clean, {troubled} troubled frames"
+    );
+}

@@ -58,6 +58,29 @@ pub struct Binding {
     green: Option<GreenTerms>,
 }
 
+/// A binding's deformation written as a linear map of the pose: mesh vertex `v` goes to
+/// `sum_i (phi_vi C_i + kappa_vi J C_i)`, `J` a quarter turn (Green coordinates' edge terms;
+/// `kappa` is zero for other bindings). Each `phi I + kappa J` scales and turns, so its size is
+/// `sqrt(phi^2 + kappa^2)`: that is what bounds how far a pose change moves a vertex.
+pub(crate) struct LinearMap {
+    /// Cage vertices (the length of each vertex's row).
+    pub cage_vertices: usize,
+    /// `(phi, kappa)` for each mesh vertex and cage vertex, row by row.
+    pub coefficients: Vec<(f64, f64)>,
+    /// Per mesh vertex, the sum of the sizes of the terms its `f32` deformation adds, per unit of
+    /// the pose's largest coordinate: what its rounding error is proportional to.
+    pub magnitude: Vec<f64>,
+    /// Terms in each of those sums.
+    pub terms: usize,
+}
+
+impl LinearMap {
+    /// Mesh vertex `v`'s coefficients.
+    pub fn row(&self, v: usize) -> &[(f64, f64)] {
+        &self.coefficients[v * self.cage_vertices..(v + 1) * self.cage_vertices]
+    }
+}
+
 /// What Green coordinates add to a binding: one `psi` per mesh vertex and cage edge, and what the
 /// posed normals are scaled by.
 #[derive(Debug, Clone, PartialEq)]
@@ -182,6 +205,39 @@ impl Binding {
     /// If `v` is out of range.
     pub fn row(&self, v: usize) -> Vec<f32> {
         (0..self.cage_vertices).map(|i| self.weight(v, i)).collect()
+    }
+
+    /// The deformation as a linear map of the pose, for bounds on how far a change of pose can
+    /// move the mesh (see [`LinearMap`]).
+    pub(crate) fn linear_map(&self) -> LinearMap {
+        let n = self.cage_vertices;
+        let mut coefficients = Vec::with_capacity(self.mesh_vertices * n);
+        let mut magnitude = Vec::with_capacity(self.mesh_vertices);
+        for v in 0..self.mesh_vertices {
+            let phi = |i: usize| f64::from(self.weights.get(v, i, n));
+            let mut size: f64 = (0..n).map(|i| phi(i).abs()).sum();
+            match &self.green {
+                None => coefficients.extend((0..n).map(|i| (phi(i), 0.0))),
+                Some(green) => {
+                    // Edge `j`'s term moves with `C_{j+1} - C_j`, turned a quarter and divided by
+                    // its rest length: `C_i` gets `psi_{i-1} / l_{i-1} - psi_i / l_i` of it.
+                    let per_length = |j: usize| {
+                        f64::from(green.psi.get(v, j, n)) / f64::from(green.rest_lengths[j])
+                    };
+                    size += (0..n).map(|j| 2.0 * per_length(j).abs()).sum::<f64>();
+                    coefficients.extend(
+                        (0..n).map(|i| (phi(i), per_length((i + n - 1) % n) - per_length(i))),
+                    );
+                }
+            }
+            magnitude.push(size);
+        }
+        LinearMap {
+            cage_vertices: n,
+            coefficients,
+            magnitude,
+            terms: if self.green.is_some() { 2 * n } else { n },
+        }
     }
 
     /// Positions of the mesh for a cage pose: `p'_v = sum_i w_vi C'_i`.
@@ -398,5 +454,64 @@ fn write_block(sums: BlockSums, out: &mut [Vec2]) {
         } else {
             Vec2::new(x1[k - 4], y1[k - 4])
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Cage, GreenCoordinates, MeanValueCoordinates, Outside};
+
+    /// The linear map is the deformation: moving the pose by `dC` moves each vertex by
+    /// `sum_i (phi_i dC_i + kappa_i J dC_i)`, `J` the quarter turn of the (counter-clockwise)
+    /// cage's outward edge normals; and each position is within its magnitude times the pose's
+    /// size (what the rounding bound of the per-frame check builds on).
+    #[test]
+    fn the_linear_map_is_the_deformation() {
+        let corners = [[0.0, 0.0], [5.0, -0.5], [6.5, 3.0], [3.0, 5.5], [-0.5, 3.5]];
+        let cage = Cage::new(corners.map(DVec2::from)).unwrap();
+        let rest: Vec<DVec2> = [[1.0, 1.0], [3.0, 2.0], [5.0, 2.5], [2.0, 4.0], [3.2, 0.4]]
+            .map(DVec2::from)
+            .to_vec();
+        let mean_value = MeanValueCoordinates::new(cage.clone());
+        let green = GreenCoordinates::new(cage.clone());
+        let bindings = [
+            Binding::new(&mean_value, &rest, Outside::Error).unwrap(),
+            Binding::new_green(&green, &rest, Outside::Error).unwrap(),
+        ];
+        let pose: Vec<Vec2> = cage.vertices().iter().map(|v| v.as_vec2()).collect();
+        let change: Vec<Vec2> = (0..pose.len())
+            .map(|i| Vec2::new((i as f32 * 1.7).sin(), (i as f32 * 0.9).cos()) * 0.3)
+            .collect();
+        let moved: Vec<Vec2> = pose.iter().zip(&change).map(|(p, d)| *p + *d).collect();
+        for binding in &bindings {
+            let map = binding.linear_map();
+            let (before, after) = (
+                binding.deform(&pose).unwrap(),
+                binding.deform(&moved).unwrap(),
+            );
+            let size = moved
+                .iter()
+                .fold(0.0_f32, |m, p| m.max(p.abs().max_element()));
+            for v in 0..rest.len() {
+                let predicted =
+                    map.row(v)
+                        .iter()
+                        .zip(&change)
+                        .fold(DVec2::ZERO, |sum, (&(phi, kappa), d)| {
+                            let d = d.as_dvec2();
+                            sum + d * phi + DVec2::new(d.y, -d.x) * kappa
+                        });
+                let actual = (after[v] - before[v]).as_dvec2();
+                assert!(
+                    actual.distance(predicted) < 1e-5,
+                    "green {}: vertex {v} moved {actual}, the map says {predicted}",
+                    binding.is_green()
+                );
+                let bound = map.magnitude[v] * f64::from(size) * std::f64::consts::SQRT_2;
+                assert!(f64::from(after[v].length()) <= bound * (1.0 + 1e-6));
+            }
+            assert_eq!(map.terms, if binding.is_green() { 10 } else { 5 });
+        }
     }
 }

@@ -8,12 +8,19 @@
 use glam::{DVec2, Vec2, Vec4};
 use serde::{Deserialize, Serialize};
 
+use crate::binding::Binding;
 use crate::cage::{Cage, Location};
 use crate::coordinates::BOUNDARY_TOLERANCE;
 use crate::error::CageError;
 use crate::geometry::{
-    orient, orient_fast, orient_fast_f32, surely_counter_clockwise_x4, within_box,
+    Lanes, fold_room_x4, orient, orient_fast, orient_fast_f32, surely_counter_clockwise_x4,
+    within_box,
 };
+
+mod clearance;
+
+use clearance::Motion;
+pub use clearance::{Clearance, MeshMismatch};
 
 /// One containment problem.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -334,11 +341,16 @@ pub struct PoseCheck {
     indices: Vec<u32>,
     /// Edges of exactly one triangle.
     boundary_edges: Vec<[u32; 2]>,
-    /// Their vertices.
+    /// Their vertices, and the lone vertices.
     boundary_vertices: Vec<u32>,
+    /// Vertices of no triangle with an area, so on no boundary edge: checked on their own.
+    lone_vertices: Vec<u32>,
     /// One vertex of each connected piece of the boundary (the smallest; a lone vertex is a piece
     /// of its own). See [`PoseCheck::check`] for why one per piece is enough in the common case.
     pieces: Vec<u32>,
+    /// How the mesh moves with its cage, when the check was made for a binding: what lets
+    /// [`PoseCheck::check_moving`] skip poses.
+    motion: Option<Motion>,
 }
 
 impl PoseCheck {
@@ -364,7 +376,10 @@ impl PoseCheck {
             .zip(&rest_signs)
             .zip(&kept)
             .filter(|((_, sign), _)| **sign != 0.0)
-            .map(|((&[a, b, c], sign), &i)| (i, if *sign > 0.0 { [a, b, c] } else { [a, c, b] }))
+            .map(|((&[a, b, c], sign), &i)| {
+                let turned = if *sign > 0.0 { [a, b, c] } else { [a, c, b] };
+                (i, longest_edge_first(turned, rest))
+            })
             .unzip();
         let edges = edges_with_repeats(&triangles);
         let manifold = edges.chunk_by(|a, b| a == b).all(|run| run.len() <= 2);
@@ -384,7 +399,10 @@ impl PoseCheck {
             .filter(|(_, sign)| **sign != 0.0)
             .flat_map(|(t, _)| t)
             .for_each(|&v| used[v as usize] = true);
-        boundary_vertices.extend((0..rest.len() as u32).filter(|&v| !used[v as usize]));
+        let lone_vertices: Vec<u32> = (0..rest.len() as u32)
+            .filter(|&v| !used[v as usize])
+            .collect();
+        boundary_vertices.extend(&lone_vertices);
         boundary_vertices.sort_unstable();
         boundary_vertices.dedup();
         let pieces = first_of_each_piece(rest.len(), &boundary_edges, &boundary_vertices);
@@ -394,8 +412,23 @@ impl PoseCheck {
             indices,
             boundary_edges,
             boundary_vertices,
+            lone_vertices,
             pieces,
+            motion: None,
         }
+    }
+
+    /// [`PoseCheck::new`] for a mesh that moves by `binding` (bound to these rest positions):
+    /// the same checks, and with them what [`PoseCheck::check_moving`] needs to skip a pose
+    /// that cannot have problems. Fails if the binding binds another number of vertices.
+    pub fn for_binding(
+        rest: &[DVec2],
+        triangles: &[[u32; 3]],
+        binding: &Binding,
+    ) -> Result<Self, MeshMismatch> {
+        let mut check = Self::new(rest, triangles);
+        check.motion = Some(Motion::new(&check, binding)?);
+        Ok(check)
     }
 
     /// How many mesh edges the per-frame check tests against the cage (the boundary's).
@@ -412,24 +445,74 @@ impl PoseCheck {
     /// wholly on one side, so one of its points tells. Any crossing or contact, or a piece found
     /// outside, and every boundary vertex is tested, so the problems are the same as testing all.
     pub fn check(&self, cage_pose: &[Vec2], posed: &[Vec2]) -> Vec<Problem> {
-        let mut problems = Vec::new();
-        let cage: Vec<DVec2> = cage_pose.iter().map(|v| v.as_dvec2()).collect();
-        match Cage::new(cage.iter().copied()) {
-            Ok(_) => {}
-            Err(CageError::SelfIntersection { first, second, .. }) => {
-                problems.push(Problem::CageSelfIntersection { first, second })
-            }
-            Err(e) => problems.push(Problem::CageDegenerate {
-                reason: e.to_string(),
-            }),
+        let (cage, mut problems) = posed_cage(cage_pose);
+        if posed.len() >= self.vertex_count {
+            self.mesh_problems::<false>(&cage, posed, &mut problems);
         }
-        if posed.len() < self.vertex_count {
+        problems
+    }
+
+    /// [`PoseCheck::check`] for one of a sequence of poses of the same rig: the same problems,
+    /// found for less when the pose has moved little since the last one checked in full.
+    ///
+    /// `posed` must be the deformation of `cage_pose` by the binding this check was made for
+    /// ([`PoseCheck::for_binding`]); `clearance` is the sequence's memory (start with
+    /// [`Clearance::default`], one per rig). A full check that finds nothing records how far
+    /// the pose may move from there before anything could be found; a later pose within that
+    /// is skipped, costing one pass over the cage's vertices (the posed cage's own check, which
+    /// is cheap, always runs). The margins are proved from the binding's weights, with an
+    /// allowance for `f32` rounding, in the [`Clearance`] module's terms: the problems returned are
+    /// the ones [`PoseCheck::check`] returns for the same pose. A check made with
+    /// [`PoseCheck::new`] (no binding) checks every pose in full.
+    pub fn check_moving(
+        &self,
+        clearance: &mut Clearance,
+        cage_pose: &[Vec2],
+        posed: &[Vec2],
+    ) -> Vec<Problem> {
+        let (cage, mut problems) = posed_cage(cage_pose);
+        let (Some(posed), Some(motion)) = (posed.get(..self.vertex_count), &self.motion) else {
+            clearance.forget();
+            clearance.full += 1;
+            if posed.len() >= self.vertex_count {
+                self.mesh_problems::<false>(&cage, posed, &mut problems);
+            }
+            return problems;
+        };
+        if problems.is_empty() && clearance.covers(motion, cage_pose) {
+            clearance.skipped += 1;
             return problems;
         }
-        self.flips(posed, &mut problems);
+        clearance.full += 1;
+        let (room, spread_room) = self.mesh_problems::<true>(&cage, posed, &mut problems);
+        if problems.is_empty() {
+            // A gap wider than twice what the fold margin lets the pose use is not needed.
+            let reach = clearance::fold_reach(spread_room);
+            let extent = cage
+                .iter()
+                .fold(0.0_f64, |m, v| m.max(v.abs().max_element()));
+            let cap = (2.0 * motion.gap_needed(reach)).min(4.0 * extent);
+            let gap = self.gap(&cage, posed, cap);
+            clearance.remember(cage_pose, room, spread_room, gap);
+        } else {
+            clearance.forget();
+        }
+        problems
+    }
+
+    /// The mesh's problems against the posed `cage` (flips, crossings, vertices outside).
+    /// With `MEASURE`, also the triangles' least room to change before one could flip, plain
+    /// and per unit of weight difference (see [`PoseCheck::flips`]).
+    fn mesh_problems<const MEASURE: bool>(
+        &self,
+        cage: &[DVec2],
+        posed: &[Vec2],
+        problems: &mut Vec<Problem>,
+    ) -> (f32, f32) {
+        let rooms = self.flips::<MEASURE>(posed, problems);
         let at = |v: u32| posed[v as usize].as_dvec2();
         let mut crossings = Vec::new();
-        let touched = edge_crossings(&cage, at, &self.boundary_edges, &mut crossings);
+        let touched = edge_crossings(cage, at, &self.boundary_edges, &mut crossings);
         // Non-finite positions break the box tests the shortcut relies on: test every vertex.
         let finite = self
             .boundary_vertices
@@ -438,38 +521,102 @@ impl PoseCheck {
         let all = touched
             || !finite
             || !crossings.is_empty()
-            || self.pieces.iter().any(|&v| !inside_polygon(&cage, at(v)));
+            || self.pieces.iter().any(|&v| !inside_polygon(cage, at(v)));
         if all {
             for &v in &self.boundary_vertices {
                 let p = at(v);
-                if !inside_polygon(&cage, p) {
+                if !inside_polygon(cage, p) {
                     problems.push(Problem::VertexOutside {
                         vertex: v,
-                        distance: distance_to_polygon(&cage, p),
+                        distance: distance_to_polygon(cage, p),
                     });
                 }
             }
         }
         problems.append(&mut crossings);
-        problems
+        rooms
+    }
+
+    /// The least distance between the mesh's checked boundary (its boundary edges and lone
+    /// vertices) and the cage's edges, or `cap` if that is less. Only for a pose whose check
+    /// found nothing: crossing segments are not looked for (their distance is zero, and the
+    /// check reports them), so two segments' distance is their end points' least distance to
+    /// the other segment.
+    fn gap(&self, cage: &[DVec2], posed: &[Vec2], cap: f64) -> f64 {
+        let n = cage.len();
+        let boxes = EdgeBoxes::new(cage);
+        let at = |v: u32| posed[v as usize].as_dvec2();
+        let lone: Vec<[u32; 2]> = self.lone_vertices.iter().map(|&v| [v, v]).collect();
+        let mut gap = cap;
+        let mut ends = Vec::with_capacity(EDGE_GROUP);
+        for group in self.boundary_edges.chunks(EDGE_GROUP).chain(lone.chunks(1)) {
+            ends.clear();
+            ends.extend(group.iter().map(|e| (at(e[0]), at(e[1]))));
+            let (lo, hi) = ends.iter().fold(
+                (DVec2::INFINITY, DVec2::NEG_INFINITY),
+                |(lo, hi), &(p, q)| (lo.min(p).min(q), hi.max(p).max(q)),
+            );
+            // A cage edge whose box is farther than `gap` from the group's box is farther
+            // than `gap` from every edge of the group.
+            let reach = DVec2::splat(gap);
+            boxes.for_each_overlapping(lo - reach, hi + reach, |i| {
+                let (a, b) = (cage[i], cage[(i + 1) % n]);
+                for &(p, q) in &ends {
+                    let near = point_segment_distance(p, a, b)
+                        .min(point_segment_distance(q, a, b))
+                        .min(point_segment_distance(a, p, q))
+                        .min(point_segment_distance(b, p, q));
+                    gap = gap.min(near);
+                }
+            });
+        }
+        // Distances are computed from exact (`f32`) coordinates to within a few units of
+        // round-off of the cage's extent.
+        let extent = cage
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs().max_element()));
+        (gap - 1e-9 * (gap + extent)).max(0.0)
     }
 
     /// Flipped triangles. This is most of the per-frame cost: blocks of [`FLIP_LANES`]
     /// triangles whose plain `f32` determinants are all surely positive (nearly every block) are
     /// settled without a branch per triangle; the others go triangle by triangle, the exact
     /// predicate deciding the nearly degenerate ones.
-    fn flips(&self, posed: &[Vec2], problems: &mut Vec<Problem>) {
+    /// With `MEASURE` (only for a check made for a binding), also returns the least
+    /// [`fold_room_x4`] lane over the triangles, plain and times each triangle's inverse squared
+    /// weight difference (zero if one is flipped or too flat to tell); without it, infinities.
+    fn flips<const MEASURE: bool>(
+        &self,
+        posed: &[Vec2],
+        problems: &mut Vec<Problem>,
+    ) -> (f32, f32) {
+        // The least rooms per lane, taken over the lanes at the end.
+        let (mut room, mut spread_room) = (Vec4::INFINITY, Vec4::INFINITY);
+        let spreads: &[f32] = match &self.motion {
+            Some(motion) if MEASURE => &motion.inverse_spread,
+            _ => &[],
+        };
         let blocks = self
             .oriented
             .chunks(FLIP_LANES)
-            .zip(self.indices.chunks(FLIP_LANES));
-        for (block, indices) in blocks {
-            if let Ok(block) = <&[[u32; 3]; FLIP_LANES]>::try_from(block)
-                && surely_positive(block, posed)
-            {
-                continue;
+            .zip(self.indices.chunks(FLIP_LANES))
+            .enumerate();
+        for (number, (block, indices)) in blocks {
+            let first = number * FLIP_LANES;
+            if let Ok(block) = <&[[u32; 3]; FLIP_LANES]>::try_from(block) {
+                let [a, b, c] = corners(block, posed);
+                if MEASURE {
+                    if let Some(lanes) = fold_room_x4(a, b, c) {
+                        room = room.min(lanes);
+                        let spread = Vec4::from_slice(&spreads[first..first + FLIP_LANES]);
+                        spread_room = spread_room.min(lanes * spread);
+                        continue;
+                    }
+                } else if surely_counter_clockwise_x4(a, b, c) {
+                    continue;
+                }
             }
-            for (tri, index) in block.iter().zip(indices) {
+            for (k, (tri, index)) in block.iter().zip(indices).enumerate() {
                 let [a, b, c] = tri.map(|v| posed[v as usize]);
                 let positive = match orient_fast_f32(a, b, c) {
                     Some(det) => det > 0.0,
@@ -478,20 +625,56 @@ impl PoseCheck {
                 if !positive {
                     problems.push(Problem::FlippedTriangle { triangle: *index });
                 }
+                if MEASURE {
+                    // The triangle in every lane: a block of one.
+                    let lanes = |p: Vec2| (Vec4::splat(p.x), Vec4::splat(p.y));
+                    let one = fold_room_x4(lanes(a), lanes(b), lanes(c)).unwrap_or(Vec4::ZERO);
+                    room = room.min(one);
+                    spread_room = spread_room.min(one * spreads[first + k]);
+                }
             }
         }
+        (room.min_element(), spread_room.min_element())
     }
+}
+
+/// A counter-clockwise triangle's corners turned (keeping the orientation) so that its longest
+/// rest edge comes first: the third corner is then opposite it, and the two edges from that
+/// corner, which [`fold_room_x4`] measures, are the shortest two (the tightest bound).
+fn longest_edge_first([a, b, c]: [u32; 3], rest: &[DVec2]) -> [u32; 3] {
+    let length = |p: u32, q: u32| rest[p as usize].distance_squared(rest[q as usize]);
+    let (ab, bc, ca) = (length(a, b), length(b, c), length(c, a));
+    if ab >= bc && ab >= ca {
+        [a, b, c]
+    } else if bc >= ca {
+        [b, c, a]
+    } else {
+        [c, a, b]
+    }
+}
+
+/// The posed cage's problems (not simple, degenerate), and its vertices in `f64`.
+fn posed_cage(cage_pose: &[Vec2]) -> (Vec<DVec2>, Vec<Problem>) {
+    let cage: Vec<DVec2> = cage_pose.iter().map(|v| v.as_dvec2()).collect();
+    let problems = match Cage::new(cage.iter().copied()) {
+        Ok(_) => Vec::new(),
+        Err(CageError::SelfIntersection { first, second, .. }) => {
+            vec![Problem::CageSelfIntersection { first, second }]
+        }
+        Err(e) => vec![Problem::CageDegenerate {
+            reason: e.to_string(),
+        }],
+    };
+    (cage, problems)
 }
 
 /// Triangles per block of the flip test.
 const FLIP_LANES: usize = 4;
 
-/// Whether every triangle of `block` is surely counter-clockwise by [`orient_fast_f32`]'s
-/// bound, without a branch per triangle.
-#[inline]
-fn surely_positive(block: &[[u32; 3]; FLIP_LANES], posed: &[Vec2]) -> bool {
+/// The corners of four triangles as lane vectors: `[a, b, c]`, lane `k` of each is triangle `k`.
+#[inline(always)]
+fn corners(block: &[[u32; 3]; FLIP_LANES], posed: &[Vec2]) -> [Lanes; 3] {
     let [t0, t1, t2, t3] = block;
-    // Corner `k` of the four triangles, as x and y lane vectors.
     let corner = |k: usize| {
         let (p0, p1, p2, p3) = (
             posed[t0[k] as usize],
@@ -504,7 +687,7 @@ fn surely_positive(block: &[[u32; 3]; FLIP_LANES], posed: &[Vec2]) -> bool {
             Vec4::new(p0.y, p1.y, p2.y, p3.y),
         )
     };
-    surely_counter_clockwise_x4(corner(0), corner(1), corner(2))
+    [corner(0), corner(1), corner(2)]
 }
 
 /// `edges` reordered along a Z-order curve through their rest midpoints, so that runs of
@@ -611,13 +794,15 @@ fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {
 
 fn distance_to_polygon(polygon: &[DVec2], p: DVec2) -> f64 {
     (0..polygon.len())
-        .map(|k| {
-            let (a, b) = (polygon[k], polygon[(k + 1) % polygon.len()]);
-            let d = b - a;
-            let t = ((p - a).dot(d) / d.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
-            p.distance(a + d * t)
-        })
+        .map(|k| point_segment_distance(p, polygon[k], polygon[(k + 1) % polygon.len()]))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The distance from `p` to the segment `a b` (a point when `a == b`).
+fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let d = b - a;
+    let t = ((p - a).dot(d) / d.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+    p.distance(a + d * t)
 }
 
 fn signed_area(positions: &[DVec2], t: &[u32; 3]) -> f64 {

@@ -40,20 +40,65 @@ pub(crate) fn orient_fast_f32(a: glam::Vec2, b: glam::Vec2, c: glam::Vec2) -> Op
 /// each corner's x and y vectors is triangle `k`): the same operations lane by lane, and one
 /// mask test for all four, without a branch. A NaN anywhere is "not surely".
 #[inline(always)]
-pub(crate) fn surely_counter_clockwise_x4(
-    (ax, ay): (glam::Vec4, glam::Vec4),
-    (bx, by): (glam::Vec4, glam::Vec4),
-    (cx, cy): (glam::Vec4, glam::Vec4),
-) -> bool {
+pub(crate) fn surely_counter_clockwise_x4(a: Lanes, b: Lanes, c: Lanes) -> bool {
+    let (det, error, certain) = orient_x4(a, b, c);
+    // Certain and positive: `det > error` implies `det > 0`.
+    (certain & det.cmpgt(error)).all()
+}
+
+/// For four triangles that are all surely counter-clockwise, a measure per lane of how much
+/// their edges may change before one could turn clockwise or flat; `None` if any is not surely
+/// counter-clockwise.
+///
+/// For a triangle with `u = a - c`, `v = b - c` and `D = u x v > 0`, if `u` and `v` each change
+/// by at most `r`, the determinant stays above `D - r s - r^2` with `s = |u| + |v|`, which is
+/// positive while `r < 2 D / (s + sqrt(s^2 + 4 D))`. Since `D <= |u| |v| <= s^2 / 4` and
+/// `s^2 <= 2 q` with `q = |u|^2 + |v|^2`, that bound is at least
+/// `sqrt 2 / (1 + sqrt 2) * sqrt(D^2 / q)`. Each lane is a lower bound on `D^2 / q` (the
+/// determinant less its rounding error, `q` rounded up): one division per four triangles, and no
+/// square root; the caller takes the root of the least.
+#[inline(always)]
+pub(crate) fn fold_room_x4(a: Lanes, b: Lanes, c: Lanes) -> Option<glam::Vec4> {
+    let (det, error, certain) = orient_x4(a, b, c);
+    if !(certain & det.cmpgt(error)).all() {
+        return None;
+    }
+    let ((ax, ay), (bx, by), (cx, cy)) = (a, b, c);
+    let (ux, uy, vx, vy) = (ax - cx, ay - cy, bx - cx, by - cy);
+    // The `f32` differences and squares are each within a few units of round-off of the exact
+    // ones; 2^-20 covers them.
+    let q = (ux * ux + uy * uy + vx * vx + vy * vy) * (1.0 + 1.0 / (1 << 20) as f32);
+    // The determinant's rounding error is at most `error` (Shewchuk's bound); twice that is
+    // taken off to stay clear of the bound's own rounding. `D / q <= 1/2`, so the product
+    // overflows only where `D` itself would.
+    let least = det - error * 2.0;
+    Some((least / q * least).max(glam::Vec4::ZERO))
+}
+
+/// `sqrt 2 / (1 + sqrt 2)`, rounded down: how far a triangle's two edges from its third corner
+/// may each change, per unit of the square root of its [`fold_room_x4`] lane, before it could
+/// flip.
+pub(crate) const FOLD_ROOM: f64 = 0.585_786_437;
+
+/// One corner of four triangles: its x and y lanes.
+pub(crate) type Lanes = (glam::Vec4, glam::Vec4);
+
+/// The orientation determinants of four triangles in `f32` lanes, a bound on each one's
+/// rounding error, and which lanes' products are large enough for that bound to hold.
+#[inline(always)]
+fn orient_x4(
+    (ax, ay): Lanes,
+    (bx, by): Lanes,
+    (cx, cy): Lanes,
+) -> (glam::Vec4, glam::Vec4, glam::BVec4A) {
     const EPSILON: f32 = f32::EPSILON / 2.0;
     const BOUND: f32 = (3.0 + 16.0 * EPSILON) * EPSILON;
     let left = (ax - cx) * (by - cy);
     let right = (ay - cy) * (bx - cx);
     let det = left - right;
     let sum = left.abs() + right.abs();
-    // Certain and positive: `det > BOUND * sum` with `sum` at least `1e-30` (see
-    // `orient_f32_filtered`) implies `det > 0`.
-    (sum.cmpge(glam::Vec4::splat(1e-30)) & det.cmpgt(sum * BOUND)).all()
+    // Below `1e-30` products may have lost bits to underflow (see `orient_f32_filtered`).
+    (det, sum * BOUND, sum.cmpge(glam::Vec4::splat(1e-30)))
 }
 
 /// The `f32` determinant and whether its sign is certain.
@@ -190,6 +235,44 @@ mod tests {
                 if surely {
                     prop_assert!(exact > 0.0);
                 }
+            }
+        }
+    }
+
+    proptest! {
+        /// The room [`fold_room_x4`] reports is real: changing both edges from the third corner
+        /// by less than `FOLD_ROOM sqrt(room)` each, in any directions, never makes the triangle
+        /// clockwise or flat (by the exact predicate), and for a well-shaped triangle the room
+        /// is not far below the largest the bound allows.
+        #[test]
+        fn the_fold_room_of_a_triangle_is_never_too_generous(
+            a in point(), b in point(), c in point(), turn in 0.0..6.3f64, other in 0.0..6.3f64,
+            scale in -20..20i32, share in 0.5..1.0f64,
+        ) {
+            let s = 2f64.powi(scale);
+            let f = |p: DVec2| (p * s).as_vec2();
+            let (a, b, c) = (f(a), f(b), f(c));
+            let lanes = |p: glam::Vec2| (glam::Vec4::splat(p.x), glam::Vec4::splat(p.y));
+            let room = fold_room_x4(lanes(a), lanes(b), lanes(c));
+            // Surely counter-clockwise is exactly when there is a room.
+            prop_assert_eq!(room.is_some(), orient_fast_f32(a, b, c).is_some_and(|d| d > 0.0));
+            if let Some(room) = room {
+                let r = FOLD_ROOM * f64::from(room.x).sqrt() * share;
+                let (a, b, c) = (a.as_dvec2(), b.as_dvec2(), c.as_dvec2());
+                let (u, v) = (a - c, b - c);
+                // The exact largest room of the bound, `2 D / (s + sqrt(s^2 + 4 D))`: the lane
+                // gives at least half of it (`FOLD_ROOM s / sqrt q >= 0.58`, less rounding)
+                // unless the triangle is so flat that rounding is most of its determinant.
+                let (d, s) = (u.perp_dot(v), u.length() + v.length());
+                let largest = 2.0 * d / (s + (s * s + 4.0 * d).sqrt());
+                if d > 1e-3 * s * s {
+                    prop_assert!(r / share >= 0.5 * largest, "room {} of {largest}", r / share);
+                }
+                let du = DVec2::from_angle(turn) * r;
+                let dv = DVec2::from_angle(other) * r;
+                // The changed triangle with `c` kept: corners `c + u + du`, `c + v + dv`, `c`.
+                let det = orient(c + u + du, c + v + dv, c);
+                prop_assert!(det > 0.0, "room {} r {r} det {det}", room.x);
             }
         }
     }

@@ -88,7 +88,7 @@ pub use baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_baked};
 pub use binding::{BindError, Binding, DeformError};
 pub use cage::{BoundaryPoint, Cage, Location};
 pub use cholesky::{CholeskySolver, SOLVED};
-pub use containment::{PoseCheck, Problem, check_rest, mesh_edges};
+pub use containment::{Clearance, MeshMismatch, PoseCheck, Problem, check_rest, mesh_edges};
 pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
 pub use error::{CageError, LookupError, SettingsError, SolveError};
 pub use field::HarmonicCoordinates;
