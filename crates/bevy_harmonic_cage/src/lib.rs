@@ -34,7 +34,11 @@
 //! the file, the line and column, and the vertex at fault; rigs using it get
 //! [`RigStatus::Failed`] and a [`RigFailed`] message. Mesh vertices or edges outside the cage, and
 //! posed frames with flipped triangles, edges leaving the cage or a tangled cage, are
-//! [`CageProblem`] messages naming the entity and the indices.
+//! [`CageProblem`] messages naming the entity and the indices. Each posed frame gets the problems
+//! a full check would find, but a pose close enough to the last one checked clean is vouched for
+//! by the binding's weights instead of checked triangle by triangle
+//! ([`PoseCheck::check_moving`](harmonic_cage::PoseCheck::check_moving)), so validating every
+//! frame costs little more than not validating.
 
 #![warn(missing_docs)]
 

@@ -29,7 +29,8 @@ use crate::messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
 ///    current version (stale results are dropped).
 /// 3. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
 ///    changed.
-/// 4. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`] messages.
+/// 4. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`] messages (skipping,
+///    with a proof, the poses a rig's last clean check vouches for).
 ///
 /// Game code that writes [`CagePose`] should run before `PostUpdate` (in `Update`, say) to be
 /// seen the same frame.
@@ -50,8 +51,10 @@ pub enum CageSystems {
 #[reflect(Resource)]
 pub struct CageSettings {
     /// Check every posed frame for flipped triangles, mesh edges leaving the cage and a tangled
-    /// cage (the [`CageSystems::Validate`] stage). On by default; a game with many rigs whose clips
-    /// are known to be clean can turn it off and keep the bind-time checks.
+    /// cage (the [`CageSystems::Validate`] stage). On by default. Poses close to the last one
+    /// checked clean are proved clean from the weights rather than checked in full, so the stage
+    /// costs about a pass over the cage per rig on most frames of a smooth animation; a game can
+    /// still turn it off and keep the bind-time checks.
     pub validate_poses: bool,
 }
 

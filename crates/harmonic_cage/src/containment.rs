@@ -461,8 +461,8 @@ impl PoseCheck {
     /// the pose may move from there before anything could be found; a later pose within that
     /// is skipped, costing one pass over the cage's vertices (the posed cage's own check, which
     /// is cheap, always runs). The margins are proved from the binding's weights, with an
-    /// allowance for `f32` rounding, in the [`Clearance`] module's terms: the problems returned are
-    /// the ones [`PoseCheck::check`] returns for the same pose. A check made with
+    /// allowance for `f32` rounding (see [`Clearance`] for the argument): the problems returned
+    /// are the ones [`PoseCheck::check`] returns for the same pose. A check made with
     /// [`PoseCheck::new`] (no binding) checks every pose in full.
     pub fn check_moving(
         &self,

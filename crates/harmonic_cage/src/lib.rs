@@ -37,8 +37,12 @@
 //! 6. [`Binding`] stores one `f32` row of weights per mesh vertex; [`Binding::deform`] is a pure
 //!    function of the cage pose. [`bind`] makes one with the [`Method`] of your choice.
 //! 7. [`check_rest`] and [`PoseCheck`] say when the mesh is not (or no longer) inside its cage,
-//!    naming vertices, edges and triangles; [`write_baked`] / [`read_baked`] store a binding so a
-//!    game can skip the solve.
+//!    naming vertices, edges and triangles. For a rig played frame after frame,
+//!    [`PoseCheck::for_binding`] and [`PoseCheck::check_moving`] skip the poses a clean full check
+//!    proves clean (the mesh moved too little, given the binding's weights, for a triangle to
+//!    flip or the mesh to reach the cage; kept in a [`Clearance`]): the same problems, found for
+//!    a pass over the cage's vertices on most frames. [`write_baked`] / [`read_baked`] store a
+//!    binding so a game can skip the solve.
 //!
 //! ```
 //! use glam::DVec2;

@@ -371,28 +371,102 @@ fn containment_table(json: bool) -> Result<(), Box<dyn Error>> {
             t.elapsed().as_secs_f64()
         })
         .fold(f64::INFINITY, f64::min);
+    let moving = moving_checks(&cage, &rest, &triangles)?;
     if json {
         writeln!(
             stdout(),
             "{}",
             serde_json::json!({"case": "containment_10k", "triangles": triangles.len(), "seconds": seconds, "problems": problems})
         )?;
+        writeln!(
+            stdout(),
+            "{}",
+            serde_json::json!({"case": "containment_10k_moving", "frames": moving.frames, "skipped": moving.skipped, "seconds_per_frame": moving.seconds, "problems": moving.problems})
+        )?;
     } else {
         writeln!(stdout(), "\n## Per-frame containment check\n")?;
         writeln!(
             stdout(),
-            "| mesh | cage | problems found | time per frame |"
+            "| mesh | cage | poses | problems found | time per frame |"
         )?;
-        writeln!(stdout(), "|---|---|---|---|")?;
+        writeln!(stdout(), "|---|---|---|---|---|")?;
+        let mesh = format!("{} triangles, {} vertices", triangles.len(), rest.len());
         writeln!(
             stdout(),
-            "| {} triangles, {} vertices | 19 vertices | {problems} | {} |",
-            triangles.len(),
-            rest.len(),
+            "| {mesh} | 19 vertices | one, `check` | {problems} | {} |",
             seconds_text(seconds)
+        )?;
+        writeln!(
+            stdout(),
+            "| {mesh} | 19 vertices | a clip at 60 Hz, `check_moving` ({} of {} skipped) | {} | {} |",
+            moving.skipped,
+            moving.frames,
+            moving.problems,
+            seconds_text(moving.seconds)
         )?;
     }
     Ok(())
+}
+
+/// What [`containment_table`]'s moving row measured.
+struct Moving {
+    frames: usize,
+    skipped: u64,
+    problems: usize,
+    seconds: f64,
+}
+
+/// The mesh bound to the cage (64 cells) and deformed by four seconds of a pulsing clip at
+/// 60 Hz (the cage grows by a tenth and turns by 0.2 rad over a second, and back): the time per
+/// frame of [`PoseCheck::check_moving`], best of ten passes, and how many poses it skipped.
+fn moving_checks(
+    cage: &[glam::Vec2],
+    rest: &[DVec2],
+    triangles: &[[u32; 3]],
+) -> Result<Moving, Box<dyn Error>> {
+    use glam::Vec2;
+    use harmonic_cage::{BindSettings, Cage, Clearance, PoseCheck, Resolution, bind};
+    use std::time::Instant;
+    let settings = BindSettings {
+        resolution: Resolution::CellsOnLongerSide(64),
+        ..BindSettings::default()
+    };
+    let binding = bind(&Cage::from_vec2(cage)?, rest, &settings)?;
+    let check = PoseCheck::for_binding(rest, triangles, &binding)?;
+    let frames: Vec<(Vec<Vec2>, Vec<Vec2>)> = (0..240)
+        .map(|f| {
+            let t = (f as f32 / 60.0) % 2.0;
+            let u = if t < 1.0 { t } else { 2.0 - t };
+            let (scale, turn) = (1.0 + 0.1 * u, Vec2::from_angle(0.2 * u));
+            let pose: Vec<Vec2> = cage.iter().map(|p| turn.rotate(*p) * scale).collect();
+            let posed = binding.deform(&pose).expect("pose of the cage's length");
+            (pose, posed)
+        })
+        .collect();
+    let mut best = Moving {
+        frames: frames.len(),
+        skipped: 0,
+        problems: 0,
+        seconds: f64::INFINITY,
+    };
+    for _ in 0..10 {
+        let mut clearance = Clearance::default();
+        let mut problems = 0;
+        let t = Instant::now();
+        for (pose, posed) in &frames {
+            problems += check.check_moving(&mut clearance, pose, posed).len();
+        }
+        let seconds = t.elapsed().as_secs_f64() / frames.len() as f64;
+        if seconds < best.seconds {
+            best = Moving {
+                seconds,
+                problems,
+                skipped: clearance.skipped_checks(),
+                ..best
+            };
+        }
+    }
+    Ok(best)
 }
 
 /// Deforming 100k vertices with a 19-vertex cage, against a plain copy of the weight table (the

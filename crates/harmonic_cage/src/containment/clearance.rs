@@ -131,6 +131,20 @@ fn rounding_per_unit(map: &LinearMap, largest_magnitude: f64) -> f64 {
 
 /// What a sequence of poses of one rig has learnt from its last clean full check, for
 /// [`PoseCheck::check_moving`]: keep one per rig, and start a new one with the rig's new binding.
+///
+/// Why a pose can be skipped: a binding's deformation is linear in the pose, so a change of the
+/// cage moves each mesh vertex by a weighted sum of the cage vertices' moves. Split that change
+/// into a translation `T` and the rest, each cage vertex's rest at most `x`. The translation
+/// moves the whole mesh by `T` (the weights sum to one; the rounding defect is measured and
+/// allowed for) and changes no triangle; the rest changes a triangle's edge from corner `c` to
+/// corner `a` by at most `x sum_i |w_ai - w_ci|`, a weight *difference* between neighbouring
+/// vertices, small for smooth weights. A clean full check
+/// records how much each triangle's edges may change before it could flip (relative to its
+/// weight difference) and the gap between the mesh's boundary and the cage's; a later pose within
+/// both, with an allowance for `f32` rounding, has no flipped triangle, and its mesh boundary
+/// cannot have met the cage's on the straight way there, so with the posed cage simple (checked
+/// every time) nothing has left the cage. On a smooth clip at 60 Hz most poses are skipped
+/// (the bench's pulsing clip: 230 of 240).
 #[derive(Debug, Clone, Default)]
 pub struct Clearance {
     /// The pose last checked in full and found clean, with its margins.
