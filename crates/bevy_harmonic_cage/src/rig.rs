@@ -78,10 +78,12 @@ struct Solved {
     result: Result<(Arc<Binding>, Arc<PoseCheck>, RigBinding), String>,
 }
 
-/// A background solve of one asset version, with the progress it reports.
+/// A background solve of one asset version, with the progress it reports. Its result is the
+/// binding, what the solve did (none for baked weights), and the per-frame check made for that
+/// binding (which reads every weight, so it is made off the main thread too).
 struct Running {
     version: u64,
-    task: Task<Result<(Binding, Option<BindReport>), RigError>>,
+    task: Task<Result<(Binding, Option<BindReport>, PoseCheck), String>>,
     progress: Progress,
 }
 
@@ -240,17 +242,21 @@ fn prepare_rigs(
             }
             if !solved && running != Some(version) {
                 let (cage, settings) = (asset.cage.clone(), asset.settings);
-                let rest = asset.rest_mesh();
+                let (rest, triangles) = (asset.rest_mesh(), asset.triangles.clone());
                 let baked = asset.baked.clone();
                 let progress = Progress::new();
                 let shared = progress.clone();
                 // Baked weights that match the file skip the solve; the task only hands them over.
                 let task = AsyncComputeTaskPool::get().spawn(async move {
-                    match baked {
-                        Some(binding) => Ok((Arc::unwrap_or_clone(binding), None)),
+                    let (binding, report) = match baked {
+                        Some(binding) => (Arc::unwrap_or_clone(binding), None),
                         None => bind_with_progress(&cage, &rest, &settings, &shared)
-                            .map(|(binding, report)| (binding, Some(report))),
-                    }
+                            .map(|(binding, report)| (binding, Some(report)))
+                            .map_err(|e: RigError| e.to_string())?,
+                    };
+                    let check = PoseCheck::for_binding(&rest, &triangles, &binding)
+                        .map_err(|e| e.to_string())?;
+                    Ok((binding, report, check))
                 });
                 // Replacing a running task drops it: its result would be stale.
                 solves.running.insert(
@@ -293,29 +299,25 @@ fn collect_solves(
         let Some(asset) = assets.get(id).filter(|_| version == current) else {
             continue; // stale: a newer version is on its way
         };
-        let result = result
-            .map_err(|e| format!("{}: {e}", asset.name))
-            .and_then(|(binding, report)| {
-                let check = PoseCheck::for_binding(&asset.rest_mesh(), &asset.triangles, &binding)
-                    .map_err(|e| format!("{}: {e}", asset.name))?;
-                Ok((binding, report, check))
-            })
-            .map(|(binding, report, check)| {
-                let binding = Arc::new(binding);
-                let solve = report.as_ref().and_then(|r| r.solve.as_ref());
-                let info = RigBinding {
-                    binding: Some(binding.clone()),
-                    method: format!("{:?}", asset.settings.method),
-                    baked: report.is_none(),
-                    solver: solve.map_or_else(String::new, |s| s.solver.to_string()),
-                    cells: solve.map_or((0, 0), |s| s.cells),
-                    interior: solve.map_or(0, |s| s.interior),
-                    residual: solve.map_or(0.0, |s| s.residual),
-                    solve_seconds: solve.map_or(0.0, |s| s.seconds),
-                    bind_seconds: report.map_or(0.0, |r| r.seconds),
-                };
-                (binding, Arc::new(check), info)
-            });
+        let result =
+            result
+                .map_err(|e| format!("{}: {e}", asset.name))
+                .map(|(binding, report, check)| {
+                    let binding = Arc::new(binding);
+                    let solve = report.as_ref().and_then(|r| r.solve.as_ref());
+                    let info = RigBinding {
+                        binding: Some(binding.clone()),
+                        method: format!("{:?}", asset.settings.method),
+                        baked: report.is_none(),
+                        solver: solve.map_or_else(String::new, |s| s.solver.to_string()),
+                        cells: solve.map_or((0, 0), |s| s.cells),
+                        interior: solve.map_or(0, |s| s.interior),
+                        residual: solve.map_or(0.0, |s| s.residual),
+                        solve_seconds: solve.map_or(0.0, |s| s.seconds),
+                        bind_seconds: report.map_or(0.0, |r| r.seconds),
+                    };
+                    (binding, Arc::new(check), info)
+                });
         solves.done.insert(id, Solved { version, result });
     }
 }

@@ -123,3 +123,23 @@ fn hot_reload_resolves_and_keeps_the_last_good_version() {
     assert_eq!(cage_top(&app), 6.0);
     assert_eq!(status(&app, rig), RigStatus::Ready);
 }
+
+#[test]
+fn changing_only_the_solver_settings_resolves() {
+    // The same cage and mesh at another resolution: a reload re-solves with the new settings.
+    let (dir, mut app, _, rig) = ready_rig("settings", &u_file(32, 8.0), |_| {});
+    let solved = |app: &App| app.world().get::<RigBinding>(rig).unwrap().clone();
+    let first = solved(&app);
+    std::fs::write(dir.join("u.cage.ron"), u_file(16, 8.0)).unwrap();
+    app.world().resource::<AssetServer>().reload("u.cage.ron");
+    assert!(run_until(&mut app, |app| solved(app).cells != first.cells));
+    let second = solved(&app);
+    assert_eq!(status(&app, rig), RigStatus::Ready);
+    assert!(
+        second.cells.0 < first.cells.0,
+        "{:?} then {:?}",
+        first.cells,
+        second.cells
+    );
+    assert!(second.interior < first.interior);
+}

@@ -267,10 +267,12 @@ fn a_folding_pose_is_reported_and_validation_can_wait() {
 }
 
 #[test]
-fn a_pose_walked_slowly_into_a_fold_gets_a_full_checks_messages_every_frame() {
+fn a_pose_walked_slowly_out_of_shape_gets_a_full_checks_messages_every_frame() {
     // The plugin skips the check of poses its last clean check vouches for; frame by frame, the
-    // messages must still be those of a full check of that frame's positions.
-    let (_dir, mut app, handle, rig) = ready_rig("walked", &u_file(32, 8.0), |app| {
+    // messages must still be those of a full check of that frame's positions. The left leg (the
+    // mesh's) leans right over a short right leg: the cage stays simple, and the mesh's long
+    // edges come to cut the corner between the legs.
+    let (_dir, mut app, handle, rig) = ready_rig("walked", &u_file(32, 1.5), |app| {
         collect::<CageProblem>(app);
     });
     app.update();
@@ -282,16 +284,16 @@ fn a_pose_walked_slowly_into_a_fold_gets_a_full_checks_messages_every_frame() {
         .clone();
     let check = harmonic_cage::PoseCheck::new(&asset.rest_mesh(), &asset.triangles);
     let rest = app.world().get::<CagePose>(rig).unwrap().0.clone();
-    let mut folded = rest.clone();
-    folded[6] = Vec2::new(-1.0, 8.0);
-    folded[7] = Vec2::new(2.0, 8.0);
+    let mut leaning = rest.clone();
+    leaning[6] = Vec2::new(4.0, 8.0);
+    leaning[7] = Vec2::new(3.0, 8.0);
     take_seen::<CageProblem>(&mut app);
     let (mut clean, mut troubled) = (0, 0);
     for frame in 0..=300 {
         let t = frame as f32 / 300.0;
         let pose: Vec<Vec2> = rest
             .iter()
-            .zip(&folded)
+            .zip(&leaning)
             .map(|(a, b)| a.lerp(*b, t))
             .collect();
         app.world_mut().get_mut::<CagePose>(rig).unwrap().0 = pose.clone();
@@ -307,6 +309,13 @@ fn a_pose_walked_slowly_into_a_fold_gets_a_full_checks_messages_every_frame() {
             .map(ProblemKind::from)
             .collect();
         assert_eq!(found, expected, "frame {frame}");
+        let cage_problem = expected.iter().any(|k| {
+            matches!(
+                k,
+                ProblemKind::CageSelfIntersection { .. } | ProblemKind::CageDegenerate { .. }
+            )
+        });
+        assert!(!cage_problem, "the leaning cage stays simple: {expected:?}");
         if expected.is_empty() {
             clean += 1;
         } else {

@@ -453,7 +453,8 @@ impl PoseCheck {
     }
 
     /// [`PoseCheck::check`] for one of a sequence of poses of the same rig: the same problems,
-    /// found for less when the pose has moved little since the last one checked in full.
+    /// found for less when the pose has moved little since the last one checked in full and
+    /// found clean.
     ///
     /// `posed` must be the deformation of `cage_pose` by the binding this check was made for
     /// ([`PoseCheck::for_binding`]); `clearance` is the sequence's memory (start with
@@ -493,7 +494,7 @@ impl PoseCheck {
                 .fold(0.0_f64, |m, v| m.max(v.abs().max_element()));
             let cap = (2.0 * motion.gap_needed(reach)).min(4.0 * extent);
             let gap = self.gap(&cage, posed, cap);
-            clearance.remember(cage_pose, room, spread_room, gap);
+            clearance.remember(motion, cage_pose, room, spread_room, gap);
         } else {
             clearance.forget();
         }
@@ -634,7 +635,12 @@ impl PoseCheck {
                 }
             }
         }
-        (room.min_element(), spread_room.min_element())
+        // A subnormal product has lost the precision the margins count on: no room.
+        let normal = |x: f32| if x >= f32::MIN_POSITIVE { x } else { 0.0 };
+        (
+            normal(room.min_element()),
+            normal(spread_room.min_element()),
+        )
     }
 }
 

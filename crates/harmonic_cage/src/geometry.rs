@@ -72,7 +72,16 @@ pub(crate) fn fold_room_x4(a: Lanes, b: Lanes, c: Lanes) -> Option<glam::Vec4> {
     // taken off to stay clear of the bound's own rounding. `D / q <= 1/2`, so the product
     // overflows only where `D` itself would.
     let least = det - error * 2.0;
-    Some((least / q * least).max(glam::Vec4::ZERO))
+    // Subnormal quotients and products lose the relative precision the margins count on: they
+    // count as no room (and so does a negative `least`).
+    let normal = |v: glam::Vec4| {
+        glam::Vec4::select(
+            v.cmpge(glam::Vec4::splat(f32::MIN_POSITIVE)),
+            v,
+            glam::Vec4::ZERO,
+        )
+    };
+    Some(normal(normal(least / q) * least))
 }
 
 /// `sqrt 2 / (1 + sqrt 2)`, rounded down: how far a triangle's two edges from its third corner
@@ -268,11 +277,19 @@ mod tests {
                 if d > 1e-3 * s * s {
                     prop_assert!(r / share >= 0.5 * largest, "room {} of {largest}", r / share);
                 }
-                let du = DVec2::from_angle(turn) * r;
-                let dv = DVec2::from_angle(other) * r;
-                // The changed triangle with `c` kept: corners `c + u + du`, `c + v + dv`, `c`.
-                let det = orient(c + u + du, c + v + dv, c);
-                prop_assert!(det > 0.0, "room {} r {r} det {det}", room.x);
+                // Random changes, and the ones that shrink the determinant fastest to first
+                // order: each edge moved across the other, `du x v = -|v|`, `u x dv = -|u|`
+                // (for flat triangles this comes within a fifth of the room given).
+                let (uh, vh) = (u.normalize(), v.normalize());
+                let changes = [
+                    (DVec2::from_angle(turn), DVec2::from_angle(other)),
+                    (DVec2::new(-vh.y, vh.x), DVec2::new(uh.y, -uh.x)),
+                ];
+                for (du, dv) in changes {
+                    // The changed triangle with `c` kept: corners `c + u + du`, `c + v + dv`, `c`.
+                    let det = orient(c + u + du * r, c + v + dv * r, c);
+                    prop_assert!(det > 0.0, "room {} r {r} det {det}", room.x);
+                }
             }
         }
     }

@@ -64,6 +64,7 @@ fn mesh_inside(cage: &Cage, cells: u32) -> (Vec<DVec2>, Vec<[u32; 3]>) {
 struct Rig {
     cage: Vec<Vec2>,
     rest: Vec<DVec2>,
+    triangles: Vec<[u32; 3]>,
     binding: Binding,
     check: PoseCheck,
 }
@@ -80,6 +81,7 @@ fn rig(cage: &Cage, method: Method) -> Rig {
     Rig {
         cage,
         rest,
+        triangles,
         binding,
         check,
     }
@@ -134,28 +136,99 @@ fn walk(rig: &Rig, seed: u64, frames: usize, speed: f32, pushed: usize) -> Vec<V
 
 #[test]
 fn every_pose_gets_the_problems_of_a_full_check() {
-    let (mut skipped, mut full, mut troubled) = (0, 0, 0);
+    let mut troubled_in_all = 0;
     for (c, cage) in common::test_cages().iter().enumerate() {
         for method in [Method::Harmonic, Method::MeanValue, Method::Green] {
             let rig = rig(cage, method);
+            let (mut skipped, mut full, mut troubled) = (0, 0, 0);
             for seed in 0..3 {
                 let pushed = (seed as usize * 3 + c) % rig.cage.len();
                 let poses = walk(&rig, seed + 10 * c as u64, 400, 1e-3, pushed);
                 let (clearance, bad) = check_all(&rig, poses);
                 skipped += clearance.skipped_checks();
                 full += clearance.full_checks();
-                troubled += bad;
+                troubled += bad as u64;
             }
+            // For every cage and method the walks are slow enough for many clean poses to be
+            // skipped (a pose with problems is always checked in full: Green coordinates, which
+            // do not keep a mesh inside its cage, have few clean ones).
+            let clean = skipped + full - troubled;
+            assert!(
+                4 * skipped > clean,
+                "cage {c}, {method:?}: {skipped} skipped of {clean} clean poses"
+            );
+            troubled_in_all += troubled;
         }
     }
-    // The walks are slow enough for most clean poses to be skipped (a pose with problems is
-    // always checked in full), and go far enough for problems.
-    let clean = skipped + full - troubled as u64;
+    // And they go far enough for problems.
     assert!(
-        2 * skipped > clean,
-        "{skipped} skipped of {clean} clean poses"
+        troubled_in_all > 1000,
+        "{troubled_in_all} poses with problems"
     );
-    assert!(troubled > 1000, "{troubled} poses with problems");
+}
+
+#[test]
+fn lone_vertices_flat_and_stacked_triangles_and_longer_position_lists_get_the_same_problems() {
+    // The humanoid's mesh with extras the check treats apart: a vertex in no triangle, a
+    // triangle of no area, a triangle stacked on another (three triangles on one edge, so the
+    // whole mesh's edges are checked), and positions past the mesh's vertices.
+    let cage = common::humanoid();
+    let (mut rest, mut triangles) = mesh_inside(&cage, 24);
+    let n = rest.len() as u32;
+    let (a, b) = (rest[0], rest[1]);
+    rest.extend([(a + b) * 0.5, a + (b - a) * 0.25, a + (b - a) * 0.75]);
+    triangles.push([0, n + 1, n + 2]);
+    triangles.push(triangles[triangles.len() / 2]);
+    let binding = bind(&cage, &rest, &BindSettings::default()).unwrap();
+    let rig = Rig {
+        cage: cage.vertices().iter().map(|v| v.as_vec2()).collect(),
+        check: PoseCheck::for_binding(&rest, &triangles, &binding).unwrap(),
+        rest,
+        triangles,
+        binding,
+    };
+    let poses = walk(&rig, 5, 400, 1e-3, 3);
+    let mut clearance = Clearance::default();
+    for (frame, pose) in poses.into_iter().enumerate() {
+        let mut posed = rig.binding.deform(&pose).unwrap();
+        posed.extend([Vec2::splat(f32::NAN), Vec2::splat(1e30)]);
+        let full = rig.check.check(&pose, &posed);
+        assert_eq!(
+            rig.check.check_moving(&mut clearance, &pose, &posed),
+            full,
+            "frame {frame}"
+        );
+    }
+    assert!(clearance.skipped_checks() > 0 && clearance.full_checks() > 1);
+    // A pose for a cage of another length (and positions too few for the mesh): the cage's
+    // problems only, both ways, and the next pose is checked in full.
+    let short = &rig.cage[..rig.cage.len() - 1];
+    let full = rig.check.check(short, &[]);
+    assert_eq!(rig.check.check_moving(&mut clearance, short, &[]), full);
+    let posed = rig.binding.deform(&rig.cage).unwrap();
+    let before = clearance.full_checks();
+    rig.check.check_moving(&mut clearance, &rig.cage, &posed);
+    assert_eq!(clearance.full_checks(), before + 1);
+}
+
+#[test]
+fn a_clearance_filled_by_another_check_is_not_trusted() {
+    // Two checks of the same mesh and binding: the second does not take the first one's word.
+    let rig = rig(&common::star(), Method::Harmonic);
+    let again = PoseCheck::for_binding(&rig.rest, &rig.triangles, &rig.binding).unwrap();
+    let posed = rig.binding.deform(&rig.cage).unwrap();
+    let mut clearance = Clearance::default();
+    rig.check.check_moving(&mut clearance, &rig.cage, &posed);
+    rig.check.check_moving(&mut clearance, &rig.cage, &posed);
+    assert_eq!(
+        (clearance.full_checks(), clearance.skipped_checks()),
+        (1, 1)
+    );
+    again.check_moving(&mut clearance, &rig.cage, &posed);
+    assert_eq!(
+        (clearance.full_checks(), clearance.skipped_checks()),
+        (2, 1)
+    );
 }
 
 #[test]
@@ -218,6 +291,7 @@ fn a_check_without_a_binding_checks_every_pose() {
         cage: cage.vertices().iter().map(|v| v.as_vec2()).collect(),
         check: PoseCheck::new(&rest, &triangles),
         rest,
+        triangles,
         binding,
     };
     let (clearance, _) = check_all(&unbound, vec![unbound.cage.clone(); 5]);

@@ -40,9 +40,12 @@ pub struct MeshMismatch {
 /// What a binding says about how its mesh can move, for [`PoseCheck::check_moving`].
 #[derive(Debug, Clone)]
 pub(super) struct Motion {
+    /// Which check this is, so that a [`Clearance`] filled by another is not trusted.
+    id: u64,
     /// Per oriented triangle of the check, `1 / k^2` rounded down, where `k` is the most either
     /// of its edges from its third corner changes per unit of the pose's motion less its
-    /// translation (`f32::MAX` where nothing moves them apart).
+    /// translation (`f32::MAX` where that overflows, `k` being zero or tiny; zero if `k` is not
+    /// a number).
     pub(super) inverse_spread: Vec<f32>,
     /// How much a translation of the whole pose can change a triangle's edge, per unit of
     /// translation (the weights sum to one only up to rounding).
@@ -66,7 +69,8 @@ impl Motion {
             });
         }
         let map = binding.linear_map();
-        // Sums of a few dozen `f64` terms are within `1e-9` of their exact value, relatively.
+        // Sums of `f64` terms, even thousands of them, are within `1e-9` of their exact value,
+        // relatively.
         const UP: f64 = 1.0 + 1e-9;
         let size = |(phi, kappa): (f64, f64)| phi.hypot(kappa);
         let spread = |v: usize| map.row(v).iter().map(|&c| size(c)).sum::<f64>() * UP;
@@ -91,10 +95,10 @@ impl Motion {
             .map(|&[a, b, c]| {
                 let k = difference(a, c).max(difference(b, c));
                 let inverse = (1.0 / (k * k)) as f32 * (1.0 - 1.0 / (1 << 20) as f32);
-                if inverse.is_finite() {
-                    inverse
-                } else {
-                    f32::MAX
+                match inverse {
+                    _ if k.is_nan() => 0.0,
+                    _ if !inverse.is_finite() => f32::MAX,
+                    _ => inverse,
                 }
             })
             .collect();
@@ -104,7 +108,10 @@ impl Motion {
         let all = 0..check.vertex_count;
         let boundary = || check.boundary_vertices.iter().map(|&v| v as usize);
         let largest = map.magnitude.iter().copied().fold(0.0_f64, f64::max);
+        // Checks made from the same data share nothing else: each gets its own number.
+        static CHECKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Ok(Self {
+            id: CHECKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             inverse_spread,
             drift: 2.0 * most(&mut all.clone(), &strays),
             boundary_spread: most(&mut boundary(), &spread),
@@ -143,8 +150,10 @@ fn rounding_per_unit(map: &LinearMap, largest_magnitude: f64) -> f64 {
 /// weight difference) and the gap between the mesh's boundary and the cage's; a later pose within
 /// both, with an allowance for `f32` rounding, has no flipped triangle, and its mesh boundary
 /// cannot have met the cage's on the straight way there, so with the posed cage simple (checked
-/// every time) nothing has left the cage. On a smooth clip at 60 Hz most poses are skipped
-/// (the bench's pulsing clip: 230 of 240).
+/// every time) nothing has left the cage. On a smooth clip at 60 Hz most poses are skipped.
+///
+/// A clearance remembers which check filled it: given to another check (another rig, or the
+/// same rig bound anew), it is not trusted, and the next pose is checked in full.
 #[derive(Debug, Clone, Default)]
 pub struct Clearance {
     /// The pose last checked in full and found clean, with its margins.
@@ -157,6 +166,8 @@ pub struct Clearance {
 
 #[derive(Debug, Clone, Default)]
 struct CleanPose {
+    /// The check that found it clean (see `Motion::id`).
+    check: u64,
     /// The cage pose.
     cage: Vec<Vec2>,
     /// How far any triangle's edges may change before it could flip.
@@ -191,8 +202,16 @@ impl Clearance {
     /// besides a translation before its edges change that much.
     ///
     /// [`fold_room_x4`]: crate::geometry::fold_room_x4
-    pub(super) fn remember(&mut self, cage_pose: &[Vec2], room: f32, spread_room: f32, gap: f64) {
+    pub(super) fn remember(
+        &mut self,
+        motion: &Motion,
+        cage_pose: &[Vec2],
+        room: f32,
+        spread_room: f32,
+        gap: f64,
+    ) {
         let clean = self.clean.get_or_insert_with(CleanPose::default);
+        clean.check = motion.id;
         clean.cage.clear();
         clean.cage.extend_from_slice(cage_pose);
         clean.room = FOLD * f64::from(room).sqrt();
@@ -206,10 +225,10 @@ impl Clearance {
         let Some(clean) = &self.clean else {
             return false;
         };
-        if clean.cage.len() != cage_pose.len() {
+        if clean.check != motion.id || clean.cage.len() != cage_pose.len() {
             return false;
         }
-        // The move of each cage vertex, exact in `f64` (from `f32`), split into a translation
+        // The move of each cage vertex, in `f64` (from `f32`), split into a translation
         // (the middle of their bounding box) and the rest.
         let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
         let mut largest = 0.0_f64;
