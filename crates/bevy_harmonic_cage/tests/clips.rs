@@ -56,11 +56,7 @@ fn playing(name: &str, player: ClipPlayer) -> (AssetDir, App, Handle<CageAsset>,
 }
 
 fn sample(app: &App, handle: &Handle<CageAsset>, clip: &str, time: f32) -> Vec<Vec2> {
-    let asset = app
-        .world()
-        .resource::<Assets<CageAsset>>()
-        .get(handle)
-        .unwrap();
+    let asset = asset(app, handle);
     let mut pose = Vec::new();
     asset.clips[clip].sample(time, &mut pose);
     pose

@@ -77,15 +77,7 @@ fn a_broken_file_is_a_message_and_the_app_keeps_running() {
 fn hot_reload_resolves_and_keeps_the_last_good_version() {
     let (dir, mut app, handle, rig) = ready_rig("reload", &u_file(32, 8.0), |_| {});
     let path = dir.join("u.cage.ron");
-    let cage_top = |app: &App| {
-        app.world()
-            .resource::<Assets<CageAsset>>()
-            .get(&handle)
-            .unwrap()
-            .cage
-            .vertices()[2]
-            .y
-    };
+    let cage_top = |app: &App| asset(app, &handle).cage.vertices()[2].y;
     assert_eq!(cage_top(&app), 8.0);
 
     // A changed file (shorter right leg) re-solves: a new binding arrives. (Bevy announces the

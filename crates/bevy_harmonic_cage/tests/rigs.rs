@@ -19,12 +19,7 @@ fn posed_mesh_equals_the_cores_deformation() {
     app.world_mut().get_mut::<CagePose>(rig).unwrap().0 = pose.clone();
     app.update();
 
-    let asset = app
-        .world()
-        .resource::<Assets<CageAsset>>()
-        .get(&handle)
-        .unwrap()
-        .clone();
+    let asset = asset(&app, &handle);
     let binding = harmonic_cage::bind(
         &asset.cage,
         &asset
@@ -276,12 +271,7 @@ fn a_pose_walked_slowly_out_of_shape_gets_a_full_checks_messages_every_frame() {
         collect::<CageProblem>(app);
     });
     app.update();
-    let asset = app
-        .world()
-        .resource::<Assets<CageAsset>>()
-        .get(&handle)
-        .unwrap()
-        .clone();
+    let asset = asset(&app, &handle);
     let check = harmonic_cage::PoseCheck::new(&asset.rest_mesh(), &asset.triangles);
     let rest = app.world().get::<CagePose>(rig).unwrap().0.clone();
     let mut leaning = rest.clone();

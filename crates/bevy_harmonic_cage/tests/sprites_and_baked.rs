@@ -12,14 +12,6 @@ fn assets() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
 }
 
-fn asset(app: &App, handle: &Handle<CageAsset>) -> CageAsset {
-    app.world()
-        .resource::<Assets<CageAsset>>()
-        .get(handle)
-        .unwrap()
-        .clone()
-}
-
 #[test]
 fn a_sprite_rig_is_tessellated_from_its_image_and_solved() {
     let dir = asset_dir("sprite");

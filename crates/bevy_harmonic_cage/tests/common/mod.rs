@@ -115,6 +115,15 @@ pub fn u_file(cells: u32, right_leg_top: f32) -> String {
     )
 }
 
+/// The loaded cage asset of `handle` (a copy).
+pub fn asset(app: &App, handle: &Handle<CageAsset>) -> CageAsset {
+    app.world()
+        .resource::<Assets<CageAsset>>()
+        .get(handle)
+        .expect("the cage asset is loaded")
+        .clone()
+}
+
 /// The rig's mesh positions.
 pub fn mesh_positions(app: &mut App, entity: Entity) -> Vec<Vec2> {
     let handle = app
