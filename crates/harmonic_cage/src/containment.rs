@@ -471,15 +471,13 @@ impl PoseCheck {
         cage_pose: &[Vec2],
         posed: &[Vec2],
     ) -> Vec<Problem> {
-        let (cage, mut problems) = posed_cage(cage_pose);
-        let (Some(posed), Some(motion)) = (posed.get(..self.vertex_count), &self.motion) else {
+        // No binding to vouch for the mesh, or positions too few for it: the plain check.
+        let (Some(motion), Some(posed)) = (&self.motion, posed.get(..self.vertex_count)) else {
             clearance.forget();
             clearance.full += 1;
-            if posed.len() >= self.vertex_count {
-                self.mesh_problems::<false>(&cage, posed, &mut problems);
-            }
-            return problems;
+            return self.check(cage_pose, posed);
         };
+        let (cage, mut problems) = posed_cage(cage_pose);
         if problems.is_empty() && clearance.covers(motion, cage_pose) {
             clearance.skipped += 1;
             return problems;
@@ -488,12 +486,12 @@ impl PoseCheck {
         let (room, spread_room) = self.mesh_problems::<true>(&cage, posed, &mut problems);
         if problems.is_empty() {
             // A gap wider than twice what the fold margin lets the pose use is not needed.
-            let reach = clearance::fold_reach(spread_room);
+            let reach = clearance::fold_distance(spread_room);
             let extent = cage
                 .iter()
                 .fold(0.0_f64, |m, v| m.max(v.abs().max_element()));
             let cap = (2.0 * motion.gap_needed(reach)).min(4.0 * extent);
-            let gap = self.gap(&cage, posed, cap);
+            let gap = self.gap(&cage, extent, posed, cap);
             clearance.remember(motion, cage_pose, room, spread_room, gap);
         } else {
             clearance.forget();
@@ -542,8 +540,8 @@ impl PoseCheck {
     /// vertices) and the cage's edges, or `cap` if that is less. Only for a pose whose check
     /// found nothing: crossing segments are not looked for (their distance is zero, and the
     /// check reports them), so two segments' distance is their end points' least distance to
-    /// the other segment.
-    fn gap(&self, cage: &[DVec2], posed: &[Vec2], cap: f64) -> f64 {
+    /// the other segment. `extent` is the cage's largest coordinate (for the rounding allowance).
+    fn gap(&self, cage: &[DVec2], extent: f64, posed: &[Vec2], cap: f64) -> f64 {
         let n = cage.len();
         let boxes = EdgeBoxes::new(cage);
         let at = |v: u32| posed[v as usize].as_dvec2();
@@ -573,9 +571,6 @@ impl PoseCheck {
         }
         // Distances are computed from exact (`f32`) coordinates to within a few units of
         // round-off of the cage's extent.
-        let extent = cage
-            .iter()
-            .fold(0.0_f64, |m, v| m.max(v.abs().max_element()));
         (gap - 1e-9 * (gap + extent)).max(0.0)
     }
 

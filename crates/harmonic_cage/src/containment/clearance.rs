@@ -1,22 +1,7 @@
 //! Skipping the per-frame check when it cannot find anything: what a clean full check of one
-//! pose proves about the poses near it, for a mesh that moves by a known binding.
-//!
-//! A binding's deformation is linear in the pose: a change `dC` of the cage moves mesh vertex `v`
-//! by `sum_i M_vi dC_i` ([`LinearMap`]). Split `dC` into a translation `T` and the rest, each
-//! `|dC_i - T| <= x`. A translation moves every vertex by `T` (the weights sum to one, up to
-//! rounding), so it changes no triangle's edge; the rest changes the edge from corner `c` to
-//! corner `a` by at most `x sum_i |M_ai - M_ci|`, a weight *difference* between neighbouring
-//! vertices, which for smooth weights is small. That is why the bound lasts: a triangle's edges
-//! change by a small fraction of the cage's motion, not by twice the motion of its corners.
-//!
-//! A full check that finds nothing records, from the posed triangles, the least "room"
-//! (how far a triangle's edges may change before it could flip; see [`fold_room_x4`]) relative
-//! to each triangle's weight difference, and the gap between the mesh's boundary and the cage's.
-//! A later pose within both, by the bounds above plus a rounding allowance for the `f32`
-//! deformation, has no flipped triangle, and no point of the mesh's boundary can have met the
-//! cage's boundary while the pose moved there along straight lines; with the posed cage simple
-//! (still checked every frame, it is cheap) the mesh is inside it. The check then finds
-//! nothing, and is skipped: one pass over the cage's vertices instead of every triangle.
+//! pose proves about the poses near it, for a mesh that moves by a known binding. The argument
+//! is on [`Clearance`]; the weights' part of it ([`Motion`]) comes from the binding's
+//! [`LinearMap`], the triangles' room from [`fold_room_x4`].
 //!
 //! [`fold_room_x4`]: crate::geometry::fold_room_x4
 
@@ -102,10 +87,7 @@ impl Motion {
                 }
             })
             .collect();
-        let most = |vertices: &mut dyn Iterator<Item = usize>, f: &dyn Fn(usize) -> f64| {
-            vertices.map(f).fold(0.0_f64, f64::max)
-        };
-        let all = 0..check.vertex_count;
+        let most = |values: &mut dyn Iterator<Item = f64>| values.fold(0.0_f64, f64::max);
         let boundary = || check.boundary_vertices.iter().map(|&v| v as usize);
         let largest = map.magnitude.iter().copied().fold(0.0_f64, f64::max);
         // Checks made from the same data share nothing else: each gets its own number.
@@ -113,9 +95,9 @@ impl Motion {
         Ok(Self {
             id: CHECKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             inverse_spread,
-            drift: 2.0 * most(&mut all.clone(), &strays),
-            boundary_spread: most(&mut boundary(), &spread),
-            boundary_drift: most(&mut boundary(), &strays),
+            drift: 2.0 * most(&mut (0..check.vertex_count).map(strays)),
+            boundary_spread: most(&mut boundary().map(spread)),
+            boundary_drift: most(&mut boundary().map(strays)),
             rounding: rounding_per_unit(&map, largest),
         })
     }
@@ -214,8 +196,8 @@ impl Clearance {
         clean.check = motion.id;
         clean.cage.clear();
         clean.cage.extend_from_slice(cage_pose);
-        clean.room = FOLD * f64::from(room).sqrt();
-        clean.reach = fold_reach(spread_room);
+        clean.room = fold_distance(room);
+        clean.reach = fold_distance(spread_room);
         clean.gap = gap;
     }
 
@@ -264,10 +246,14 @@ impl Clearance {
     }
 }
 
-/// How far the pose may move besides a translation before a triangle could flip, from the least
-/// `D^2 / (q k^2)` of [`Clearance::remember`].
-pub(super) fn fold_reach(spread_room: f32) -> f64 {
-    FOLD * f64::from(spread_room).sqrt()
+/// A distance from the least of [`fold_room_x4`]'s lanes over the triangles: from `D^2 / q`,
+/// how far a triangle's edges may change before it could flip; from `D^2 / (q k^2)`, how far the
+/// pose may move besides a translation before they change that much (see
+/// [`Clearance::remember`]).
+///
+/// [`fold_room_x4`]: crate::geometry::fold_room_x4
+pub(super) fn fold_distance(least_room: f32) -> f64 {
+    FOLD * f64::from(least_room).sqrt()
 }
 
 #[cfg(test)]
