@@ -5,7 +5,7 @@
 //! other settings in the background, compare with mean value coordinates side by side, and save
 //! the pose as a keyframe into `assets/character.cage.ron`.
 //!
-//! Run: `cargo run --release -p harmonic_cage_examples --example character`.
+//! Run: `cargo run --release --example character`.
 //! Keys: Left/Right or A/D walk, Space jumps, Tab toggles the editor ([ ] select a vertex, arrows
 //! nudge it, R resets the pose; drag vertices with the mouse).
 //!

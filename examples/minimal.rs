@@ -1,7 +1,7 @@
 //! The plugin in a game, in about 30 lines: a flag from `assets/flag.cage.ron`, bound to its cage
 //! with harmonic coordinates, waving through the file's "wave" clip.
 //!
-//! Run: `cargo run -p harmonic_cage_examples --example minimal`. Nothing to drive: watch it wave.
+//! Run: `cargo run --example minimal`. Nothing to drive: watch it wave.
 
 use bevy::prelude::*;
 use bevy_harmonic_cage::prelude::*;

@@ -8,7 +8,7 @@
 #   scripts/screenshots.sh DIR
 # Time advances 1/60 s per frame in this mode, so the pictures are the same on every machine.
 # Needs: xvfb xauth mesa-vulkan-drivers (Debian packages; .ci/run installs them). The check of the
-# pictures: HARMONIC_CAGE_SCREENSHOTS=DIR cargo test -p harmonic_cage_examples --test screenshots
+# pictures: HARMONIC_CAGE_SCREENSHOTS=DIR cargo test --locked --workspace --test it -- --ignored screenshots
 set -euo pipefail
 out=${1:?usage: scripts/screenshots.sh DIR}
 mkdir -p "$out"
@@ -18,12 +18,16 @@ cd "$(dirname "$0")/.."
 # Cargo unifies features over the targets it builds, so a narrower `cargo build --examples` would
 # pick a different feature set and rebuild Bevy (15 minutes here) right after the tests.
 cargo test --locked --workspace --no-run
+# Wherever cargo puts its output (`CARGO_TARGET_DIR`, a config's `build.target-dir`): ask it.
+target=$(cargo metadata --locked --format-version 1 --no-deps |
+  sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
+examples="${target:?cargo metadata named no target directory}/debug/examples"
 
 shoot() { # NAME EXAMPLE FRAMES [VAR=VALUE...]
   local name=$1 example=$2 frames=$3
   shift 3
   env "$@" HARMONIC_CAGE_FRAMES="$frames" HARMONIC_CAGE_SCREENSHOT="$out/$name.png" \
-    xvfb-run -a -s "-screen 0 1280x720x24" "target/debug/examples/$example" 2>"$out/$name.log" \
+    xvfb-run -a -s "-screen 0 1280x720x24" "$examples/$example" 2>"$out/$name.log" \
     | tee "$out/$name.txt"
   test -s "$out/$name.png" || { echo "no screenshot for $name; log:" >&2; tail -n 30 "$out/$name.log" >&2; exit 1; }
   echo "wrote $out/$name.png"

@@ -132,11 +132,12 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
 }
 
 /// With `STAGES` set: when each of the plugin's stages starts and ends this frame, and the sums
-/// over the frames so far (label, solve, deform, validate).
+/// over the frames so far (animate, label, solve, deform, validate; the empty `Pose` set counts
+/// with animate).
 #[derive(Resource, Default)]
 struct Stages {
-    at: [Option<Instant>; 5],
-    sum: [f64; 4],
+    at: [Option<Instant>; 6],
+    sum: [f64; 5],
     frames: usize,
 }
 
@@ -146,9 +147,9 @@ fn add_stage_timers(app: &mut App) {
     use bevy_harmonic_cage::CageSystems as S;
     fn mark<const K: usize>(mut stages: ResMut<Stages>) {
         stages.at[K] = Some(Instant::now());
-        if K == 4 {
+        if K == 5 {
             let at = stages.at;
-            for k in 0..4 {
+            for k in 0..5 {
                 if let (Some(a), Some(b)) = (at[k], at[k + 1]) {
                     stages.sum[k] += (b - a).as_secs_f64();
                 }
@@ -159,11 +160,12 @@ fn add_stage_timers(app: &mut App) {
     app.init_resource::<Stages>().add_systems(
         PostUpdate,
         (
-            mark::<0>.before(S::Label),
-            mark::<1>.after(S::Label).before(S::Solve),
-            mark::<2>.after(S::Solve).before(S::Deform),
-            mark::<3>.after(S::Deform).before(S::Validate),
-            mark::<4>.after(S::Validate),
+            mark::<0>.before(S::Animate),
+            mark::<1>.after(S::Pose).before(S::Label),
+            mark::<2>.after(S::Label).before(S::Solve),
+            mark::<3>.after(S::Solve).before(S::Deform),
+            mark::<4>.after(S::Deform).before(S::Validate),
+            mark::<5>.after(S::Validate),
         ),
     );
 }
@@ -225,8 +227,8 @@ fn measure(compute_threads: Option<usize>) -> Row {
     if let Some(stages) = rigs.world().get_resource::<Stages>() {
         let ms = stages.sum.map(|s| s / stages.frames as f64 * 1e3);
         eprintln!(
-            "stages, ms per frame (validated app): label {:.3}, solve {:.3}, deform {:.3}, validate {:.3}",
-            ms[0], ms[1], ms[2], ms[3]
+            "stages, ms per frame (validated app): animate {:.3}, label {:.3}, solve {:.3}, deform {:.3}, validate {:.3}",
+            ms[0], ms[1], ms[2], ms[3], ms[4]
         );
     }
     let (base_times, validated, unvalidated) =

@@ -1,11 +1,16 @@
 //! Clip playback: a component that plays a cage file's named clips, with looping, speed and
 //! crossfades. The pose is a pure function of the clips' times, so pausing, seeking and replaying
 //! give the same poses.
+//!
+//! Playback runs in [`CageSystems::Animate`], first of the plugin's sets in `PostUpdate`, so that
+//! game code can order itself after it (in [`CageSystems::Pose`], to adjust a clip's pose) and
+//! the pose is deformed the frame it is played.
 
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
 use crate::components::{CagePose, CageRig};
+use crate::rig::CageSystems;
 
 /// Plays clips of the rig's cage file into its [`CagePose`].
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
@@ -74,13 +79,14 @@ impl ClipPlayer {
     }
 }
 
-/// Registers [`ClipPlayer`] and advances players in `Update`.
+/// Registers [`ClipPlayer`] and advances players in `PostUpdate`, in [`CageSystems::Animate`]
+/// (which [`CageRigPlugin`](crate::CageRigPlugin) orders before the other stages).
 pub struct CageClipPlugin;
 
 impl Plugin for CageClipPlugin {
     fn build(&self, app: &mut App) {
         app.register_type::<ClipPlayer>()
-            .add_systems(Update, play_clips);
+            .add_systems(PostUpdate, play_clips.in_set(CageSystems::Animate));
     }
 }
 

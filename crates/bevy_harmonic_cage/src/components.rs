@@ -3,9 +3,10 @@
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use harmonic_cage::{Binding, Clearance, PoseCheck, Problem};
+use harmonic_cage::{Binding, Clearance, DeformError, Method, PoseCheck, Problem, SolverKind};
 
 use crate::asset::CageAsset;
+use crate::error::CageRigError;
 
 /// Makes an entity a rig: a mesh deformed by the cage of a `.cage.ron` asset. The plugin gives the
 /// entity its own mesh (a `Mesh2d` no other rig shares), a [`CagePose`] and a [`RigStatus`].
@@ -47,10 +48,12 @@ pub enum RigStatus {
     },
     /// Bound: the mesh follows the pose.
     Ready,
-    /// The binding failed; the message says why.
+    /// The binding failed (or the cage file did not load); the [`RigFailed`](crate::RigFailed)
+    /// message sent then holds the same error.
     Failed {
-        /// The error.
-        error: String,
+        /// Why: one value shared with the message (and with the other rigs of a cage file whose
+        /// solve failed). Reflected as an opaque value.
+        error: Arc<CageRigError>,
     },
 }
 
@@ -62,12 +65,18 @@ pub struct RigBinding {
     /// The weights: one row per mesh vertex, one column per cage vertex.
     #[reflect(ignore)]
     pub binding: Option<Arc<Binding>>,
-    /// `"Harmonic"`, `"MeanValue"` or `"Green"`.
-    pub method: String,
+    /// The coordinates of the weights (the cage file's `solver.method`).
+    pub method: Method,
     /// Whether the weights came from a baked file next to the cage file (no solve).
     pub baked: bool,
-    /// The grid solver that ran, `"cholesky"` or `"multigrid"` (empty without a grid solve).
-    pub solver: String,
+    /// The grid solver that ran (`Display` prints `cholesky` or `multigrid`); `None` without a
+    /// grid solve (mean value or Green coordinates, or baked weights).
+    pub solver: Option<SolverKind>,
+    /// Why `GridSolver::Auto` ran the direct solver instead of the multigrid one it had picked:
+    /// the multigrid solve's error (`solver` then names the direct solver). `None` when the
+    /// first choice solved.
+    #[reflect(ignore)]
+    pub fallback: Option<harmonic_cage::SolveError>,
     /// Grid cells along x and y of the solve (harmonic only; zero otherwise).
     pub cells: (u32, u32),
     /// Interior nodes (unknowns) of the solve.
@@ -119,5 +128,5 @@ pub(crate) enum Deformed {
     /// `posed` holds new positions for the mesh.
     Written,
     /// The binding refused the pose.
-    Failed(String),
+    Failed(DeformError),
 }

@@ -6,10 +6,11 @@
 //! `PostUpdate` after [`CageSystems::Validate`], so it shows this frame's pose and problems.
 
 use bevy::prelude::*;
+use harmonic_cage::Problem;
 
 use crate::asset::CageAsset;
 use crate::components::{CagePose, CageRig, RigBinding};
-use crate::messages::{CageProblem, ProblemKind, ProblemStage};
+use crate::messages::{CageProblem, ProblemStage};
 use crate::rig::CageSystems;
 
 /// What to draw for one rig.
@@ -43,9 +44,9 @@ impl Default for CageDebug {
 #[reflect(Component)]
 pub struct RigProblems {
     /// Found when the mesh was bound (cleared on a new binding).
-    pub bind: Vec<ProblemKind>,
+    pub bind: Vec<Problem>,
     /// Found for the current pose (cleared when the pose changes).
-    pub pose: Vec<ProblemKind>,
+    pub pose: Vec<Problem>,
 }
 
 /// Draws rigs that carry a [`CageDebug`].
@@ -143,31 +144,32 @@ fn draw_rigs(
         }
         for problem in problems.bind.iter().chain(&problems.pose) {
             match problem {
-                ProblemKind::VertexOutside { vertex, .. } => {
+                Problem::VertexOutside { vertex, .. } => {
                     if let Some(p) = at(*vertex) {
                         gizmos.circle_2d(p, 5.0, PROBLEM);
                     }
                 }
-                ProblemKind::EdgeCrossesCage { edge, .. } => {
+                Problem::EdgeCrossesCage { edge, .. } => {
                     if let (Some(a), Some(b)) = (at(edge[0]), at(edge[1])) {
                         gizmos.line_2d(a, b, PROBLEM);
                     }
                 }
-                ProblemKind::FlippedTriangle { triangle } => {
+                Problem::FlippedTriangle { triangle } => {
                     if let Some(t) = asset.triangles.get(*triangle as usize)
                         && let (Some(a), Some(b), Some(c)) = (at(t[0]), at(t[1]), at(t[2]))
                     {
                         gizmos.linestrip_2d([a, b, c, a], PROBLEM);
                     }
                 }
-                ProblemKind::CageSelfIntersection { first, second } => {
+                Problem::CageSelfIntersection { first, second } => {
                     for &e in [first, second] {
                         if e < n {
                             gizmos.line_2d(world(pose.0[e]), world(pose.0[(e + 1) % n]), PROBLEM);
                         }
                     }
                 }
-                ProblemKind::CageDegenerate { .. } | ProblemKind::BadTriangle { .. } => {}
+                // A degenerate cage or a bad triangle has no place to mark.
+                _ => {}
             }
         }
     }

@@ -22,21 +22,44 @@
 //! ```
 //!
 //! ## What happens each frame
-//! In `PostUpdate`, four [`CageSystems`] sets run in order (label, solve, deform, validate), all
-//! before Bevy announces the frame's changed assets, so a pose is drawn and culled the frame it is
-//! set. Solves run on Bevy's async compute pool and never stall a frame; a rig keeps its last
-//! good shape while a hot-reloaded cage re-solves, and stale results are dropped. Deformation
-//! writes the rig's own mesh only when its [`CagePose`] or binding changed; it is a pure function
-//! of the rest mesh, the weights and the pose.
+//! In `PostUpdate`, six [`CageSystems`] sets run in a chain, all before Bevy announces the frame's
+//! changed assets, so a pose is drawn and culled the frame it is set:
+//!
+//! ```text
+//! PostUpdate:
+//!   CageSystems::Animate    clip playback writes the poses of playing rigs
+//!         |
+//!   CageSystems::Pose       (empty) game code adjusting poses after animation
+//!         |
+//!   CageSystems::Label      new rigs and new cage versions: own mesh, rest pose
+//!         |
+//!   CageSystems::Solve      start, poll and apply the background solves
+//!         |
+//!   CageSystems::Deform     write the meshes whose pose or binding changed
+//!         |
+//!   CageSystems::Validate   check the changed poses, send CageProblem messages
+//!         |
+//!   AssetEventSystems, VisibilitySystems::CalculateBounds   (Bevy: mesh changes, 2D bounds)
+//! ```
+//!
+//! Game code that adjusts a pose after animation (constraints, look-at, procedural offsets) goes
+//! `in_set(CageSystems::Pose)`: it sees the frame's clip pose, and what it writes is deformed the
+//! same frame. (Code writing the pose of a rig no clip plays may as well run in `Update`.) Solves
+//! run on Bevy's async compute pool and never stall a frame; a rig keeps its last good shape
+//! while a hot-reloaded cage re-solves, and stale results are dropped. Deformation writes the
+//! rig's own mesh only when its [`CagePose`] or binding changed; it is a pure function of the rest
+//! mesh, the weights and the pose.
 //!
 //! ## Problems
 //! Nothing here panics on user data. A bad cage file fails to load with a [`CageFileError`] naming
 //! the file, the line and column, and the vertex at fault; rigs using it get
-//! [`RigStatus::Failed`] and a [`RigFailed`] message. Mesh vertices or edges outside the cage, and
-//! posed frames with flipped triangles, edges leaving the cage or a tangled cage, are
-//! [`CageProblem`] messages naming the entity and the indices. Each posed frame gets the problems
-//! a full check would find, but a pose close enough to the last one checked clean is vouched for
-//! by the binding's weights instead of checked triangle by triangle
+//! [`RigStatus::Failed`] and a [`RigFailed`] message, both holding one shared [`CageRigError`]
+//! (typed, so a game can match on what failed; `{}` prints it for a log). Mesh vertices or edges
+//! outside the cage, and posed frames with flipped triangles, edges leaving the cage or a tangled
+//! cage, are [`CageProblem`] messages naming the entity and the core crate's
+//! [`Problem`](harmonic_cage::Problem) with its indices. Each posed frame gets the problems a full
+//! check would find, but a pose close enough to the last one checked clean is vouched for by the
+//! binding's weights instead of checked triangle by triangle
 //! ([`PoseCheck::check_moving`](harmonic_cage::PoseCheck::check_moving)), so validating every
 //! frame costs little more than not validating.
 
@@ -47,6 +70,7 @@ mod clip;
 mod components;
 #[cfg(feature = "debug")]
 mod debug;
+mod error;
 mod messages;
 mod rig;
 
@@ -58,11 +82,12 @@ pub use clip::{CageClipPlugin, ClipPlayer};
 pub use components::{CagePose, CageRig, RigBinding, RigStatus};
 #[cfg(feature = "debug")]
 pub use debug::{CageDebug, CageDebugPlugin, RigProblems};
+pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
     self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
 };
-pub use messages::{CageProblem, ProblemKind, ProblemStage, RigFailed};
+pub use messages::{CageProblem, ProblemStage, RigFailed};
 pub use rig::{CageRigPlugin, CageSettings, CageSystems};
 
 /// Registers the `.cage.ron` asset and its loader.
@@ -91,7 +116,7 @@ impl PluginGroup for HarmonicCagePlugins {
 /// The names a game needs.
 pub mod prelude {
     pub use crate::{
-        CageAsset, CagePose, CageProblem, CageRig, CageSettings, CageSystems, ClipPlayer,
-        HarmonicCagePlugins, RigBinding, RigFailed, RigStatus,
+        CageAsset, CagePose, CageProblem, CageRig, CageRigError, CageSettings, CageSystems,
+        ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigStatus,
     };
 }

@@ -8,6 +8,7 @@ use thiserror::Error;
 ///
 /// Vertex and edge indices are the caller's own: edge `i` joins vertex `i` to vertex `(i + 1) % n`.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum CageError {
     /// A cage needs at least three vertices to enclose anything.
     #[error("a cage needs at least 3 vertices, got {count}")]
@@ -67,6 +68,7 @@ pub enum CageError {
 
 /// Why a grid or a solver setting was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SettingsError {
     /// A number that must be positive and finite is not.
     #[error("setting `{name}` must be a positive finite number, got {value}")]
@@ -118,6 +120,7 @@ pub enum SettingsError {
 
 /// Why coordinates could not be computed at a point.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum LookupError {
     /// The query point is NaN or infinite.
     #[error("query point ({}, {}) is not finite", .point.x, .point.y)]
@@ -151,6 +154,7 @@ pub enum LookupError {
 
 /// Why a solve failed.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SolveError {
     /// The settings were refused before any work started.
     #[error(transparent)]

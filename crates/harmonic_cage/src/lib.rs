@@ -60,53 +60,78 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! ## The modules
+//! The modules follow the pipeline; each depends only on those above it (and on the shared
+//! `error`, `geometry` and `progress` modules):
+//!
+//! ```text
+//! cage            the polygon: validation, location, boundary coordinates
+//! grid/           the grid and the memory budget
+//!   labels          exterior / boundary / interior nodes and cells
+//! coordinates/    the Coordinates trait and the outside policy
+//!   table           the weights table of a grid solve (columns in blocks of four)
+//!   harmonic        HarmonicCoordinates: the continuous look-up of solved weights
+//!   mean_value      mean value coordinates (closed form)
+//!   green           Green coordinates (closed form, with edge-normal terms)
+//! solve/          the Solver trait, SolveReport, what every grid solver shares
+//!   laplacian       the cut-cell Laplacian both real solvers solve
+//!   factor          the sparse Cholesky factor (faer)
+//!   cholesky        the direct solver
+//!   multigrid/      the multigrid solver: finest, coarse, cycle, derived, lanes
+//!   prototype       the student prototype's Gauss-Seidel, as a baseline
+//! bind/           Method, BindSettings, bind()
+//!   binding         the f32 binding and the pure deformation
+//!   baked           baked weight files
+//! validate/       Problem
+//!   rest            the checks at bind time
+//!   pose            the per-frame PoseCheck
+//!   clearance       which poses a clean check proves clean
+//!   crossings       mesh edges against a polygon
+//! ```
+//!
+//! Everything public is re-exported here, at the crate root.
+//!
 //! ## Errors
 //! Nothing here panics on user data. A bad cage is a [`CageError`] naming the vertex or the two
 //! edges at fault; a bad setting a [`SettingsError`] naming the setting; a failed solve a
-//! [`SolveError`]; a bad query a [`LookupError`].
+//! [`SolveError`]; a bad query a [`LookupError`]. The error enums are `#[non_exhaustive]`.
+//!
+//! ## Features
+//! `bevy_reflect` derives `bevy_reflect::Reflect` for the types a Bevy app shows in an inspector
+//! or sends in messages ([`Problem`], [`Method`], [`GridSolver`], [`SolverKind`]), so the plugin
+//! carries them as they are instead of keeping copies.
 
 #![warn(missing_docs)]
 
-mod baked;
-mod binding;
+mod bind;
 mod cage;
-mod cholesky;
-mod containment;
 mod coordinates;
 mod error;
-mod field;
 mod geometry;
-mod green;
 mod grid;
-mod labels;
-mod laplacian;
-mod mean_value;
-mod method;
-mod multigrid;
 mod progress;
-mod prototype;
-mod solver;
-mod table;
+mod solve;
+mod validate;
 
-pub use baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_baked};
-pub use binding::{BindError, Binding, DeformError};
+pub use bind::baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_baked};
+pub use bind::binding::{BindError, Binding, DeformError};
+pub use bind::{
+    BindReport, BindSettings, GridSolver, GridSolvers, Method, RigError, bind, bind_with_progress,
+};
 pub use cage::{BoundaryPoint, Cage, Location};
-pub use cholesky::{CholeskySolver, SOLVED};
-pub use containment::{Clearance, MeshMismatch, PoseCheck, Problem, check_rest, mesh_edges};
+pub use coordinates::green::{GreenCoordinates, GreenWeights};
+pub use coordinates::harmonic::HarmonicCoordinates;
+pub use coordinates::mean_value::MeanValueCoordinates;
 pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
 pub use error::{CageError, LookupError, SettingsError, SolveError};
-pub use field::HarmonicCoordinates;
-pub use green::{GreenCoordinates, GreenWeights};
+pub use grid::labels::{Label, Labels};
 pub use grid::{
     DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_multigrid_bytes, estimated_solve_bytes,
     human_bytes,
 };
-pub use labels::{Label, Labels};
-pub use mean_value::MeanValueCoordinates;
-pub use method::{
-    BindReport, BindSettings, GridSolver, Method, RigError, bind, bind_with_progress,
-};
-pub use multigrid::{LANES, MULTIGRID_FROM_NODES, MultigridSolver};
 pub use progress::Progress;
-pub use prototype::{PrototypeField, PrototypeSolver};
-pub use solver::{SolveReport, Solver};
+pub use solve::{
+    CholeskySolver, MULTIGRID_FROM_NODES, MultigridSolver, PrototypeField, PrototypeSolver,
+    SolveReport, Solver, SolverKind,
+};
+pub use validate::{Clearance, MeshMismatch, PoseCheck, Problem, check_rest, mesh_edges};

@@ -26,3 +26,7 @@ impl Progress {
         self.0.fetch_max(done.to_bits(), Ordering::Relaxed);
     }
 }
+
+/// The share of a whole bind the grid solve takes in [`Progress`] (it moves from 0 to this);
+/// binding the mesh's vertices takes the rest.
+pub(crate) const SOLVED: f32 = 0.9;

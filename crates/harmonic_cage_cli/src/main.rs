@@ -9,7 +9,7 @@
 //! harmonic-cage validate FILE...
 //! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh]
 //!                      --out PNG
-//! harmonic-cage bench [--json] [--quick]
+//! harmonic-cage bench [--json | --markdown] [--quick]
 //! ```
 //!
 //! Exit status: 0 on success; `validate` exits 1 when it found problems; 2 when an input cannot
@@ -65,8 +65,12 @@ enum Command {
     /// Benchmark tables: the prototype's table rerun beside the real solver, and a scaling table.
     Bench {
         /// One JSON object per line instead of tables.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "markdown")]
         json: bool,
+        /// A whole Markdown document (`docs/benchmarks.md`): the machine, the command, a caption
+        /// under each table.
+        #[arg(long)]
+        markdown: bool,
         /// Only what fits in about a minute (no 1024 and 2048 grids).
         #[arg(long)]
         quick: bool,
@@ -80,7 +84,18 @@ fn main() -> ExitCode {
         Command::Bake { rig, out } => bake::run(&rig, out),
         Command::Validate { files } => return ExitCode::from(validate::run(&files) as u8),
         Command::Render(args) => render::run(args),
-        Command::Bench { json, quick } => bench::run(json, quick),
+        Command::Bench {
+            json,
+            markdown,
+            quick,
+        } => {
+            let format = match (json, markdown) {
+                (true, _) => bench::Format::Json,
+                (_, true) => bench::Format::Markdown,
+                _ => bench::Format::Tables,
+            };
+            bench::run(format, quick)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

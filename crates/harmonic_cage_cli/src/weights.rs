@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use harmonic_cage::{
-    CholeskySolver, Coordinates, GreenCoordinates, Grid, GridSolver, MeanValueCoordinates,
-    MultigridSolver, Outside, Resolution, Solver,
+    Coordinates, GreenCoordinates, Grid, GridSolver, GridSolvers, MeanValueCoordinates, Outside,
+    Resolution,
 };
 
 use crate::input::{InputError, read_cage, read_points};
@@ -126,14 +126,16 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
                 .map(GridSolver::from)
                 .or(from_file.map(|s| s.solver))
                 .unwrap_or_default();
-            let (coords, report) = match solver.resolve(&grid) {
-                GridSolver::Multigrid => MultigridSolver {
-                    threads: args.threads.max(1),
-                    ..MultigridSolver::with_tolerance(tolerance)
-                }
-                .solve(&cage, &grid)?,
-                _ => CholeskySolver::with_tolerance(tolerance).solve(&cage, &grid)?,
-            };
+            let solvers = GridSolvers::new(
+                tolerance,
+                harmonic_cage::DEFAULT_MEMORY_BUDGET,
+                args.threads,
+            );
+            let (coords, report, fallback) =
+                solver.solve(&solvers, &cage, &grid, &harmonic_cage::Progress::new())?;
+            if let Some(why) = fallback {
+                eprintln!("harmonic: the multigrid solve failed ({why}); solved directly instead");
+            }
             eprintln!(
                 "harmonic ({}): {}x{} cells, {} interior nodes, {} iterations, residual {:.1e}, {:.3} s",
                 report.solver,

@@ -1,12 +1,17 @@
 //! The example game: a level, the player character (walk, jump, cross-faded clips), a flag that
 //! waves in the wind (a second kind of rig), an optional crowd of characters for measuring, and
 //! the on-screen help.
+//!
+//! The game knows nothing of the editor: it steers the player only in [`Mode::Play`] and its help
+//! text follows the [`Mode`], both of the crate root.
 
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use bevy_harmonic_cage::prelude::*;
 
-use crate::editor::Editor;
+use crate::Mode;
+// Re-exported from the crate root (where the editor reads them too), at their old paths.
+pub use crate::{CHARACTER, Player};
 
 /// Level, player, flag, crowd and help.
 pub struct GamePlugin {
@@ -16,19 +21,21 @@ pub struct GamePlugin {
 
 impl Plugin for GamePlugin {
     fn build(&self, app: &mut App) {
+        crate::add_mode(app);
         app.insert_resource(ClearColor(Color::srgb(0.62, 0.80, 0.93)))
             .insert_resource(Crowd(self.characters.saturating_sub(1)))
             .add_systems(
                 Startup,
                 (spawn_level, spawn_player, spawn_flag, spawn_crowd),
             )
-            .add_systems(Update, (control_player, texture_rigs))
+            .add_systems(
+                Update,
+                (control_player.run_if(in_state(Mode::Play)), texture_rigs),
+            )
             .add_systems(bevy_egui::EguiPrimaryContextPass, help);
     }
 }
 
-/// The character's file; the player, the crowd and the editor's comparison rig use it.
-pub const CHARACTER: &str = "character.cage.ron";
 /// World y of the ground's top.
 pub const GROUND: f32 = -250.0;
 /// The character file's feet are this far below its origin.
@@ -38,9 +45,9 @@ const WALK_SPEED: f32 = 230.0;
 const JUMP_SPEED: f32 = 760.0;
 const GRAVITY: f32 = 1900.0;
 
-/// The character the keys drive.
+/// The player's walking state (on the [`Player`]).
 #[derive(Component, Debug, Default)]
-pub struct Player {
+struct Motion {
     velocity: Vec2,
     airborne: bool,
 }
@@ -96,7 +103,8 @@ fn spawn_level(
 fn spawn_player(mut commands: Commands, server: Res<AssetServer>) {
     commands.spawn((
         Name::new("player"),
-        Player::default(),
+        Player,
+        Motion::default(),
         Textured,
         CageRig::new(server.load(CHARACTER)),
         ClipPlayer::new("idle"),
@@ -168,17 +176,13 @@ fn texture_rigs(
     }
 }
 
-/// Left/right (A/D) walk, Space jumps; the clip follows the motion with crossfades. The editor,
-/// when open, owns the pose instead.
+/// Left/right (A/D) walk, Space jumps; the clip follows the motion with crossfades. Runs in
+/// [`Mode::Play`] only: in [`Mode::Edit`] the editor owns the pose instead.
 fn control_player(
     keys: Res<ButtonInput<KeyCode>>,
     time: Res<Time>,
-    editor: Res<Editor>,
-    mut players: Query<(&mut Player, &mut Transform, &mut ClipPlayer)>,
+    mut players: Query<(&mut Motion, &mut Transform, &mut ClipPlayer), With<Player>>,
 ) {
-    if editor.open {
-        return;
-    }
     let dt = time.delta_secs();
     for (mut player, mut transform, mut clip) in &mut players {
         let left = keys.any_pressed([KeyCode::ArrowLeft, KeyCode::KeyA]);
@@ -214,12 +218,12 @@ fn control_player(
     }
 }
 
-fn help(mut contexts: EguiContexts, editor: Res<Editor>) -> Result {
+fn help(mut contexts: EguiContexts, mode: Res<State<Mode>>) -> Result {
     let ctx = contexts.ctx_mut()?;
     egui::Area::new(egui::Id::new("help"))
         .fixed_pos(egui::pos2(12.0, 10.0))
         .show(ctx, |ui| {
-            let text = if editor.open {
+            let text = if *mode.get() == Mode::Edit {
                 "Editor: drag cage vertices · [ ] select · arrows nudge (Shift: more) · R reset pose · Tab: back to the game"
             } else {
                 "Left/Right or A/D: walk · Space: jump · Tab: rigging editor"

@@ -7,6 +7,11 @@
 //! - `HARMONIC_CAGE_SCREENSHOT=path.png`: save a screenshot of the primary window first.
 //!
 //! At exit the mode prints the mean wall-clock frame time of the frames after the first 30.
+//!
+//! The game and the editor do not import each other: what both need lives here, in the crate
+//! root. [`Mode`] says which of them owns the player (the game reads it to stop steering, the
+//! editor to draw and edit), [`Player`] marks the character both act on, and [`CHARACTER`] names
+//! its file (the game spawns it, the editor writes keyframes back into it).
 
 pub mod editor;
 pub mod game;
@@ -21,6 +26,34 @@ use bevy::time::TimeUpdateStrategy;
 pub fn asset_root() -> String {
     std::env::var("BEVY_ASSET_ROOT")
         .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets").to_string())
+}
+
+/// The character's file; the player, the crowd and the editor's comparison rig use it.
+pub const CHARACTER: &str = "character.cage.ron";
+
+/// The character the keys drive and the editor poses. The game spawns it; its walking state is
+/// the game's own.
+#[derive(Component, Debug, Default)]
+pub struct Player;
+
+/// Who owns the player: the game's keys (`Play`) or the rigging editor (`Edit`; Tab toggles, in
+/// the editor). A state rather than a field of either plugin's resource, so that neither needs
+/// the other: [`game::GamePlugin`] alone plays, and the editor's systems run only in `Edit`.
+#[derive(States, Clone, Copy, PartialEq, Eq, Hash, Debug, Default)]
+pub enum Mode {
+    /// The game: the keys walk and jump, the clips play.
+    #[default]
+    Play,
+    /// The rigging editor: the clips pause and the editor sets the pose.
+    Edit,
+}
+
+/// Adds the [`Mode`] state (starting in `Play`) unless a plugin added it already, so the game and
+/// the editor plugins can be added in either order, or alone.
+fn add_mode(app: &mut App) {
+    if !app.world().contains_resource::<State<Mode>>() {
+        app.init_state::<Mode>();
+    }
 }
 
 /// Adds the screenshot-and-exit mode when `HARMONIC_CAGE_FRAMES` is set.

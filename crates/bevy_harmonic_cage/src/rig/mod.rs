@@ -1,0 +1,147 @@
+//! The rig plugin: its system sets in `PostUpdate`, their order, the plugin-wide settings, and the
+//! plugin that wires one stage module to each set.
+//!
+//! Each stage is a module of its own, so that what one stage keeps from frame to frame is visible
+//! where it is used: [`label`] (new rigs and new asset versions), [`solve`] (the background
+//! solves), [`deform`] (writing meshes) and [`validate`] (the per-frame checks). The modules
+//! depend on each other in one direction only: the solve stage reads the versions the label
+//! stage counts and builds meshes the way it does; nothing else is shared between them but the
+//! components on the rig entity.
+
+mod deform;
+mod label;
+mod solve;
+mod validate;
+
+use bevy::asset::AssetEventSystems;
+use bevy::camera::visibility::VisibilitySystems;
+use bevy::prelude::*;
+
+use crate::components::{CagePose, CageRig, RigBinding, RigStatus};
+use crate::messages::{CageProblem, RigFailed};
+
+/// The plugin's stages, in `PostUpdate`, in this order, all before Bevy announces the frame's
+/// changed assets (`AssetEventSystems`) and so before it computes 2D bounds
+/// (`VisibilitySystems::CalculateBounds`): the renderer and culling see a deformed mesh the frame
+/// its pose is set. (A hot-reloaded cage file is noticed the frame after Bevy replaces it, when
+/// its message has been sent; the rig keeps its last good binding meanwhile.)
+///
+/// ```text
+/// Animate -> Pose -> Label -> Solve -> Deform -> Validate -> (AssetEventSystems, CalculateBounds)
+/// ```
+///
+/// 1. [`CageSystems::Animate`]: clip playback ([`ClipPlayer`](crate::ClipPlayer)) writes the
+///    [`CagePose`] of the rigs it plays.
+/// 2. [`CageSystems::Pose`]: empty; for game code that adjusts the pose after animation
+///    (constraints, procedural offsets, look-at): put such systems `in_set(CageSystems::Pose)`
+///    and they see this frame's clip pose, and their result is deformed the same frame.
+/// 3. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
+///    own mesh and a rest [`CagePose`], and reports a pose of the wrong length.
+/// 4. [`CageSystems::Solve`]: starts what must be (re)solved in the background (one solve per
+///    cage asset version, shared by every rig of that asset), reports its progress, and polls
+///    the running solves; a finished one replaces the rigs' binding if it is for the asset's
+///    current version (stale results are dropped).
+/// 5. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
+///    changed.
+/// 6. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`] messages (skipping,
+///    with a proof, the poses a rig's last clean check vouches for).
+///
+/// Game code that writes [`CagePose`] of a rig no clip plays may also run before `PostUpdate`
+/// (in `Update`, say); a rig whose clip plays gets its pose overwritten in `Animate`, so adjust
+/// it in `Pose`. Code that reads the deformed mesh or this frame's problems runs after
+/// `Deform` or `Validate`.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CageSystems {
+    /// Clip playback writes poses.
+    Animate,
+    /// Game code adjusts poses after animation (the plugin adds nothing here).
+    Pose,
+    /// Prepare rigs: their meshes and rest poses.
+    Label,
+    /// Start, poll and apply background solves.
+    Solve,
+    /// Deform meshes.
+    Deform,
+    /// Containment checks.
+    Validate,
+}
+
+/// Plugin-wide settings.
+#[derive(Resource, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Resource)]
+pub struct CageSettings {
+    /// Check every posed frame for flipped triangles, mesh edges leaving the cage and a tangled
+    /// cage (the [`CageSystems::Validate`] stage). On by default. Poses close to the last one
+    /// checked clean are proved clean from the weights rather than checked in full, so the stage
+    /// costs about a pass over the cage per rig on most frames of a smooth animation; a game can
+    /// still turn it off and keep the bind-time checks.
+    pub validate_poses: bool,
+}
+
+impl Default for CageSettings {
+    fn default() -> Self {
+        Self {
+            validate_poses: true,
+        }
+    }
+}
+
+/// Registers the rig components, messages and settings, orders the [`CageSystems`] sets (all
+/// six, the clip plugin's `Animate` included) and adds the stages' systems.
+pub struct CageRigPlugin;
+
+impl Plugin for CageRigPlugin {
+    fn build(&self, app: &mut App) {
+        app.configure_sets(
+            PostUpdate,
+            (
+                CageSystems::Animate,
+                CageSystems::Pose,
+                CageSystems::Label,
+                CageSystems::Solve,
+                CageSystems::Deform,
+                CageSystems::Validate,
+            )
+                .chain()
+                // Bevy announces changed assets in `AssetEventSystems`, and the renderer and the
+                // 2D bounds learn of changed meshes from those messages: deforming before it gets
+                // a pose on screen (and into culling) the frame it is set.
+                .before(AssetEventSystems)
+                .before(VisibilitySystems::CalculateBounds),
+        )
+        .register_type::<CageRig>()
+        .register_type::<CagePose>()
+        .register_type::<RigStatus>()
+        .register_type::<RigBinding>()
+        .register_type::<CageProblem>()
+        .register_type::<RigFailed>()
+        .register_type::<harmonic_cage::Problem>()
+        .register_type::<harmonic_cage::Method>()
+        .register_type::<harmonic_cage::SolverKind>()
+        .add_message::<CageProblem>()
+        .add_message::<RigFailed>()
+        .register_type::<CageSettings>()
+        .init_resource::<CageSettings>()
+        .init_resource::<label::CageVersions>()
+        .init_resource::<solve::Solves>()
+        .add_systems(
+            PostUpdate,
+            (
+                (label::track_versions, label::prepare_rigs)
+                    .chain()
+                    .in_set(CageSystems::Label),
+                (
+                    solve::start_solves,
+                    solve::collect_solves,
+                    solve::apply_solves,
+                )
+                    .chain()
+                    .in_set(CageSystems::Solve),
+                deform::deform_rigs.in_set(CageSystems::Deform),
+                validate::validate_rigs
+                    .run_if(|settings: Res<CageSettings>| settings.validate_poses)
+                    .in_set(CageSystems::Validate),
+            ),
+        );
+    }
+}

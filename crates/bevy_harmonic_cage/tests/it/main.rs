@@ -1,0 +1,8 @@
+//! The integration tests of `bevy_harmonic_cage`, one module per area, in one test binary (one link instead of one per file).
+
+mod clips;
+mod common;
+mod files;
+mod reflection;
+mod rigs;
+mod sprites_and_baked;

@@ -1,0 +1,269 @@
+//! Binding a mesh to its cage: choosing the coordinates with one enum value ([`Method`]),
+//! binding in one call ([`bind`]), the binding itself ([`Binding`]: `f32` weights laid out for
+//! deformation) and baked weight files that let a game skip the solve.
+
+pub(crate) mod baked;
+pub(crate) mod binding;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::cage::Cage;
+use crate::coordinates::green::GreenCoordinates;
+use crate::coordinates::harmonic::HarmonicCoordinates;
+use crate::coordinates::mean_value::MeanValueCoordinates;
+use crate::coordinates::{Coordinates, Outside};
+use crate::error::{SettingsError, SolveError};
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes};
+use crate::progress::Progress;
+use crate::solve::SolveReport;
+use crate::solve::cholesky::CholeskySolver;
+use crate::solve::multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
+use binding::{BindError, Binding};
+
+/// Which coordinates a binding uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
+pub enum Method {
+    /// Harmonic coordinates (solved on a grid): non-negative and interior-local. The default.
+    #[default]
+    Harmonic,
+    /// Mean value coordinates (closed form): no solve, but negative and non-local in concave cages.
+    MeanValue,
+    /// Green coordinates (closed form, with edge-normal terms): shape-preserving deformations.
+    Green,
+}
+
+/// Which solver computes harmonic coordinates on the grid. Both solve the same discrete system to
+/// the same tolerance; they differ in speed and memory (`docs/benchmarks.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
+pub enum GridSolver {
+    /// Cholesky below [`MULTIGRID_FROM_NODES`] grid nodes, multigrid from there on. The default.
+    #[default]
+    Auto,
+    /// [`CholeskySolver`]: fastest on small and medium grids, exact to round-off, but its factor
+    /// takes about seven times the weights' memory.
+    Cholesky,
+    /// [`MultigridSolver`]: its peak memory is about 1.4x the weights' own (one thread).
+    Multigrid,
+}
+
+impl GridSolver {
+    /// The solver this choice means on `grid`.
+    pub fn resolve(self, grid: &Grid) -> GridSolver {
+        match self {
+            GridSolver::Auto if grid.node_count() >= MULTIGRID_FROM_NODES => GridSolver::Multigrid,
+            GridSolver::Auto => GridSolver::Cholesky,
+            chosen => chosen,
+        }
+    }
+
+    /// Solves harmonic coordinates on `grid` with the solver this choice means there
+    /// ([`GridSolver::resolve`]), set up as in `solvers`. Where `Auto` picked multigrid and it
+    /// failed, the direct solver runs instead if its own estimate fits its memory budget, and
+    /// the multigrid error comes back beside its result (the report names the solver that ran);
+    /// a multigrid solve chosen by name fails as it is.
+    pub fn solve(
+        self,
+        solvers: &GridSolvers,
+        cage: &Cage,
+        grid: &Grid,
+        progress: &Progress,
+    ) -> Result<(HarmonicCoordinates, SolveReport, Option<SolveError>), SolveError> {
+        let direct = || solvers.cholesky.solve_with_progress(cage, grid, progress);
+        if self.resolve(grid) != GridSolver::Multigrid {
+            return direct().map(|(field, report)| (field, report, None));
+        }
+        let multigrid = solvers.multigrid.solve_with_progress(cage, grid, progress);
+        match multigrid {
+            Ok((field, report)) => Ok((field, report, None)),
+            // What the settings or the grid refuse, the direct solver refuses too.
+            Err(error @ (SolveError::Settings(_) | SolveError::NoInteriorNodes { .. })) => {
+                Err(error)
+            }
+            Err(error)
+                if self == GridSolver::Auto
+                    && direct_fits(cage, grid, solvers.cholesky.memory_budget) =>
+            {
+                let (field, report) = direct()?;
+                Ok((field, report, Some(error)))
+            }
+            Err(error) => Err(error),
+        }
+    }
+}
+
+/// The two real grid solvers as a [`GridSolver`] choice runs them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GridSolvers {
+    /// The direct solver (below [`MULTIGRID_FROM_NODES`], and `Auto`'s fallback).
+    pub cholesky: CholeskySolver,
+    /// The multigrid solver (from [`MULTIGRID_FROM_NODES`] on).
+    pub multigrid: MultigridSolver,
+}
+
+impl GridSolvers {
+    /// Both solvers to `tolerance` within `memory_budget`, the multigrid one on `threads`.
+    pub fn new(tolerance: f64, memory_budget: u64, threads: usize) -> Self {
+        Self {
+            cholesky: CholeskySolver {
+                tolerance,
+                memory_budget,
+                ..CholeskySolver::default()
+            },
+            multigrid: MultigridSolver {
+                tolerance,
+                memory_budget,
+                threads: threads.max(1),
+                ..MultigridSolver::default()
+            },
+        }
+    }
+}
+
+/// Everything a binding depends on besides the cage and the rest mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BindSettings {
+    /// Which coordinates.
+    pub method: Method,
+    /// Grid resolution (harmonic only).
+    pub resolution: Resolution,
+    /// Required relative residual of the solve (harmonic only).
+    pub tolerance: f64,
+    /// Largest solve accepted, in bytes (harmonic only).
+    pub memory_budget: u64,
+    /// What to do with rest vertices outside the cage.
+    pub outside: Outside,
+    /// Which grid solver (harmonic only).
+    #[serde(default)]
+    pub solver: GridSolver,
+}
+
+impl Default for BindSettings {
+    fn default() -> Self {
+        Self {
+            method: Method::Harmonic,
+            resolution: Resolution::Default,
+            tolerance: 1e-10,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
+            outside: Outside::Error,
+            solver: GridSolver::Auto,
+        }
+    }
+}
+
+/// Why [`bind`] failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum RigError {
+    /// A setting was refused.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// The harmonic solve failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// A rest vertex could not be bound.
+    #[error(transparent)]
+    Bind(#[from] BindError),
+}
+
+/// What a bind did: the figures an editor shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BindReport {
+    /// The method used.
+    pub method: Method,
+    /// The grid solve (harmonic only): the solver that ran, cells, interior nodes, residual,
+    /// seconds.
+    pub solve: Option<SolveReport>,
+    /// Why [`GridSolver::Auto`] ran the direct solver although it had picked multigrid: the
+    /// multigrid solve's error. `None` when the first choice solved.
+    #[serde(serialize_with = "as_text")]
+    pub fallback: Option<SolveError>,
+    /// Wall-clock seconds of the whole bind (solve and look-up of every mesh vertex).
+    pub seconds: f64,
+}
+
+fn as_text<S: serde::Serializer>(error: &Option<SolveError>, s: S) -> Result<S::Ok, S::Error> {
+    match error {
+        Some(e) => s.serialize_some(&e.to_string()),
+        None => s.serialize_none(),
+    }
+}
+
+/// Binds `rest` to `cage` with the coordinates and settings chosen.
+pub fn bind(cage: &Cage, rest: &[DVec2], settings: &BindSettings) -> Result<Binding, RigError> {
+    bind_with_progress(cage, rest, settings, &Progress::new()).map(|(binding, _)| binding)
+}
+
+/// [`bind`], reporting how far it got in `progress` (which another thread may read): the grid
+/// solve up to 0.9, then the mesh's vertices in chunks up to 1. Also returns
+/// what the bind did.
+pub fn bind_with_progress(
+    cage: &Cage,
+    rest: &[DVec2],
+    settings: &BindSettings,
+    progress: &Progress,
+) -> Result<(Binding, BindReport), RigError> {
+    let started = std::time::Instant::now();
+    let (mut solve, mut fallback) = (None, None);
+    let binding = match settings.method {
+        Method::Harmonic => {
+            let grid = Grid::fit(cage, settings.resolution, settings.memory_budget)?;
+            let solvers = GridSolvers::new(settings.tolerance, settings.memory_budget, 1);
+            let (coordinates, report, failed) =
+                settings.solver.solve(&solvers, cage, &grid, progress)?;
+            fallback = failed;
+            solve = Some(report);
+            bind_in_chunks(&coordinates, rest, settings.outside, progress)?
+        }
+        Method::MeanValue => bind_in_chunks(
+            &MeanValueCoordinates::new(cage.clone()),
+            rest,
+            settings.outside,
+            progress,
+        )?,
+        Method::Green => {
+            Binding::new_green(&GreenCoordinates::new(cage.clone()), rest, settings.outside)?
+        }
+    };
+    progress.set(1.0);
+    let report = BindReport {
+        method: settings.method,
+        solve,
+        fallback,
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok((binding, report))
+}
+
+/// Whether the direct solver's estimate fits the budget (else a fallback would only trade the
+/// multigrid error for a budget one).
+fn direct_fits(cage: &Cage, grid: &Grid, memory_budget: u64) -> bool {
+    let needed = estimated_solve_bytes(grid.cells_x as u64, grid.cells_y as u64, cage.len());
+    needed <= u128::from(memory_budget)
+}
+
+/// Looks the weights up a chunk of vertices at a time, so progress moves while a big mesh binds.
+fn bind_in_chunks(
+    coordinates: &dyn Coordinates,
+    rest: &[DVec2],
+    outside: Outside,
+    progress: &Progress,
+) -> Result<Binding, BindError> {
+    const CHUNK: usize = 4096;
+    let start = progress.get();
+    let mut weights = Vec::with_capacity(rest.len() * coordinates.vertex_count());
+    for (c, chunk) in rest.chunks(CHUNK).enumerate() {
+        let part = Binding::new(coordinates, chunk, outside).map_err(|mut e| {
+            e.vertex += c * CHUNK;
+            e
+        })?;
+        weights.extend(part.weights());
+        let done = ((c + 1) * CHUNK).min(rest.len()) as f32 / rest.len() as f32;
+        progress.set(start + (1.0 - start) * done);
+    }
+    Ok(Binding::from_weights(coordinates.vertex_count(), weights)
+        .expect("rows of the coordinates' length"))
+}

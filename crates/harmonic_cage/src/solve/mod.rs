@@ -1,0 +1,280 @@
+//! Solving the discrete Laplace equation: the [`Solver`] interface, what a solve reports, and the
+//! preparation and the finish that every grid solver shares.
+//!
+//! Both real solvers ([`CholeskySolver`], [`MultigridSolver`]) solve the same system, the
+//! cut-cell Laplacian of [`laplacian`], on the same grid. What they share is not left to each:
+//! [`GridSolve::start`] checks the settings (the tolerance, the grid covering the cage, the
+//! solver's own memory estimate against the budget) and labels the grid, and
+//! [`GridSolve::finish`] makes the final residual check, so a residual that is not a number
+//! fails every solver alike, and writes the report. The prototype's cell-centred Gauss-Seidel
+//! ([`PrototypeSolver`]) is a baseline with its own rules.
+
+pub(crate) mod cholesky;
+pub(crate) mod factor;
+pub(crate) mod laplacian;
+pub(crate) mod multigrid;
+pub(crate) mod prototype;
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::cage::Cage;
+use crate::error::{SettingsError, SolveError};
+use crate::grid::labels::Labels;
+use crate::grid::{Grid, check_needed};
+
+pub use cholesky::CholeskySolver;
+pub use multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
+pub use prototype::{PrototypeField, PrototypeSolver};
+
+/// Which solver produced a solve: reports, bindings and the plugin's components carry this
+/// rather than a name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
+#[serde(rename_all = "lowercase")]
+pub enum SolverKind {
+    /// The student prototype's Gauss-Seidel ([`PrototypeSolver`]).
+    Prototype,
+    /// The sparse Cholesky solver ([`CholeskySolver`]).
+    Cholesky,
+    /// The multigrid solver ([`MultigridSolver`]).
+    Multigrid,
+}
+
+impl SolverKind {
+    /// The lower-case name the command-line tool and the benchmark tables use.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Prototype => "prototype",
+            SolverKind::Cholesky => "cholesky",
+            SolverKind::Multigrid => "multigrid",
+        }
+    }
+}
+
+impl std::fmt::Display for SolverKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What a solve did, in the figures the benchmark tables print.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolveReport {
+    /// The solver that ran.
+    pub solver: SolverKind,
+    /// Cells along x and y.
+    pub cells: (u32, u32),
+    /// Unknowns: interior cells (prototype) or interior nodes (real solver).
+    pub interior: usize,
+    /// Gauss-Seidel rounds (prototype), solves (Cholesky: one factorised solve plus refinement
+    /// steps) or V-cycles of the slowest block of vertices (multigrid).
+    pub rounds: usize,
+    /// Relative residual `||B - A X||_F / ||B||_F` of the discrete system the solver solved.
+    pub residual: f64,
+    /// Wall-clock seconds of the solve (labelling and assembly included, look-up excluded).
+    pub seconds: f64,
+    /// Bytes of the solver's own matrices: the sparse factor (Cholesky), the hierarchy of stencils
+    /// (multigrid), 0 for the prototype.
+    pub factor_bytes: usize,
+}
+
+/// A harmonic-coordinates solver: from a cage and a grid to coordinates on that grid.
+///
+/// Three implementations: [`PrototypeSolver`] (the student prototype's Gauss-Seidel, kept as
+/// a baseline), and the two real ones, [`CholeskySolver`] and [`MultigridSolver`].
+pub trait Solver {
+    /// The coordinates the solve produces.
+    type Field;
+
+    /// Solves every cage vertex's coordinate function on `grid`.
+    fn solve(&self, cage: &Cage, grid: &Grid) -> Result<(Self::Field, SolveReport), SolveError>;
+}
+
+/// Checks that a tolerance is a positive finite number.
+pub(crate) fn check_tolerance(tolerance: f64) -> Result<(), SettingsError> {
+    if tolerance.is_finite() && tolerance > 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::NotPositiveFinite {
+            name: "tolerance",
+            value: tolerance,
+        })
+    }
+}
+
+/// One grid solve from its checks to its report: what the real solvers share.
+pub(crate) struct GridSolve {
+    /// Exterior, boundary and interior nodes and cells of the grid.
+    pub labels: Labels,
+    kind: SolverKind,
+    cells: (u32, u32),
+    tolerance: f64,
+    started: Instant,
+}
+
+impl GridSolve {
+    /// Checks the settings of a `kind` solve of `cage` on `grid` to `tolerance` whose own
+    /// estimate of its peak is `needed` bytes, against `memory_budget`, then labels the grid.
+    pub fn start(
+        kind: SolverKind,
+        cage: &Cage,
+        grid: &Grid,
+        tolerance: f64,
+        needed: u128,
+        memory_budget: u64,
+    ) -> Result<Self, SolveError> {
+        check_tolerance(tolerance)?;
+        grid.check_covers(cage)?;
+        let cells = (grid.cells_x, grid.cells_y);
+        check_needed(
+            cells.0 as u64,
+            cells.1 as u64,
+            cage.len(),
+            needed,
+            memory_budget,
+        )?;
+        let started = Instant::now();
+        Ok(Self {
+            labels: Labels::new(cage, grid),
+            kind,
+            cells,
+            tolerance,
+            started,
+        })
+    }
+
+    /// Refuses a grid without unknowns: a grid too coarse to put a node inside the cage.
+    pub fn check_unknowns(&self, count: usize) -> Result<(), SolveError> {
+        if count == 0 {
+            return Err(SolveError::NoInteriorNodes {
+                spacing: self.labels.grid().spacing,
+            });
+        }
+        Ok(())
+    }
+
+    /// Whether `residual` meets the tolerance. `false` for a residual that is not a number.
+    pub fn converged(&self, residual: f64) -> bool {
+        residual <= self.tolerance
+    }
+
+    /// The final check, and the report: a residual above the tolerance, or not a number, fails
+    /// with [`SolveError::NotConverged`].
+    pub fn finish(
+        &self,
+        interior: usize,
+        rounds: usize,
+        residual: f64,
+        factor_bytes: usize,
+    ) -> Result<SolveReport, SolveError> {
+        if !self.converged(residual) {
+            return Err(SolveError::NotConverged {
+                residual,
+                tolerance: self.tolerance,
+                rounds,
+            });
+        }
+        Ok(SolveReport {
+            solver: self.kind,
+            cells: self.cells,
+            interior,
+            rounds,
+            residual,
+            seconds: self.started.elapsed().as_secs_f64(),
+            factor_bytes,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec2;
+
+    use super::*;
+    use crate::grid::{DEFAULT_MEMORY_BUDGET, Resolution};
+
+    fn square_solve(kind: SolverKind) -> GridSolve {
+        let cage =
+            Cage::new([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(DVec2::from)).unwrap();
+        let grid = Grid::fit(
+            &cage,
+            Resolution::CellsOnLongerSide(8),
+            DEFAULT_MEMORY_BUDGET,
+        )
+        .unwrap();
+        GridSolve::start(kind, &cage, &grid, 1e-10, 0, DEFAULT_MEMORY_BUDGET).unwrap()
+    }
+
+    /// Every grid solver ends in `finish`: a residual that is not a number, or above the
+    /// tolerance, fails; one within it is reported with the solver that ran.
+    #[test]
+    fn the_finish_refuses_a_nan_residual_for_every_grid_solver() {
+        for kind in [SolverKind::Cholesky, SolverKind::Multigrid] {
+            let solve = square_solve(kind);
+            for bad in [f64::NAN, -f64::NAN, f64::INFINITY, 2e-10] {
+                match solve.finish(10, 3, bad, 0) {
+                    Err(SolveError::NotConverged {
+                        residual, rounds, ..
+                    }) => {
+                        assert!(
+                            residual.is_nan() == bad.is_nan() && rounds == 3,
+                            "{kind}: {bad}"
+                        );
+                    }
+                    other => panic!("{kind}: residual {bad} gave {other:?}"),
+                }
+            }
+            let report = solve.finish(10, 3, 1e-12, 0).unwrap();
+            assert_eq!(report.solver, kind);
+        }
+    }
+
+    /// The start refuses what every grid solver must refuse, before any work.
+    #[test]
+    fn the_start_checks_tolerance_cover_and_budget() {
+        let cage =
+            Cage::new([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(DVec2::from)).unwrap();
+        let grid = Grid::fit(
+            &cage,
+            Resolution::CellsOnLongerSide(8),
+            DEFAULT_MEMORY_BUDGET,
+        )
+        .unwrap();
+        let start = |tolerance, needed, budget| {
+            GridSolve::start(
+                SolverKind::Multigrid,
+                &cage,
+                &grid,
+                tolerance,
+                needed,
+                budget,
+            )
+        };
+        for tolerance in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                start(tolerance, 0, DEFAULT_MEMORY_BUDGET),
+                Err(SolveError::Settings(
+                    SettingsError::NotPositiveFinite { .. }
+                ))
+            ));
+        }
+        assert!(matches!(
+            start(1e-8, 1 << 40, 1 << 30),
+            Err(SolveError::Settings(SettingsError::OverMemoryBudget { .. }))
+        ));
+        let far = Cage::new([[5.0, 5.0], [6.0, 5.0], [6.0, 6.0]].map(DVec2::from)).unwrap();
+        assert!(matches!(
+            GridSolve::start(
+                SolverKind::Cholesky,
+                &far,
+                &grid,
+                1e-8,
+                0,
+                DEFAULT_MEMORY_BUDGET
+            ),
+            Err(SolveError::Settings(_))
+        ));
+    }
+}

@@ -1,0 +1,4 @@
+//! The integration tests of `harmonic_cage_cli`, one module per area, in one test binary (one link instead of one per file).
+
+mod bench;
+mod commands;

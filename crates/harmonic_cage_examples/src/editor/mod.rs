@@ -1,0 +1,261 @@
+//! The rigging editor (Tab): drag or nudge cage vertices, overlays (cage, grid labels, the selected
+//! vertex's weight as a heat map, wireframe, containment problems), the solver panel with a
+//! progress bar and the solve's figures, the same character bound with mean value coordinates side
+//! by side, and saving the pose as a keyframe back into the cage file.
+//!
+//! This module holds what the editor's parts share: the plugin, the [`Editor`] resource, the
+//! marker components of the twin and the overlays, the Tab toggle and what opening sets up. Each
+//! part is a child that reads these and uses no other part's items, except the panel calling the
+//! keyframe writer:
+//!
+//! - `pose`: dragging and nudging vertices, the demo pose, the twin taking the player's pose;
+//! - `overlays`: the heat map, the grid labels and the debug drawing's toggles;
+//! - `panel`: the egui window (overlays, solver, figures, keyframes);
+//! - `keyframes`: saving a pose into the cage file ([`write_keyframe`]).
+//!
+//! Whether the editor is open is the crate root's [`Mode`] (`Edit`), so the game can read it
+//! without depending on the editor.
+
+mod keyframes;
+mod overlays;
+mod panel;
+mod pose;
+
+use bevy::asset::RenderAssetUsages;
+use bevy::input::InputSystems;
+use bevy::mesh::PrimitiveTopology;
+use bevy::prelude::*;
+use bevy::sprite_render::AlphaMode2d;
+use bevy_harmonic_cage::prelude::*;
+use bevy_harmonic_cage::{CageDebug, CageSystems};
+use harmonic_cage::{GridSolver, Method, Resolution};
+
+use crate::{Mode, Player};
+
+pub use keyframes::write_keyframe;
+
+/// Editor state: the selection, the overlays, the solver panel's fields. Whether it is open is
+/// [`Mode::Edit`].
+#[derive(Resource, Debug)]
+pub struct Editor {
+    /// Selected cage vertex.
+    pub selected: usize,
+    /// Overlays.
+    pub show_cage: bool,
+    pub show_labels: bool,
+    pub show_heat: bool,
+    pub show_wireframe: bool,
+    pub show_problems: bool,
+    /// Show the mean value twin beside the character.
+    pub compare: bool,
+    dragging: bool,
+    method: Method,
+    grid_solver: GridSolver,
+    cells: u32,
+    tolerance: f64,
+    clip: String,
+    key_time: f32,
+    message: String,
+}
+
+impl Default for Editor {
+    fn default() -> Self {
+        Self {
+            selected: 4,
+            show_cage: true,
+            show_labels: false,
+            show_heat: true,
+            show_wireframe: false,
+            show_problems: true,
+            compare: true,
+            dragging: false,
+            method: Method::Harmonic,
+            grid_solver: GridSolver::Auto,
+            cells: 128,
+            tolerance: 1e-10,
+            clip: "pose".into(),
+            key_time: 0.0,
+            message: String::new(),
+        }
+    }
+}
+
+/// The editor's systems and UI. `demo` opens it on a prepared pose (for screenshots).
+pub struct EditorPlugin {
+    pub demo: bool,
+}
+
+/// The mean value twin of the player, posed like it.
+#[derive(Component)]
+struct Twin;
+
+/// A heat-map mesh drawn over a rig (its child).
+#[derive(Component)]
+struct Heat;
+
+/// The grid-labels mesh under the player (its child), and the binding it was made for.
+#[derive(Component)]
+struct LabelsOverlay;
+
+/// Whether the demo pose is still to be applied.
+#[derive(Resource)]
+struct DemoPose(bool);
+
+impl Plugin for EditorPlugin {
+    fn build(&self, app: &mut App) {
+        let mut editor = Editor::default();
+        if self.demo {
+            editor.selected = 9;
+            editor.show_labels = true;
+            app.insert_state(Mode::Edit);
+        } else {
+            crate::add_mode(app);
+        }
+        let editing = in_state(Mode::Edit);
+        app.insert_resource(editor)
+            .insert_resource(DemoPose(self.demo))
+            // Before the state transition, so Tab takes effect in the frame it is pressed.
+            .add_systems(PreUpdate, toggle.after(InputSystems))
+            .add_systems(
+                Update,
+                (
+                    follow_mode,
+                    prepare.run_if(editing.clone()),
+                    pose::demo_pose,
+                    pose::edit_pose.run_if(editing.clone()),
+                    pose::follow_player,
+                )
+                    .chain(),
+            )
+            .add_systems(
+                PostUpdate,
+                (
+                    overlays::update_heat,
+                    overlays::update_labels,
+                    overlays::show_debug,
+                )
+                    .after(CageSystems::Deform),
+            )
+            .add_systems(
+                bevy_egui::EguiPrimaryContextPass,
+                panel::panel.run_if(editing),
+            );
+    }
+}
+
+/// Whether the editor is open.
+fn is_open(mode: &State<Mode>) -> bool {
+    *mode.get() == Mode::Edit
+}
+
+/// Tab opens and closes the editor.
+fn toggle(
+    keys: Res<ButtonInput<KeyCode>>,
+    mode: Res<State<Mode>>,
+    mut next: ResMut<NextState<Mode>>,
+) {
+    if keys.just_pressed(KeyCode::Tab) {
+        next.set(if is_open(&mode) {
+            Mode::Play
+        } else {
+            Mode::Edit
+        });
+    }
+}
+
+/// Opening pauses the player's clip (the editor owns the pose), closing resumes it; the twin
+/// shows while the editor is open and comparing.
+fn follow_mode(
+    mode: Res<State<Mode>>,
+    editor: Res<Editor>,
+    mut players: Query<&mut ClipPlayer, With<Player>>,
+    mut twins: Query<&mut Visibility, With<Twin>>,
+) {
+    let open = is_open(&mode);
+    let Ok(mut clip) = players.single_mut() else {
+        return;
+    };
+    if clip.playing == open {
+        clip.playing = !open;
+    }
+    for mut visibility in &mut twins {
+        *visibility = if open && editor.compare {
+            Visibility::Inherited
+        } else {
+            Visibility::Hidden
+        };
+    }
+}
+
+/// On first opening (once the cage file has loaded): the solver panel's fields from the file, the
+/// twin, the overlays and the debug drawing.
+fn prepare(
+    mut commands: Commands,
+    mut editor: ResMut<Editor>,
+    players: Query<(Entity, &CageRig, Option<&CageDebug>), With<Player>>,
+    mut assets: ResMut<Assets<CageAsset>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+    server: Res<AssetServer>,
+) {
+    let Ok((player, rig, debug)) = players.single() else {
+        return;
+    };
+    if debug.is_some() {
+        return;
+    }
+    let Some(asset) = assets.get(&rig.asset).cloned() else {
+        return;
+    };
+    editor.method = asset.settings.method;
+    editor.grid_solver = asset.settings.solver;
+    editor.tolerance = asset.settings.tolerance;
+    if let Resolution::CellsOnLongerSide(cells) = asset.settings.resolution {
+        editor.cells = cells;
+    }
+    commands.entity(player).insert(CageDebug::default());
+    // The twin: the same file bound with mean value coordinates.
+    let mut mvc = asset.clone();
+    mvc.rig.settings.method = Method::MeanValue;
+    mvc.baked = None;
+    let material = materials.add(ColorMaterial {
+        texture: asset.texture.clone().map(|path| server.load(path)),
+        ..default()
+    });
+    let heat_material = materials.add(ColorMaterial {
+        alpha_mode: AlphaMode2d::Blend,
+        ..default()
+    });
+    let twin = commands
+        .spawn((
+            Twin,
+            CageRig::new(assets.add(mvc)),
+            MeshMaterial2d(material),
+            CageDebug::default(),
+            Transform::default(),
+            Visibility::Inherited,
+        ))
+        .id();
+    for owner in [player, twin] {
+        commands.spawn((
+            Heat,
+            ChildOf(owner),
+            Mesh2d(meshes.add(Mesh::new(
+                PrimitiveTopology::TriangleList,
+                RenderAssetUsages::default(),
+            ))),
+            MeshMaterial2d(heat_material.clone()),
+            Transform::from_xyz(0.0, 0.0, 0.1),
+        ));
+    }
+    commands.spawn((
+        LabelsOverlay,
+        ChildOf(player),
+        Mesh2d(meshes.add(Mesh::new(
+            PrimitiveTopology::TriangleList,
+            RenderAssetUsages::default(),
+        ))),
+        MeshMaterial2d(heat_material),
+        Transform::from_xyz(0.0, 0.0, -0.2),
+    ));
+}

@@ -1,0 +1,200 @@
+//! The editor's egui window: the overlay checkboxes, the solver settings and a button that
+//! re-solves in the background (with a progress bar), the solve's figures, the smallest weight
+//! of the harmonic binding beside the mean value twin's, and the keyframe fields. Only the UI
+//! lives here; it changes the [`Editor`] resource and the cage asset, which the other parts read.
+
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, egui};
+use bevy_harmonic_cage::RigProblems;
+use bevy_harmonic_cage::prelude::*;
+use harmonic_cage::{Binding, GridSolver, Method, Resolution};
+
+use super::keyframes::save_keyframe;
+use super::{Editor, Twin};
+use crate::Player;
+
+/// The window, while the editor is open.
+pub(super) fn panel(
+    mut contexts: EguiContexts,
+    mut editor: ResMut<Editor>,
+    players: Query<
+        (
+            &CageRig,
+            &CagePose,
+            &RigStatus,
+            Option<&RigBinding>,
+            Option<&RigProblems>,
+        ),
+        With<Player>,
+    >,
+    twins: Query<(&RigStatus, Option<&RigBinding>), With<Twin>>,
+    mut assets: ResMut<Assets<CageAsset>>,
+) -> Result {
+    let Ok((rig, pose, status, binding, problems)) = players.single() else {
+        return Ok(());
+    };
+    let ctx = contexts.ctx_mut()?;
+    let editor = &mut *editor;
+    egui::Window::new("Rigging editor")
+        .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+        .default_width(300.0)
+        .resizable(false)
+        .show(ctx, |ui| {
+            ui.label(format!(
+                "Selected cage vertex: {} of {}",
+                editor.selected,
+                pose.0.len()
+            ));
+            ui.separator();
+            ui.strong("Overlays");
+            ui.checkbox(&mut editor.show_cage, "cage");
+            ui.checkbox(&mut editor.show_labels, "grid labels (interior / boundary)");
+            ui.checkbox(
+                &mut editor.show_heat,
+                "weight of the selected vertex (heat map)",
+            );
+            ui.checkbox(&mut editor.show_wireframe, "mesh wireframe");
+            ui.checkbox(&mut editor.show_problems, "containment problems");
+            ui.checkbox(&mut editor.compare, "mean value twin beside (same pose)");
+            let count = problems.map_or(0, |p| p.bind.len() + p.pose.len());
+            ui.label(if count == 0 {
+                "Mesh inside its cage: no problems.".to_string()
+            } else {
+                format!("{count} containment problems (red)")
+            });
+            ui.separator();
+            ui.strong("Solver");
+            egui::ComboBox::from_label("method")
+                .selected_text(format!("{:?}", editor.method))
+                .show_ui(ui, |ui| {
+                    for m in [Method::Harmonic, Method::MeanValue, Method::Green] {
+                        ui.selectable_value(&mut editor.method, m, format!("{m:?}"));
+                    }
+                });
+            egui::ComboBox::from_label("grid solver")
+                .selected_text(format!("{:?}", editor.grid_solver))
+                .show_ui(ui, |ui| {
+                    for s in [
+                        GridSolver::Auto,
+                        GridSolver::Cholesky,
+                        GridSolver::Multigrid,
+                    ] {
+                        ui.selectable_value(&mut editor.grid_solver, s, format!("{s:?}"));
+                    }
+                });
+            ui.add(
+                egui::Slider::new(&mut editor.cells, 16..=1024)
+                    .logarithmic(true)
+                    .text("cells on the longer side"),
+            );
+            egui::ComboBox::from_label("tolerance")
+                .selected_text(format!("{:.0e}", editor.tolerance))
+                .show_ui(ui, |ui| {
+                    for t in [1e-6, 1e-8, 1e-10, 1e-12] {
+                        ui.selectable_value(&mut editor.tolerance, t, format!("{t:.0e}"));
+                    }
+                });
+            if ui.button("Re-solve in the background").clicked()
+                && let Some(mut asset) = assets.get_mut(&rig.asset)
+            {
+                // Changing the asset bumps its version: the plugin re-solves off the main thread and
+                // the mesh keeps its last good shape meanwhile.
+                asset.rig.settings.method = editor.method;
+                asset.rig.settings.solver = editor.grid_solver;
+                asset.rig.settings.resolution = Resolution::CellsOnLongerSide(editor.cells);
+                asset.rig.settings.tolerance = editor.tolerance;
+                asset.rig.file.solver.method = editor.method;
+                asset.rig.file.solver.grid_solver = editor.grid_solver;
+                asset.rig.file.solver.cells = editor.cells;
+                asset.rig.file.solver.tolerance = editor.tolerance;
+                asset.baked = None;
+            }
+            match status {
+                RigStatus::Solving { progress } => {
+                    ui.add(
+                        egui::ProgressBar::new(*progress)
+                            .show_percentage()
+                            .text("solving"),
+                    );
+                }
+                RigStatus::Failed { error } => {
+                    ui.colored_label(egui::Color32::RED, error.to_string());
+                }
+                _ => {}
+            }
+            if let Some(b) = binding {
+                egui::Grid::new("figures").show(ui, |ui| {
+                    ui.label("method");
+                    ui.label(format!(
+                        "{:?}{}",
+                        b.method,
+                        if b.baked { " (baked)" } else { "" }
+                    ));
+                    ui.end_row();
+                    if b.interior > 0 {
+                        let solver = match &b.solver {
+                            Some(solver) => solver.to_string(),
+                            None => String::new(),
+                        };
+                        ui.label("grid");
+                        ui.label(format!("{} x {} cells, {solver}", b.cells.0, b.cells.1));
+                        ui.end_row();
+                        if let Some(why) = &b.fallback {
+                            ui.label("fallback");
+                            ui.label(format!("multigrid failed: {why}"))
+                                .on_hover_text("GridSolver::Auto solved directly instead");
+                            ui.end_row();
+                        }
+                        ui.label("interior nodes");
+                        ui.label(b.interior.to_string());
+                        ui.end_row();
+                        ui.label("solve");
+                        ui.label(format!("{:.1} ms", b.solve_seconds * 1e3));
+                        ui.end_row();
+                        ui.label("residual");
+                        ui.label(format!("{:.1e}", b.residual));
+                        ui.end_row();
+                    }
+                    ui.label("bind (with look-up)");
+                    ui.label(format!("{:.1} ms", b.bind_seconds * 1e3));
+                    ui.end_row();
+                });
+            }
+            if let Ok((_, Some(twin))) = twins.single()
+                && let (Some(mvc), Some(harmonic)) =
+                    (&twin.binding, binding.and_then(|b| b.binding.as_ref()))
+            {
+                let min = |b: &Binding| {
+                    (0..b.mesh_vertices())
+                        .flat_map(|v| (0..b.cage_vertices()).map(move |i| b.weight(v, i)))
+                        .fold(f32::INFINITY, f32::min)
+                };
+                ui.label(format!(
+                    "smallest weight: harmonic {:.3}, mean value {:.3}",
+                    min(harmonic),
+                    min(mvc)
+                ));
+            }
+            ui.separator();
+            ui.strong("Keyframes");
+            ui.horizontal(|ui| {
+                ui.label("clip");
+                ui.text_edit_singleline(&mut editor.clip);
+            });
+            ui.add(egui::Slider::new(&mut editor.key_time, 0.0..=5.0).text("time (s)"));
+            if ui.button("Save pose as keyframe to the file").clicked() {
+                editor.message =
+                    match save_keyframe(&mut assets, rig, &pose.0, &editor.clip, editor.key_time) {
+                        Ok(path) => format!(
+                            "saved `{}` at {:.2} s to {path}",
+                            editor.clip, editor.key_time
+                        ),
+                        Err(e) => format!("not saved: {e}"),
+                    };
+            }
+            if !editor.message.is_empty() {
+                ui.label(&editor.message);
+            }
+        });
+    Ok(())
+}
