@@ -279,4 +279,3 @@ pub(super) fn deform_table(format: Format) -> Result<(), Box<dyn Error>> {
     }
     Ok(())
 }
-
