@@ -131,7 +131,7 @@ fn offset() -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
     /// A cage scaled by a random factor and moved so that one of its vertices sits `dx`, `dy`
     /// cells from a grid node (on a grid line, a hair off it, or anywhere): both solvers converge,

@@ -85,8 +85,8 @@ impl Fine for Level {
         (self.nx, self.ny)
     }
 
-    fn node_ids(&self) -> &[u32] {
-        &self.ids
+    fn coarsens(&self, k: usize) -> bool {
+        self.ids[k] != NONE
     }
 
     fn len(&self) -> usize {
@@ -145,10 +145,9 @@ pub(super) fn upper_matrix(level: &impl Fine) -> Result<SparseColMat<usize, f64>
 pub(super) fn coarsen(fine: &mut impl Fine) -> Option<Level> {
     let (fine_nx, fine_ny) = fine.nodes();
     let (nx, ny) = (fine_nx.div_ceil(2), fine_ny.div_ceil(2));
-    let fine_ids = fine.node_ids();
     let on_fine_unknown = |ci: usize, cj: usize| {
         let (fi, fj) = (2 * ci, 2 * cj);
-        fi < fine_nx && fj < fine_ny && fine_ids[fj * fine_nx + fi] != NONE
+        fi < fine_nx && fj < fine_ny && fine.coarsens(fj * fine_nx + fi)
     };
     let (ids, coords, colors) =
         number_by_color(nx, ny, 4, on_fine_unknown, |i, j| (i & 1) | ((j & 1) << 1));

@@ -50,12 +50,23 @@ pub(super) fn parents_at(
     (parents, PARENT_WEIGHT[(i & 1) | ((j & 1) << 1)])
 }
 
+/// Unknowns of the finest level whose diagonal exceeds this are *stiff*: an arm ends on the
+/// boundary within about a thousandth of a cell (the diagonal is `1 / arm` for such an arm, up
+/// to `1 / SNAP`, a billion). The coarse-grid correction does not reach them: they have no
+/// parents and sit under no coarse unknown, as if they were on the boundary. Their own
+/// Gauss-Seidel update solves their row nearly exactly (the diagonal dominates it), so they need
+/// no correction, and leaving them out keeps the Galerkin coarse stencils free of entries a
+/// billion times the others', which the coarse levels' `f32` could not hold beside them (the
+/// rounded coarsest matrix was found indefinite, a node 1e-9 of a cell from an edge).
+pub(super) const STIFF: f64 = 1e3;
+
 /// What building the next coarser level needs of a level.
 pub(super) trait Fine {
     /// Nodes along x and y.
     fn nodes(&self) -> (usize, usize);
-    /// Per node: its unknown, or `NONE`.
-    fn node_ids(&self) -> &[u32];
+    /// Whether node `k` carries an unknown of the coarser level: it is an unknown of this level
+    /// that the coarse-grid correction reaches (see [`STIFF`]).
+    fn coarsens(&self, k: usize) -> bool;
     /// Unknowns.
     fn len(&self) -> usize;
     /// Row `p` of the level's matrix: `(q, a_pq)` for every coupling of `p`, the diagonal
@@ -226,16 +237,26 @@ impl Finest {
                     row += self.nx;
                     j += 1;
                 }
-                let (parents, w) = parents_at(
-                    k - row,
-                    j,
-                    &self.coarse_ids,
-                    self.coarse_nx,
-                    self.coarse_len,
-                );
+                let (parents, w) = if self.stiff(p) {
+                    ([self.coarse_len as u32; 4], 0.0)
+                } else {
+                    parents_at(
+                        k - row,
+                        j,
+                        &self.coarse_ids,
+                        self.coarse_nx,
+                        self.coarse_len,
+                    )
+                };
                 f(p, parents, w);
             }
         }
+    }
+
+    /// Whether unknown `p` is stiff (see [`STIFF`]).
+    #[inline(always)]
+    pub(super) fn stiff(&self, p: usize) -> bool {
+        self.diag[p] > STIFF
     }
 
     /// Bytes this level holds (the node map included: the field keeps it).
@@ -255,8 +276,8 @@ impl Fine for Finest {
         (self.nx, self.ny)
     }
 
-    fn node_ids(&self) -> &[u32] {
-        &self.ids
+    fn coarsens(&self, k: usize) -> bool {
+        self.ids[k] != NONE && !self.stiff(self.ids[k] as usize)
     }
 
     fn len(&self) -> usize {
@@ -281,6 +302,9 @@ impl Fine for Finest {
     }
 
     fn parents(&self, u: usize) -> ([u32; 4], f32) {
+        if self.stiff(u) {
+            return ([self.coarse_len as u32; 4], 0.0);
+        }
         let k = self.nodes[u] as usize;
         parents_at(
             k % self.nx,
