@@ -130,3 +130,13 @@ pub(crate) enum Deformed {
     /// The binding refused the pose.
     Failed(DeformError),
 }
+
+/// Registers the rig components for reflection. Their fields' types (the core's `Method`,
+/// `SolverKind` and `Problem` among them, through its `bevy_reflect` feature) are registered
+/// with them.
+pub(crate) fn register(app: &mut App) {
+    app.register_type::<CageRig>()
+        .register_type::<CagePose>()
+        .register_type::<RigStatus>()
+        .register_type::<RigBinding>();
+}

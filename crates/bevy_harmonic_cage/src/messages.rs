@@ -41,3 +41,11 @@ pub struct RigFailed {
     /// Reflected as an opaque value.
     pub error: Arc<CageRigError>,
 }
+
+/// Adds the plugin's messages, registered for reflection (the core's `Problem` with them).
+pub(crate) fn register(app: &mut App) {
+    app.add_message::<CageProblem>()
+        .add_message::<RigFailed>()
+        .register_type::<CageProblem>()
+        .register_type::<RigFailed>();
+}

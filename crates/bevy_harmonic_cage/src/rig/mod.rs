@@ -17,8 +17,6 @@ use bevy::asset::AssetEventSystems;
 use bevy::camera::visibility::VisibilitySystems;
 use bevy::prelude::*;
 
-use crate::components::{CagePose, CageRig, RigBinding, RigStatus};
-use crate::messages::{CageProblem, RigFailed};
 
 /// The plugin's stages, in `PostUpdate`, in this order, all before Bevy announces the frame's
 /// changed assets (`AssetEventSystems`) and so before it computes 2D bounds
@@ -31,22 +29,22 @@ use crate::messages::{CageProblem, RigFailed};
 /// ```
 ///
 /// 1. [`CageSystems::Animate`]: clip playback ([`ClipPlayer`](crate::ClipPlayer)) writes the
-///    [`CagePose`] of the rigs it plays.
+///    [`CagePose`](crate::CagePose) of the rigs it plays.
 /// 2. [`CageSystems::Pose`]: empty; for game code that adjusts the pose after animation
 ///    (constraints, procedural offsets, look-at): put such systems `in_set(CageSystems::Pose)`
 ///    and they see this frame's clip pose, and their result is deformed the same frame.
 /// 3. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
-///    own mesh and a rest [`CagePose`], and reports a pose of the wrong length.
+///    own mesh and a rest [`CagePose`](crate::CagePose), and reports a pose of the wrong length.
 /// 4. [`CageSystems::Solve`]: starts what must be (re)solved in the background (one solve per
 ///    cage asset version, shared by every rig of that asset), reports its progress, and polls
 ///    the running solves; a finished one replaces the rigs' binding if it is for the asset's
 ///    current version (stale results are dropped).
 /// 5. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
 ///    changed.
-/// 6. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`] messages (skipping,
+/// 6. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`](crate::CageProblem) messages (skipping,
 ///    with a proof, the poses a rig's last clean check vouches for).
 ///
-/// Game code that writes [`CagePose`] of a rig no clip plays may also run before `PostUpdate`
+/// Game code that writes [`CagePose`](crate::CagePose) of a rig no clip plays may also run before `PostUpdate`
 /// (in `Update`, say); a rig whose clip plays gets its pose overwritten in `Animate`, so adjust
 /// it in `Pose`. Code that reads the deformed mesh or this frame's problems runs after
 /// `Deform` or `Validate`.
@@ -109,17 +107,6 @@ impl Plugin for CageRigPlugin {
                 .before(AssetEventSystems)
                 .before(VisibilitySystems::CalculateBounds),
         )
-        .register_type::<CageRig>()
-        .register_type::<CagePose>()
-        .register_type::<RigStatus>()
-        .register_type::<RigBinding>()
-        .register_type::<CageProblem>()
-        .register_type::<RigFailed>()
-        .register_type::<harmonic_cage::Problem>()
-        .register_type::<harmonic_cage::Method>()
-        .register_type::<harmonic_cage::SolverKind>()
-        .add_message::<CageProblem>()
-        .add_message::<RigFailed>()
         .register_type::<CageSettings>()
         .init_resource::<CageSettings>()
         .init_resource::<label::CageVersions>()
@@ -143,5 +130,7 @@ impl Plugin for CageRigPlugin {
                     .in_set(CageSystems::Validate),
             ),
         );
+        crate::components::register(app);
+        crate::messages::register(app);
     }
 }

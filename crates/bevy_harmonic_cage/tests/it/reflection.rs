@@ -16,21 +16,25 @@ use common::*;
 fn components_settings_and_messages_are_registered_for_inspectors() {
     let (_dir, app, _, rig) = ready_rig("reflect", &u_file(16, 8.0), |_| {});
     let registry = app.world().resource::<AppTypeRegistry>().read();
-    let types = [
-        ("CageRig", TypeId::of::<CageRig>()),
-        ("CagePose", TypeId::of::<CagePose>()),
-        ("RigStatus", TypeId::of::<RigStatus>()),
-        ("RigBinding", TypeId::of::<RigBinding>()),
-        ("ClipPlayer", TypeId::of::<ClipPlayer>()),
-        ("CageSettings", TypeId::of::<CageSettings>()),
-        ("CageProblem", TypeId::of::<CageProblem>()),
-        ("RigFailed", TypeId::of::<RigFailed>()),
-        ("ProblemStage", TypeId::of::<ProblemStage>()),
-        // The core's types the plugin's components and messages hold (its `bevy_reflect`
-        // feature).
-        ("Problem", TypeId::of::<Problem>()),
-        ("Method", TypeId::of::<Method>()),
-        ("SolverKind", TypeId::of::<SolverKind>()),
+    // `(name, TypeId)` for each type, the name for the failure message.
+    macro_rules! types {
+        ($($t:ty),* $(,)?) => { [$((stringify!($t), TypeId::of::<$t>())),*] };
+    }
+    // The first four are the components on the rig entity; the last three are the core's types
+    // the plugin's components and messages hold (its `bevy_reflect` feature).
+    let types = types![
+        CageRig,
+        CagePose,
+        RigStatus,
+        RigBinding,
+        ClipPlayer,
+        CageSettings,
+        CageProblem,
+        RigFailed,
+        ProblemStage,
+        Problem,
+        Method,
+        SolverKind,
     ];
     for (name, id) in types {
         assert!(registry.get(id).is_some(), "{name} is not registered");

@@ -107,20 +107,10 @@ fn nested_dissection(grid: &Grid, labels: &Labels) -> (Vec<u32>, usize) {
 impl Solver for CholeskySolver {
     type Field = HarmonicCoordinates;
 
-    fn solve(
-        &self,
-        cage: &Cage,
-        grid: &Grid,
-    ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
-        self.solve_with_progress(cage, grid, &Progress::new())
-    }
-}
-
-impl CholeskySolver {
-    /// [`Solver::solve`], moving `progress` from 0 to 0.9 (the solve's share of a bind) through its stages (labels,
-    /// numbering, assembly, factorisation, solves, copy-out). The factorisation is one call into
-    /// faer, so progress jumps across it rather than creeping.
-    pub fn solve_with_progress(
+    /// Moves `progress` through the stages (labels, numbering, assembly, factorisation, solves,
+    /// copy-out). The factorisation is one call into faer, so progress jumps across it rather
+    /// than creeping.
+    fn solve_with_progress(
         &self,
         cage: &Cage,
         grid: &Grid,

@@ -23,6 +23,7 @@ use crate::cage::Cage;
 use crate::error::{SettingsError, SolveError};
 use crate::grid::labels::Labels;
 use crate::grid::{Grid, check_needed};
+use crate::progress::Progress;
 
 pub use cholesky::CholeskySolver;
 pub use multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
@@ -84,12 +85,27 @@ pub struct SolveReport {
 ///
 /// Three implementations: [`PrototypeSolver`] (the student prototype's Gauss-Seidel, kept as
 /// a baseline), and the two real ones, [`CholeskySolver`] and [`MultigridSolver`].
+///
+/// A solver implements one method, the solve that reports its progress (a bind shows it, and
+/// a game can watch it from another thread); [`Solver::solve`] is that solve with a handle
+/// nobody reads.
 pub trait Solver {
     /// The coordinates the solve produces.
     type Field;
 
+    /// Solves every cage vertex's coordinate function on `grid`, moving `progress` from 0 to
+    /// 0.9 (the solve's share of a bind) as it goes.
+    fn solve_with_progress(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+        progress: &Progress,
+    ) -> Result<(Self::Field, SolveReport), SolveError>;
+
     /// Solves every cage vertex's coordinate function on `grid`.
-    fn solve(&self, cage: &Cage, grid: &Grid) -> Result<(Self::Field, SolveReport), SolveError>;
+    fn solve(&self, cage: &Cage, grid: &Grid) -> Result<(Self::Field, SolveReport), SolveError> {
+        self.solve_with_progress(cage, grid, &Progress::new())
+    }
 }
 
 /// Checks that a tolerance is a positive finite number.
@@ -195,7 +211,8 @@ mod tests {
     use super::*;
     use crate::grid::{DEFAULT_MEMORY_BUDGET, Resolution};
 
-    fn square_solve(kind: SolverKind) -> GridSolve {
+    /// The unit square on an 8-cell grid.
+    fn square() -> (Cage, Grid) {
         let cage =
             Cage::new([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(DVec2::from)).unwrap();
         let grid = Grid::fit(
@@ -204,6 +221,11 @@ mod tests {
             DEFAULT_MEMORY_BUDGET,
         )
         .unwrap();
+        (cage, grid)
+    }
+
+    fn square_solve(kind: SolverKind) -> GridSolve {
+        let (cage, grid) = square();
         GridSolve::start(kind, &cage, &grid, 1e-10, 0, DEFAULT_MEMORY_BUDGET).unwrap()
     }
 
@@ -234,14 +256,7 @@ mod tests {
     /// The start refuses what every grid solver must refuse, before any work.
     #[test]
     fn the_start_checks_tolerance_cover_and_budget() {
-        let cage =
-            Cage::new([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(DVec2::from)).unwrap();
-        let grid = Grid::fit(
-            &cage,
-            Resolution::CellsOnLongerSide(8),
-            DEFAULT_MEMORY_BUDGET,
-        )
-        .unwrap();
+        let (cage, grid) = square();
         let start = |tolerance, needed, budget| {
             GridSolve::start(
                 SolverKind::Multigrid,

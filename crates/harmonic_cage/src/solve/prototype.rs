@@ -18,6 +18,7 @@ use crate::coordinates::Coordinates;
 use crate::error::{LookupError, SolveError};
 use crate::grid::Grid;
 use crate::grid::labels::Label;
+use crate::progress::Progress;
 
 /// Boundary samples per edge, as in the prototype.
 const SAMPLES_PER_EDGE: usize = 50;
@@ -105,7 +106,13 @@ impl Coordinates for PrototypeField {
 impl Solver for PrototypeSolver {
     type Field = PrototypeField;
 
-    fn solve(&self, cage: &Cage, grid: &Grid) -> Result<(PrototypeField, SolveReport), SolveError> {
+    /// The prototype reports no progress: it is a baseline for the benchmark, not for a game.
+    fn solve_with_progress(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+        _progress: &Progress,
+    ) -> Result<(PrototypeField, SolveReport), SolveError> {
         check_tolerance(self.threshold)?;
         grid.check_covers(cage)?;
         let started = Instant::now();

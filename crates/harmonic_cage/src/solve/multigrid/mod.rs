@@ -160,9 +160,11 @@ fn rhs_lanes(system: &Laplacian, columns: &[usize]) -> Vec<(u32, Lanes)> {
     rhs
 }
 
-impl MultigridSolver {
-    /// [`Solver::solve`], moving `progress` from 0 to 0.9 (the solve's share of a bind) as vertices are solved.
-    pub fn solve_with_progress(
+impl Solver for MultigridSolver {
+    type Field = HarmonicCoordinates;
+
+    /// Moves `progress` as blocks of vertices are solved.
+    fn solve_with_progress(
         &self,
         cage: &Cage,
         grid: &Grid,
@@ -245,7 +247,9 @@ impl MultigridSolver {
         progress.set(SOLVED);
         Ok((field, report))
     }
+}
 
+impl MultigridSolver {
     /// Solves the table's solved vertices (its first `ctx.solved` columns) block by block on
     /// `self.threads` threads, each block in place; moves `progress` across `share` (of
     /// `SOLVED`). Returns the most cycles any block took.
@@ -415,16 +419,4 @@ fn table_residual(hierarchy: &Hierarchy, system: &Laplacian, table: &WeightTable
         r2 += hierarchy.finest.residual_norm(&rhs, x).iter().sum::<f64>();
     }
     relative(r2, b2)
-}
-
-impl Solver for MultigridSolver {
-    type Field = HarmonicCoordinates;
-
-    fn solve(
-        &self,
-        cage: &Cage,
-        grid: &Grid,
-    ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
-        self.solve_with_progress(cage, grid, &Progress::new())
-    }
 }
