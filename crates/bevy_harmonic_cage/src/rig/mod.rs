@@ -17,7 +17,6 @@ use bevy::asset::AssetEventSystems;
 use bevy::camera::visibility::VisibilitySystems;
 use bevy::prelude::*;
 
-
 /// The plugin's stages, in `PostUpdate`, in this order, all before Bevy announces the frame's
 /// changed assets (`AssetEventSystems`) and so before it computes 2D bounds
 /// (`VisibilitySystems::CalculateBounds`): the renderer and culling see a deformed mesh the frame

@@ -17,9 +17,9 @@ use crate::coordinates::{Coordinates, Outside};
 use crate::error::{SettingsError, SolveError};
 use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes};
 use crate::progress::Progress;
-use crate::solve::{SolveReport, Solver};
 use crate::solve::cholesky::CholeskySolver;
 use crate::solve::multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
+use crate::solve::{SolveReport, Solver};
 use binding::{BindError, Binding};
 
 /// Which coordinates a binding uses.
