@@ -80,8 +80,13 @@ impl LineCrossings {
                 continue;
             }
             let (lo, hi) = (ya.min(yb), ya.max(yb));
-            let first = ((lo - origin) / spacing).ceil().max(0.0) as usize;
-            let last = (((hi - origin) / spacing).floor().max(-1.0) as i64).min(lines as i64 - 1);
+            // One line more on each side than the division says, and the exact test below
+            // decides: `lo / spacing` can round past a line whose `origin + k * spacing` is `lo`
+            // exactly (a cage vertex on a grid line), and dropping that line from one of the
+            // vertex's two edges but not the other flips the parity of the whole row.
+            let first = (((lo - origin) / spacing).ceil() - 1.0).max(0.0) as usize;
+            let last = ((((hi - origin) / spacing).floor() + 1.0).max(-1.0) as i64)
+                .min(lines as i64 - 1);
             for k in first as i64..=last {
                 let y = origin + k as f64 * spacing;
                 if y < lo || y > hi {

@@ -61,3 +61,63 @@ fn a_4096_grid_labels_without_recursion() {
     let area = cage.signed_area().abs();
     assert!((inside - area).abs() < 0.01 * area, "{inside} vs {area}");
 }
+
+mod on_grid_lines {
+    use glam::DVec2;
+    use harmonic_cage::{Cage, Grid, Label, Labels};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// Star cages whose vertices sit exactly on grid rows or columns (computed as the labels
+        /// compute a line, `origin + k * spacing`), or an ulp off them: tips, pass-throughs and
+        /// every rounding of `vertex / spacing` either side of a whole number. Every node's
+        /// label agrees with the point-in-polygon test; a vertex on a line must not flip the
+        /// parity of its row (once, a left tip on a row whose `y / spacing` rounded up to the
+        /// next line made a border node interior).
+        #[test]
+        fn vertices_on_grid_lines_keep_every_row_consistent(
+            radii in proptest::collection::vec(0.3..1.0f64, 5..14),
+            snap in proptest::collection::vec(0u8..6, 14),
+            spacing in 0.01..0.2f64,
+            origin in (-1.0..1.0f64, -1.0..1.0f64),
+        ) {
+            let n = radii.len();
+            let origin = DVec2::new(origin.0, origin.1) - DVec2::splat(3.0);
+            let line = |o: f64, v: f64| o + (((v - o) / spacing).round()) * spacing;
+            let points: Vec<DVec2> = radii
+                .iter()
+                .enumerate()
+                .map(|(k, r)| {
+                    let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let p = DVec2::new(a.cos(), a.sin()) * r * 2.0;
+                    let (x, y) = (line(origin.x, p.x), line(origin.y, p.y));
+                    match snap[k] {
+                        0 => DVec2::new(p.x, y),
+                        1 => DVec2::new(x, p.y),
+                        2 => DVec2::new(x, y),
+                        3 => DVec2::new(p.x, y.next_up()),
+                        4 => DVec2::new(x.next_down(), p.y),
+                        _ => p,
+                    }
+                })
+                .collect();
+            let Ok(cage) = Cage::new(points) else { return Ok(()) };
+            let cells = (6.0 / spacing).ceil() as u32 + 1;
+            let grid = Grid::new(origin, spacing, cells, cells).unwrap();
+            prop_assume!(grid.check_covers(&cage).is_ok());
+            let labels = Labels::new(&cage, &grid);
+            for j in 0..grid.nodes_y() {
+                for i in 0..grid.nodes_x() {
+                    let p = grid.node_position(i, j);
+                    let d = cage.closest_boundary_point(p).distance;
+                    match labels.node(i, j) {
+                        Label::Interior => prop_assert!(cage.parity_inside(p) && d > 0.0, "({i}, {j}) interior"),
+                        Label::Exterior => prop_assert!(!cage.parity_inside(p) && d > 0.0, "({i}, {j}) exterior"),
+                        Label::Boundary => prop_assert!(d <= 1e-9 * grid.spacing),
+                    }
+                }
+            }
+        }
+    }
+}
