@@ -112,8 +112,8 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
         1.0 / 60.0,
     )));
-    let rig =
-        bevy_harmonic_cage::Rig::from_file("bench", cage_file(), None).expect("valid bench cage");
+    let rig = bevy_harmonic_cage::Rig::from_file("bench", cage_file(), None, &Default::default())
+        .expect("valid bench cage");
     let asset = bevy_harmonic_cage::CageAsset::from_rig(rig);
     let handle = app
         .world_mut()

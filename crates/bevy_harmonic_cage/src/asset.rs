@@ -10,7 +10,7 @@ use bevy::asset::{Asset, AssetLoader, AssetPath, LoadContext};
 use bevy::log::warn;
 use bevy::reflect::TypePath;
 use harmonic_cage::Binding;
-use harmonic_cage_rig::{CageFileError, Rig, baked_path, parse};
+use harmonic_cage_rig::{CageFileError, Finding, Limits, Rig, baked_path, parse, parse_bytes};
 
 /// A loaded, validated cage file: the [`Rig`] (cage, mesh, settings, clips), the path of its
 /// texture, and the baked weights found next to it, if they match. Derefs to the [`Rig`].
@@ -24,8 +24,12 @@ pub struct CageAsset {
     pub texture: Option<AssetPath<'static>>,
     /// Weights read from the baked file next to the cage file, when it exists and matches.
     pub baked: Option<Arc<Binding>>,
-    /// Why a baked file next to the cage file was not used (stale, corrupted, ...), if one exists.
+    /// Why a baked file next to the cage file was not used (stale, corrupted, ...), if one exists:
+    /// `baked weights `hero.cage.weights`: ...`, as `validate` says it.
     pub baked_refused: Option<String>,
+    /// What the file is wrong about without being refused ([`Rig::findings`]), found when it
+    /// was loaded (off the main thread: the clip checks visit every pair of cage vertex and edge).
+    pub findings: Vec<Finding>,
 }
 
 impl std::ops::Deref for CageAsset {
@@ -39,18 +43,33 @@ impl CageAsset {
     /// Parses and validates a cage file's text (with no sprite image and no baked weights). `file`
     /// names it in errors.
     pub fn from_ron(file: &str, text: &str) -> Result<Self, CageFileError> {
-        let rig = Rig::from_file(file, parse(file, text)?, None)?;
+        let rig = Rig::from_file(file, parse(file, text)?, None, &Limits::default())?;
         Ok(Self::from_rig(rig))
     }
 
-    /// Wraps a validated rig.
+    /// Wraps a validated rig, with its findings.
     pub fn from_rig(rig: Rig) -> Self {
         Self {
+            findings: rig.findings(),
             rig,
             texture: None,
             baked: None,
             baked_refused: None,
         }
+    }
+
+    /// The lines a binding of this asset reports ([`crate::RigWarning`]): each finding and a
+    /// refused baked file, prefixed with the file's name as `harmonic-cage validate` prints them.
+    pub fn warning_messages(&self) -> impl Iterator<Item = String> + '_ {
+        let name = &self.rig.name;
+        self.findings
+            .iter()
+            .map(move |f| format!("{name}: {f}"))
+            .chain(
+                self.baked_refused
+                    .iter()
+                    .map(move |why| format!("{name}: {why} (the game solves instead)")),
+            )
     }
 }
 
@@ -92,7 +111,7 @@ impl AssetLoader for CageAssetLoader {
                 file: file.clone(),
                 source,
             })?;
-        let parsed = parse(&file, &String::from_utf8_lossy(&bytes))?;
+        let parsed = parse_bytes(&file, &bytes)?;
         let image = parsed
             .image()
             .map(|image| beside(load_context, image))
@@ -109,7 +128,7 @@ impl AssetLoader for CageAssetLoader {
             ),
             _ => None,
         };
-        let rig = Rig::from_file(&file, parsed, sprite_png.as_deref())?;
+        let rig = Rig::from_file(&file, parsed, sprite_png.as_deref(), &Limits::default())?;
         let mut asset = CageAsset::from_rig(rig);
         asset.texture = image;
         let name = load_context
@@ -124,7 +143,9 @@ impl AssetLoader for CageAssetLoader {
                 Ok(binding) => asset.baked = Some(Arc::new(binding)),
                 Err(e) => {
                     warn!("{baked}: not used, solving instead: {e}");
-                    asset.baked_refused = Some(e.to_string());
+                    let file = baked.path().file_name().map(|n| n.to_string_lossy());
+                    asset.baked_refused =
+                        Some(format!("baked weights `{}`: {e}", file.unwrap_or_default()));
                 }
             }
         }

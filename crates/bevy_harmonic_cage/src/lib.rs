@@ -57,7 +57,10 @@
 //! (typed, so a game can match on what failed; `{}` prints it for a log). Mesh vertices or edges
 //! outside the cage, and posed frames with flipped triangles, edges leaving the cage or a tangled
 //! cage, are [`CageProblem`] messages naming the entity and the core crate's
-//! [`Problem`](harmonic_cage::Problem) with its indices. Each posed frame gets the problems a full
+//! [`Problem`](harmonic_cage::Problem) with its indices. What a file that loads is still wrong
+//! about (an edge leaving the cage, a triangle wound against the others, a clip whose poses tangle
+//! the cage, a refused baked file) is a [`RigWarning`] per binding, in the words
+//! `harmonic-cage validate` prints for that file. Each posed frame gets the problems a full
 //! check would find, but a pose close enough to the last one checked clean is vouched for by the
 //! binding's weights instead of checked triangle by triangle
 //! ([`PoseCheck::check_moving`](harmonic_cage::PoseCheck::check_moving)), so validating every
@@ -87,7 +90,7 @@ pub use harmonic_cage;
 pub use harmonic_cage_rig::{
     self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
 };
-pub use messages::{CageProblem, ProblemStage, RigFailed};
+pub use messages::{CageProblem, ProblemStage, RigFailed, RigWarning};
 pub use rig::{CageRigPlugin, CageSettings, CageSystems};
 
 /// Registers the `.cage.ron` asset and its loader.
@@ -117,6 +120,6 @@ impl PluginGroup for HarmonicCagePlugins {
 pub mod prelude {
     pub use crate::{
         CageAsset, CagePose, CageProblem, CageRig, CageRigError, CageSettings, CageSystems,
-        ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigStatus,
+        ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigStatus, RigWarning,
     };
 }

@@ -42,10 +42,26 @@ pub struct RigFailed {
     pub error: Arc<CageRigError>,
 }
 
+/// Something a rig's file is wrong about that did not stop it binding: a mesh edge leaving the
+/// cage, a triangle wound against the others, a clip whose poses tangle the cage, a baked weights
+/// file that was refused. The findings are the ones `harmonic-cage validate` prints for the
+/// file, in its words ([`harmonic_cage_rig::Finding`]); sent once per binding, beside the
+/// typed [`CageProblem`] of each mesh problem.
+#[derive(Message, Reflect, Debug, Clone, PartialEq)]
+pub struct RigWarning {
+    /// The rig entity.
+    pub entity: Entity,
+    /// The file's name and the finding, as `validate` prints it
+    /// (`hero.cage.ron: clip `walk` key 2 (t = 0.5): posed cage: ...`).
+    pub message: String,
+}
+
 /// Adds the plugin's messages, registered for reflection (the core's `Problem` with them).
 pub(crate) fn register(app: &mut App) {
     app.add_message::<CageProblem>()
         .add_message::<RigFailed>()
+        .add_message::<RigWarning>()
         .register_type::<CageProblem>()
-        .register_type::<RigFailed>();
+        .register_type::<RigFailed>()
+        .register_type::<RigWarning>();
 }

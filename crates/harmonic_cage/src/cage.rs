@@ -5,7 +5,10 @@ use glam::{DVec2, Vec2};
 use serde::{Deserialize, Serialize};
 
 use crate::error::CageError;
-use crate::geometry::{orient, segment_intersection, segments_touch};
+use crate::geometry::{orient, segments_touch};
+
+mod contact;
+mod sweep;
 
 /// A point on the cage boundary, given by the edge it lies on and the parameter along that edge.
 ///
@@ -65,6 +68,11 @@ impl Cage {
     ///
     /// Refuses fewer than 3 vertices, non-finite coordinates, repeated consecutive vertices, zero
     /// area and self-intersection, naming the vertex or the two edges at fault.
+    ///
+    /// The self-intersection test is exact (touching, collinear overlap, a vertex on another edge
+    /// and a repeated vertex all count) and takes `O(n log n)` time: a 200 000-vertex cage is
+    /// accepted or refused in a fraction of a second. Up to 64 vertices it is the all-pairs test,
+    /// the faster one at that size.
     pub fn new(points: impl IntoIterator<Item = DVec2>) -> Result<Self, CageError> {
         let vertices: Vec<DVec2> = points.into_iter().collect();
         let n = vertices.len();
@@ -283,41 +291,28 @@ fn bounds(vertices: &[DVec2]) -> (DVec2, DVec2) {
     )
 }
 
-/// Checks that no two edges meet except consecutive ones at their shared vertex. Quadratic in the
-/// vertex count, which is fine for cages (tens to a few thousand vertices).
+/// Cages with up to this many vertices are checked pair by pair, larger ones by the sweep.
+///
+/// [`Cage::new`] runs on every posed cage every frame, and game cages have a few dozen vertices.
+/// There the all-pairs search (no allocation, mostly one bounding-box test per pair) is the
+/// faster: timed through `Cage::new` in a release build on circles, spiky stars and slanted
+/// combs (where most bounding boxes overlap), it is 1.1 to 4 times as fast as the sweep up to 64
+/// vertices; the sweep (sorting, an ordered set) is the faster from about 70 vertices on the
+/// slanted combs, 100 on circles and 120 on the stars. `harmonic-cage bench` times both sides of
+/// the switch (*Cage validation*).
+const ALL_PAIRS_UP_TO: usize = 64;
+
+/// Checks that no two edges meet except consecutive ones at their shared vertex (nor fold back
+/// along each other), naming two edges that do: pair by pair for small cages, by a sweep line in
+/// `O(n log n)` for large ones. Both are exact and refuse the same polygons.
 fn check_simple(vertices: &[DVec2]) -> Result<(), CageError> {
-    let n = vertices.len();
-    let edge = |i: usize| (vertices[i], vertices[(i + 1) % n]);
-    let fail = |first: usize, second: usize, at: DVec2| CageError::SelfIntersection {
-        first,
-        first_end: (first + 1) % n,
-        second,
-        second_end: (second + 1) % n,
-        x: at.x,
-        y: at.y,
+    let found = if vertices.len() <= ALL_PAIRS_UP_TO {
+        contact::all_pairs(vertices)
+    } else {
+        sweep::first_contact(vertices)
     };
-    for i in 0..n {
-        let (a, b) = edge(i);
-        // Consecutive edges share a vertex; they are at fault only when the second folds back
-        // along the first.
-        let c = vertices[(i + 2) % n];
-        if orient(a, b, c) == 0.0 && (b - a).dot(c - b) < 0.0 {
-            let (first, second) = if i + 1 < n { (i, i + 1) } else { (0, i) };
-            return Err(fail(first, second % n, b));
-        }
-        for j in (i + 2)..n {
-            if i == 0 && j == n - 1 {
-                continue; // edges n-1 and 0 are consecutive
-            }
-            let (c, d) = edge(j);
-            // Segments whose bounding boxes are apart cannot touch: most pairs stop here, before
-            // the four exact orientation tests (this check runs on every posed cage, every frame).
-            let apart = a.max(b).cmplt(c.min(d)).any() || c.max(d).cmplt(a.min(b)).any();
-            if !apart && segments_touch(a, b, c, d) {
-                let at = segment_intersection(a, b, c, d).unwrap_or(c);
-                return Err(fail(i, j, at));
-            }
-        }
+    match found {
+        Some(contact) => Err(contact.error(vertices.len())),
+        None => Ok(()),
     }
-    Ok(())
 }

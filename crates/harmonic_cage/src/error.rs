@@ -90,7 +90,8 @@ pub enum SettingsError {
     },
     /// The grid would need more memory than the budget allows.
     #[error(
-        "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs about {needed_bytes} bytes ({needed_human}), over the budget of {budget_bytes} bytes"
+        "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs about {needed_human} ({needed_bytes} bytes), over the memory budget of {} ({budget_bytes} bytes): lower `cells`, or raise `memory_budget`",
+        crate::grid::human_bytes(*budget_bytes as u128)
     )]
     OverMemoryBudget {
         /// Cells along x.

@@ -15,6 +15,9 @@
 //!
 //! 1. [`Cage::new`] validates the polygon (simple, finite, non-degenerate; either orientation) and
 //!    keeps the caller's vertex order: weight column `i` always belongs to the caller's vertex `i`.
+//!    The simplicity test is exact and `O(n log n)` (a sweep line above 64 vertices, every pair of
+//!    edges below, where that is faster), so a traced 200 000-vertex outline is accepted or
+//!    refused in a fraction of a second.
 //! 2. [`Grid::fit`] covers the cage with square cells, sized the prototype's way
 //!    ([`Resolution::Exponent`]: `2^s` cells) or by cells along the longer side, and refuses grids
 //!    beyond a memory budget with a typed error that says how much they would need.
@@ -41,8 +44,10 @@
 //!    [`PoseCheck::for_binding`] and [`PoseCheck::check_moving`] skip the poses a clean full check
 //!    proves clean (the mesh moved too little, given the binding's weights, for a triangle to
 //!    flip or the mesh to reach the cage; kept in a [`Clearance`]): the same problems, found for
-//!    a pass over the cage's vertices on most frames. [`write_baked`] / [`read_baked`] store a
-//!    binding so a game can skip the solve.
+//!    a pass over the cage's vertices on most frames. Between two poses, [`first_cage_fault`]
+//!    and [`first_triangle_fold`] find exactly when a straight-line motion (a clip between two
+//!    keys) first makes the cage non-simple or folds a mesh triangle. [`write_baked`] /
+//!    [`read_baked`] store a binding so a game can skip the solve.
 //!
 //! ```
 //! use glam::DVec2;
@@ -65,7 +70,9 @@
 //! `error`, `geometry` and `progress` modules):
 //!
 //! ```text
-//! cage            the polygon: validation, location, boundary coordinates
+//! cage/           the polygon: validation, location, boundary coordinates
+//!   contact         edges that meet where they must not; the all-pairs test (small cages)
+//!   sweep           the sweep-line test (large cages), exact, in O(n log n)
 //! grid/           the grid and the memory budget
 //!   labels          exterior / boundary / interior nodes and cells
 //! coordinates/    the Coordinates trait and the outside policy
@@ -80,6 +87,7 @@
 //!   multigrid/      the multigrid solver: finest, coarse, cycle, derived, lanes
 //!   prototype       the student prototype's Gauss-Seidel, as a baseline
 //! bind/           Method, BindSettings, bind()
+//!   estimate        a solve's memory and time, known before it runs
 //!   binding         the f32 binding and the pure deformation
 //!   baked           baked weight files
 //! validate/       Problem
@@ -87,6 +95,7 @@
 //!   pose            the per-frame PoseCheck
 //!   clearance       which poses a clean check proves clean
 //!   crossings       mesh edges against a polygon
+//!   motion          the first fold of a straight-line motion between two poses, exactly
 //! ```
 //!
 //! Everything public is re-exported here, at the crate root.
@@ -115,6 +124,7 @@ mod validate;
 
 pub use bind::baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_baked};
 pub use bind::binding::{BindError, Binding, DeformError};
+pub use bind::estimate::SolveEstimate;
 pub use bind::{
     BindReport, BindSettings, GridSolver, GridSolvers, Method, RigError, bind, bind_with_progress,
 };
@@ -134,4 +144,7 @@ pub use solve::{
     CholeskySolver, MULTIGRID_FROM_NODES, MultigridSolver, PrototypeField, PrototypeSolver,
     SolveReport, Solver, SolverKind,
 };
-pub use validate::{Clearance, MeshMismatch, PoseCheck, Problem, check_rest, mesh_edges};
+pub use validate::{
+    Clearance, EXTENT_SLACK, FirstFault, MeshMismatch, MotionError, MotionFault, PoseCheck,
+    Problem, check_rest, first_cage_fault, first_triangle_fold, mesh_edges,
+};

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::input::InputError;
 
 pub fn run(rig_path: &Path, out: Option<PathBuf>) -> Result<(), InputError> {
-    let rig = Rig::load(rig_path)?;
+    let rig = Rig::load(rig_path, &Default::default())?;
     let out = out.unwrap_or_else(|| PathBuf::from(baked_path(&rig_path.to_string_lossy())));
     let progress = Progress::new();
     let started = Instant::now();

@@ -20,7 +20,7 @@ pub type InputError = Box<dyn std::error::Error>;
 pub fn read_cage(path: &Path) -> Result<CageInput, InputError> {
     let name = path.display().to_string();
     if name.ends_with(".ron") {
-        let rig = Rig::load(path)?;
+        let rig = Rig::load(path, &Default::default())?;
         return Ok(CageInput {
             cage: rig.cage.clone(),
             rig: Some(rig),

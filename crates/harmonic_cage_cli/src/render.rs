@@ -2,12 +2,12 @@
 //! with tiny-skia; no GPU needed. The README's pictures and the image tests come from here.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
 use glam::{DVec2, Vec2};
 use harmonic_cage::{Grid, Label, Labels};
-use harmonic_cage_rig::{Rig, sibling};
+use harmonic_cage_rig::{Limits, Rig, baked_path, check_png, sibling};
 use tiny_skia::{
     Color, FillRule, FilterQuality, Paint, PathBuilder, Pattern, Pixmap, Rect, SpreadMode, Stroke,
     Transform,
@@ -130,11 +130,22 @@ fn heat(w: f32) -> (u8, u8, u8) {
 }
 
 pub fn run(args: RenderArgs) -> Result<(), InputError> {
-    let rig = Rig::load(&args.rig)?;
+    let limits = Limits::default();
+    let rig = Rig::load(&args.rig, &limits)?;
     let overlays = overlays(&args.overlay, rig.cage.len())?;
-    let binding = rig
-        .bind()
-        .map_err(|e| format!("{}: {e}", args.rig.display()))?;
+    // Baked weights next to the file are used the way the game uses them: when they match, and
+    // with a warning (and a solve) when they are refused.
+    let baked = baked_path(&args.rig.to_string_lossy());
+    let binding = match std::fs::read(&baked).map(|bytes| rig.read_baked(&bytes)) {
+        Ok(Ok(binding)) => binding,
+        found => {
+            if let Ok(Err(e)) = found {
+                eprintln!("{baked}: not used, solving instead: {e}");
+            }
+            rig.bind()
+                .map_err(|e| format!("{}: {e}", args.rig.display()))?
+        }
+    };
     let mut pose = rig.rest_pose();
     if let Some(name) = &args.clip {
         let clip = rig.clips.get(name).ok_or_else(|| {
@@ -164,7 +175,10 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
     let texture = match rig.file.image() {
         Some(image) => {
             let path = sibling(&args.rig.to_string_lossy(), image);
-            Some(Pixmap::load_png(Path::new(&path)).map_err(|e| format!("{path}: {e}"))?)
+            let bytes = std::fs::read(&path).map_err(|e| format!("{path}: {e}"))?;
+            // The header's size is checked before tiny-skia allocates the image.
+            check_png(&bytes, &limits).map_err(|e| format!("{path}: {e}"))?;
+            Some(Pixmap::decode_png(&bytes).map_err(|e| format!("{path}: {e}"))?)
         }
         None => None,
     };

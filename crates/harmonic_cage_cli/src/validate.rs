@@ -3,8 +3,10 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use harmonic_cage::{Outside, Problem};
-use harmonic_cage_rig::{CageFileError, Rig, SpriteError, parse, sibling};
+use harmonic_cage::{Outside, human_bytes};
+use harmonic_cage_rig::{
+    AlphaMask, CageFileError, Limits, Rig, SpriteError, baked_path, parse_bytes, sibling,
+};
 
 /// What one file's check found.
 #[derive(Debug, PartialEq, Eq, PartialOrd, Ord, Clone, Copy)]
@@ -30,11 +32,16 @@ pub fn run(files: &[PathBuf]) -> Verdict {
     worst
 }
 
-/// The verdict and the lines to print for one file.
+/// The verdict and the lines to print for one file: what the game's loader would refuse (the
+/// same checks, through [`Rig::from_file`] with the game's default [`Limits`]), then what it
+/// would warn about or fail on later: mesh edges outside the cage, triangles against the
+/// majority's winding, clips whose interpolation folds the cage, a baked weights file it would
+/// refuse, and the solve's estimated memory and time.
 pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
     let name = path.display().to_string();
-    let text = match std::fs::read(path) {
-        Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+    let limits = Limits::default();
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
         Err(e) => {
             return (
                 Verdict::Unreadable,
@@ -42,12 +49,12 @@ pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
             );
         }
     };
-    let mut parsed = match parse(&name, &text) {
+    let mut parsed = match parse_bytes(&name, &bytes) {
         Ok(parsed) => parsed,
         Err(e) => return (Verdict::Unreadable, vec![e.to_string()]),
     };
     // Load with a lenient outside policy, so every vertex outside is listed, not only the first.
-    let strict = parsed.outside == Outside::Error;
+    let policy = parsed.outside;
     parsed.outside = Outside::Extrapolate;
     let image = match &parsed.sprite {
         Some(sprite) => match std::fs::read(sibling(&name, &sprite.image)) {
@@ -62,13 +69,14 @@ pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
         },
         None => None,
     };
-    let rig = match Rig::from_file(&name, parsed, image.as_deref()) {
+    let mut rig = match Rig::from_file(&name, parsed, image.as_deref(), &limits) {
         Ok(rig) => rig,
         Err(
             e @ (CageFileError::Io { .. }
             | CageFileError::Syntax { .. }
+            | CageFileError::Encoding { .. }
             | CageFileError::Sprite {
-                source: SpriteError::Decode(_),
+                source: SpriteError::Image(_),
                 ..
             }),
         ) => {
@@ -76,44 +84,58 @@ pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
         }
         Err(e) => return (Verdict::Problems, vec![e.to_string()]),
     };
-    let mut lines = Vec::new();
-    for problem in &rig.warnings {
-        let allowed = matches!(problem, Problem::VertexOutside { .. }) && !strict;
-        let note = if allowed {
-            " (allowed by `outside`)"
-        } else {
-            ""
-        };
-        lines.push(format!("{name}: mesh: {problem}{note}"));
+    // The file's own policy again: it is part of the key baked weights were made for.
+    rig.settings.outside = policy;
+    rig.file.outside = policy;
+    if let Some(line) = texture_problem(&rig, &name, &limits) {
+        return (Verdict::Unreadable, vec![line]);
     }
-    lines.extend(
-        triangle_orientation(&rig)
-            .into_iter()
-            .map(|l| format!("{name}: mesh: {l}")),
-    );
-    for p in rig.clip_problems(8) {
-        let at = match p.key {
-            Some(k) => format!("key {k} (t = {})", p.time),
-            None => format!("between keys, at t = {:.3}", p.time),
-        };
-        lines.push(format!(
-            "{name}: clip `{}` {at}: posed cage: {}",
-            p.clip, p.problem
-        ));
-    }
+    // Lines that are problems, and notes (allowed by the file's own settings) that are not:
+    // the rig's findings, which the plugin reports in the same words when it binds the rig.
+    let (problems, notes): (Vec<_>, Vec<_>) =
+        rig.findings().into_iter().partition(|f| f.is_problem());
+    let mut lines: Vec<String> = problems.iter().map(|f| format!("{name}: {f}")).collect();
+    let notes: Vec<String> = notes.iter().map(|f| format!("{name}: {f}")).collect();
+    let baked = baked_path(&name);
+    let baked_note = match std::fs::read(&baked) {
+        Ok(bytes) => match rig.read_baked(&bytes) {
+            Ok(_) => Some(format!("baked weights `{baked}` match")),
+            Err(e) => {
+                lines.push(format!(
+                    "{name}: baked weights `{baked}`: {e} (the game solves instead)"
+                ));
+                None
+            }
+        },
+        Err(_) => None,
+    };
     let verdict = if lines.is_empty() {
         Verdict::Clean
     } else {
         Verdict::Problems
     };
+    lines.extend(notes);
     if verdict == Verdict::Clean {
         let orientation = if rig.cage.is_counter_clockwise() {
             "counter-clockwise"
         } else {
             "clockwise"
         };
+        let solve = match (baked_note, rig.settings.estimate(&rig.cage)) {
+            (Some(note), _) => format!("; {note}"),
+            (None, Ok(Some(e))) => format!(
+                "; solve: {} x {} cells, {:?}, about {} and {}",
+                e.cells.0,
+                e.cells.1,
+                e.solver,
+                human_bytes(e.bytes),
+                seconds(e.seconds)
+            ),
+            _ => String::new(),
+        };
         lines.push(format!(
-            "{name}: ok: {} cage vertices ({orientation}), {} mesh vertices, {} triangles, {} clips",
+            "{name}: ok: {} cage vertices ({orientation}), {} mesh vertices, {} triangles, {} \
+             clips{solve}",
             rig.cage.len(),
             rig.positions.len(),
             rig.triangles.len(),
@@ -123,33 +145,27 @@ pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
     (verdict, lines)
 }
 
-/// Triangles with no area, and triangles wound against the majority (the pose checks compare each
-/// triangle with its rest orientation, so a mixed mesh is almost always a mistake).
-fn triangle_orientation(rig: &Rig) -> Vec<String> {
-    let area = |t: &[u32; 3]| {
-        let [a, b, c] = t.map(|v| rig.positions[v as usize].as_dvec2());
-        (b - a).perp_dot(c - a)
-    };
-    let areas: Vec<f64> = rig.triangles.iter().map(area).collect();
-    let scale = rig.cage.diagonal().powi(2) * 1e-12;
-    let ccw = areas.iter().filter(|&&a| a > scale).count();
-    let cw = areas.iter().filter(|&&a| a < -scale).count();
-    let majority_ccw = ccw >= cw;
-    let mut lines = Vec::new();
-    for (t, a) in areas.iter().enumerate() {
-        if a.abs() <= scale {
-            lines.push(format!("triangle {t} has no area"));
-        } else if (*a > 0.0) != majority_ccw {
-            let (this, other) = if majority_ccw {
-                ("clockwise", "counter-clockwise")
-            } else {
-                ("counter-clockwise", "clockwise")
-            };
-            lines.push(format!(
-                "triangle {t} is {this}, against {} {other} triangles",
-                ccw.max(cw)
-            ));
-        }
+/// `0.0123` -> `"12 ms"`, `3.4` -> `"3.4 s"`.
+fn seconds(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.0} ms", (s * 1e3).max(1.0))
+    } else {
+        format!("{s:.1} s")
     }
-    lines
+}
+
+/// A mesh's texture that is missing, not a PNG, or larger than the limits: the line to print.
+/// (A sprite's image is read by [`Rig::from_file`] itself.)
+fn texture_problem(rig: &Rig, name: &str, limits: &Limits) -> Option<String> {
+    let texture = rig
+        .file
+        .texture
+        .as_deref()
+        .filter(|_| rig.file.sprite.is_none())?;
+    let path = sibling(name, texture);
+    let problem = match std::fs::read(&path) {
+        Ok(bytes) => AlphaMask::from_png(&bytes, limits).err()?.to_string(),
+        Err(e) => e.to_string(),
+    };
+    Some(format!("{name}: texture `{path}`: {problem}"))
 }

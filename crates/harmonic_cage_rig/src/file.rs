@@ -4,10 +4,11 @@
 use std::collections::BTreeMap;
 
 use harmonic_cage::{GridSolver, Method, Outside};
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// A `.cage.ron` file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CageFile {
     /// Rest cage vertices, in order (either orientation).
     pub cage: Vec<(f32, f32)>,
@@ -34,6 +35,7 @@ pub struct CageFile {
 
 /// An explicit triangle mesh.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MeshSpec {
     /// Vertex positions in the rest pose.
     pub positions: Vec<(f32, f32)>,
@@ -47,6 +49,7 @@ pub struct MeshSpec {
 /// A mesh made from a sprite: a regular grid of `spacing` over the image, keeping the cells that
 /// hold opaque pixels and lie inside the cage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SpriteSpec {
     /// A PNG file, relative to the cage file.
     pub image: String,
@@ -68,11 +71,12 @@ fn default_threshold() -> f32 {
 
 /// Solver settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SolverSpec {
     /// Harmonic (default), MeanValue or Green.
     pub method: Method,
     /// Grid cells along the cage's longer side (harmonic only).
+    #[serde(deserialize_with = "whole_number")]
     pub cells: u32,
     /// Relative residual of the solve (harmonic only).
     pub tolerance: f64,
@@ -95,6 +99,7 @@ impl Default for SolverSpec {
 
 /// A keyframed cage animation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ClipSpec {
     /// Whether the clip repeats.
     #[serde(default)]
@@ -105,6 +110,7 @@ pub struct ClipSpec {
 
 /// One keyframe: a full cage pose at a time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct KeySpec {
     /// Seconds from the clip's start.
     pub time: f32,
@@ -130,4 +136,28 @@ impl CageFile {
             .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
         ron::ser::to_string_pretty(self, config).expect("a cage file always serialises")
     }
+}
+
+/// A count read as any number and then checked: RON reads `1.5` where an integer is expected as
+/// `1` followed by stray text ("Expected comma"), which hides the real mistake.
+fn whole_number<'de, D: Deserializer<'de>>(deserializer: D) -> Result<u32, D::Error> {
+    struct Whole;
+    impl serde::de::Visitor<'_> for Whole {
+        type Value = u32;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a whole number")
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u32, E> {
+            u32::try_from(v).map_err(|_| E::custom(format!("{v} is too large for a count")))
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u32, E> {
+            u64::try_from(v)
+                .map_err(|_| E::custom(format!("a count cannot be negative, got {v}")))
+                .and_then(|v| self.visit_u64(v))
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<u32, E> {
+            Err(E::custom(format!("expected a whole number, got {v}")))
+        }
+    }
+    deserializer.deserialize_any(Whole)
 }

@@ -32,7 +32,25 @@
 //! (or [`Rig::load`] does both from disk). Every failure is a [`CageFileError`] naming the file,
 //! the line and column where RON reports one, and the vertex, edge, triangle, clip or key at fault.
 //! Baked weights live next to the file ([`baked_path`]) and are used only when their key matches
-//! ([`Rig::read_baked`]).
+//! ([`Rig::read_baked`]). [`Rig::clip_problems`] checks every clip key and, exactly rather than at
+//! samples, every stretch between keys (the first time the interpolated cage stops being simple);
+//! [`Rig::clip_problems_with_binding`] checks the deformed mesh's triangles too.
+//!
+//! ## Careless and hostile files
+//! Reading is strict and bounded, so one bad file costs a game an error message, not its memory:
+//! - unknown fields are errors naming the nearest known one (`did you mean `cells`?`), and text
+//!   that is not UTF-8 (a byte-order mark, UTF-16) is named as such ([`parse_bytes`]);
+//! - every number is range-checked at load, naming the field (`solver.tolerance`,
+//!   `mesh.positions[3]`), with infinities explained as numbers beyond `f32`'s range;
+//! - [`Limits`] bound what a file can make the reader spend, checked against what the file
+//!   claims before anything is allocated: an image's pixels (from its header, [`check_png`]),
+//!   a sprite tessellation's nodes, and the harmonic solve's estimated memory
+//!   ([`harmonic_cage::BindSettings::estimate`], against a 1 GiB budget by default);
+//! - baked weights are checked (finite, rows summing to one) even when their checksum matches.
+//!
+//! What a file that loads is still wrong about (a mesh edge leaving the cage, a triangle wound
+//! against the others, a clip that tangles the cage) is [`Rig::findings`]: `harmonic-cage
+//! validate` prints them, and the Bevy plugin reports them, in the same words.
 //!
 //! ```
 //! let text = r#"(
@@ -41,7 +59,7 @@
 //!     solver: (method: MeanValue),
 //! )"#;
 //! let file = harmonic_cage_rig::parse("doc.cage.ron", text)?;
-//! let rig = harmonic_cage_rig::Rig::from_file("doc.cage.ron", file, None)?;
+//! let rig = harmonic_cage_rig::Rig::from_file("doc.cage.ron", file, None, &Default::default())?;
 //! let binding = rig.bind()?;
 //! let moved = binding.deform(&rig.rest_pose())?;
 //! assert!(moved[2].distance(rig.positions[2]) < 1e-5);
@@ -50,12 +68,20 @@
 
 #![warn(missing_docs)]
 
+mod check;
 mod clip;
 mod file;
+mod findings;
+mod image;
+mod limits;
 mod rig;
 mod sprite;
 
-pub use clip::Clip;
+pub use check::MAX_CELLS;
+pub use clip::{Clip, ClipFault, ClipProblem};
 pub use file::{CageFile, ClipSpec, KeySpec, MeshSpec, SolverSpec, SpriteSpec};
-pub use rig::{CageFileError, ClipProblem, Rig, baked_path, parse, sibling};
-pub use sprite::{AlphaMask, MAX_SPRITE_NODES, SpriteError, SpriteMesh, tessellate};
+pub use findings::Finding;
+pub use image::{ImageError, check_png};
+pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
+pub use rig::{CageFileError, Rig, baked_path, parse, parse_bytes, sibling};
+pub use sprite::{AlphaMask, SpriteError, SpriteMesh, tessellate};

@@ -5,13 +5,16 @@ use std::path::Path;
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::{
-    BakeError, BindSettings, Binding, Cage, CageError, GridSolver, Outside, Problem, Resolution,
-    RigError, bake_key, bind, check_rest, read_baked,
+    BakeError, BindSettings, Binding, Cage, CageError, Grid, GridSolver, Method, Outside, Problem,
+    Resolution, RigError, SettingsError, bake_key, bind, check_rest, read_baked,
 };
 use thiserror::Error;
 
+use crate::check::check_settings;
 use crate::clip::Clip;
 use crate::file::CageFile;
+use crate::image::ImageError;
+use crate::limits::Limits;
 use crate::sprite::{AlphaMask, SpriteError, tessellate};
 
 /// Why a cage file was refused. Every variant names the file.
@@ -71,6 +74,42 @@ pub enum CageFileError {
         /// What is wrong.
         source: SpriteError,
     },
+    /// The file is not UTF-8 text.
+    #[error("{file}: {message}")]
+    Encoding {
+        /// The cage file.
+        file: String,
+        /// What the bytes are instead.
+        message: String,
+    },
+    /// A setting is out of its range, or a number is not finite.
+    #[error("{file}: `{field}`: {problem}")]
+    Setting {
+        /// The cage file.
+        file: String,
+        /// The field, as the file writes it (`solver.cells`, `mesh.positions[3]`).
+        field: String,
+        /// What is wrong with its value.
+        problem: String,
+    },
+    /// The harmonic solve the file asks for would exceed the memory budget.
+    #[error("{file}: solver: {source}")]
+    Solver {
+        /// The cage file.
+        file: String,
+        /// The estimate and the budget.
+        source: SettingsError,
+    },
+    /// An image the file names could not be read or is too large.
+    #[error("{file}: texture `{image}`: {source}")]
+    Texture {
+        /// The cage file.
+        file: String,
+        /// The image it names.
+        image: String,
+        /// What is wrong.
+        source: ImageError,
+    },
     /// A clip is malformed.
     #[error("{file}: clip `{clip}`: {problem}")]
     Clip {
@@ -81,19 +120,6 @@ pub enum CageFileError {
         /// What is wrong.
         problem: String,
     },
-}
-
-/// A problem in a clip's poses, found by [`Rig::clip_problems`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClipProblem {
-    /// The clip.
-    pub clip: String,
-    /// The time at which the pose is bad (a key's time, or a time between two keys).
-    pub time: f32,
-    /// The key at that time, if it is one.
-    pub key: Option<usize>,
-    /// What is wrong with the posed cage.
-    pub problem: CageError,
 }
 
 /// A loaded, validated cage file.
@@ -119,17 +145,130 @@ pub struct Rig {
     pub file: CageFile,
 }
 
-/// Parses a cage file's text; `file` names it in errors.
+/// Parses a cage file's bytes; `file` names it in errors. The text must be UTF-8 without a
+/// byte-order mark: a BOM, UTF-16 and invalid UTF-8 are named as such (RON would report them as
+/// a syntax error at the first character).
+pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<CageFile, CageFileError> {
+    let encoding = |message: String| CageFileError::Encoding {
+        file: file.to_string(),
+        message,
+    };
+    if bytes.starts_with(&[0xef, 0xbb, 0xbf]) {
+        return Err(encoding(
+            "the file starts with a UTF-8 byte-order mark, which RON does not allow: save it as \
+             UTF-8 without BOM"
+                .into(),
+        ));
+    }
+    let utf16 = bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]);
+    // Without a BOM, UTF-16 text of ASCII characters has every other byte zero.
+    let zeros = bytes.iter().take(64).filter(|&&b| b == 0).count();
+    if utf16 || (bytes.len() >= 4 && zeros * 3 >= bytes.len().min(64)) {
+        return Err(encoding(
+            "the file is UTF-16, not UTF-8: save it as UTF-8".into(),
+        ));
+    }
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        encoding(format!(
+            "line {line}: byte {at} is not UTF-8 (the file must be UTF-8 text)"
+        ))
+    })?;
+    parse(file, text)
+}
+
+/// Parses a cage file's text; `file` names it in errors. Unknown fields are errors naming the
+/// nearest known name: a typo (`cell:` for `cells:`) would otherwise leave a setting at its
+/// default without a word.
 pub fn parse(file: &str, text: &str) -> Result<CageFile, CageFileError> {
     // `implicit_some` lets a file write `mesh: (...)` rather than `mesh: Some((...))`.
-    let options =
-        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let options = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_recursion_limit(RECURSION_LIMIT);
     options.from_str(text).map_err(|e| CageFileError::Syntax {
         file: file.to_string(),
         line: e.span.start.line,
         column: e.span.start.col,
-        message: e.code.to_string(),
+        message: syntax_message(&e.code),
     })
+}
+
+/// Deepest nesting a file may have: a cage file nests four levels; a file nested hundreds deep
+/// is not a cage file, and the parser's recursion must stay bounded.
+const RECURSION_LIMIT: usize = 32;
+
+/// RON's message, in the file's terms where RON speaks of Rust's: the field's place in the file
+/// rather than the type's name, the nearest known name for a typo, no advice about parser options.
+fn syntax_message(code: &ron::Error) -> String {
+    let place = |outer: &Option<String>| match outer.as_deref() {
+        Some("MeshSpec") => " in `mesh`",
+        Some("SpriteSpec") => " in `sprite`",
+        Some("SolverSpec") => " in `solver`",
+        Some("ClipSpec") => " in a clip",
+        Some("KeySpec") => " in a clip's key",
+        _ => "",
+    };
+    let nearest = |found: &str, known: &[&str]| {
+        let best = known
+            .iter()
+            .map(|k| (strsim::osa_distance(found, k), *k))
+            .min()
+            .filter(|(distance, k)| *distance <= k.len().max(found.len()) / 2);
+        let list = known
+            .iter()
+            .map(|k| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        match best {
+            Some((_, k)) => format!(", did you mean `{k}`? (known: {list})"),
+            None => format!(" (known: {list})"),
+        }
+    };
+    match code {
+        ron::Error::NoSuchStructField {
+            expected,
+            found,
+            outer,
+        } => format!(
+            "unknown field `{found}`{}{}",
+            place(outer),
+            nearest(found, expected)
+        ),
+        ron::Error::NoSuchEnumVariant {
+            expected, found, ..
+        } => format!("unknown value `{found}`{}", nearest(found, expected)),
+        ron::Error::MissingStructField { field, outer } => {
+            format!("missing field `{field}`{}", place(outer))
+        }
+        ron::Error::DuplicateStructField { field, outer } => {
+            format!("field `{field}` given twice{}", place(outer))
+        }
+        ron::Error::ExceededRecursionLimit => {
+            format!("nested more than {RECURSION_LIMIT} levels deep: not a cage file")
+        }
+        other => other.to_string(),
+    }
+}
+
+impl CageFileError {
+    /// The file the error names (the cage file, or the image or baked file it refers to for
+    /// [`CageFileError::Io`]): `to_string()` starts with it.
+    pub fn file(&self) -> &str {
+        match self {
+            CageFileError::Io { file, .. }
+            | CageFileError::Syntax { file, .. }
+            | CageFileError::Cage { file, .. }
+            | CageFileError::Mesh { file, .. }
+            | CageFileError::MeshShape { file, .. }
+            | CageFileError::Sprite { file, .. }
+            | CageFileError::Encoding { file, .. }
+            | CageFileError::Setting { file, .. }
+            | CageFileError::Solver { file, .. }
+            | CageFileError::Texture { file, .. }
+            | CageFileError::Clip { file, .. } => file,
+        }
+    }
 }
 
 /// The path of the baked weights next to a cage file: `hero.cage.ron` -> `hero.cage.weights`.
@@ -147,8 +286,9 @@ pub fn sibling(cage_file: &str, relative: &str) -> String {
 }
 
 impl Rig {
-    /// Reads, parses and validates a cage file from disk, with the image it names.
-    pub fn load(path: &Path) -> Result<Self, CageFileError> {
+    /// Reads, parses and validates a cage file from disk, with the image it names, within
+    /// `limits`.
+    pub fn load(path: &Path, limits: &Limits) -> Result<Self, CageFileError> {
         let name = path.to_string_lossy().to_string();
         let read = |file: &str| {
             std::fs::read(file).map_err(|source| CageFileError::Io {
@@ -156,27 +296,34 @@ impl Rig {
                 source,
             })
         };
-        let text = String::from_utf8_lossy(&read(&name)?).into_owned();
-        let parsed = parse(&name, &text)?;
+        let parsed = parse_bytes(&name, &read(&name)?)?;
         let image = match &parsed.sprite {
             Some(sprite) => Some(read(&sibling(&name, &sprite.image))?),
             None => None,
         };
-        Self::from_file(&name, parsed, image.as_deref())
+        Self::from_file(&name, parsed, image.as_deref(), limits)
     }
 
-    /// Validates a parsed file. `sprite_png` holds the bytes of the sprite image when the file
-    /// has a `sprite` mesh (the caller reads them, so a game's asset system can).
+    /// Validates a parsed file within `limits`: every setting's range, the cage, the mesh (or
+    /// the sprite, from the bytes of its image in `sprite_png`, which the caller reads so a
+    /// game's asset system can), the clips, and the harmonic solve's estimated memory against
+    /// the budget, so what a bind would refuse is refused here, before anything is spent.
     pub fn from_file(
         file: &str,
         parsed: CageFile,
         sprite_png: Option<&[u8]>,
+        limits: &Limits,
     ) -> Result<Self, CageFileError> {
         let name = || file.to_string();
         let shape = |problem: String| CageFileError::MeshShape {
             file: name(),
             problem,
         };
+        check_settings(&parsed).map_err(|(field, problem)| CageFileError::Setting {
+            file: name(),
+            field,
+            problem,
+        })?;
         let cage = Cage::new(
             parsed
                 .cage
@@ -218,10 +365,10 @@ impl Rig {
                     source,
                 };
                 let bytes = sprite_png.ok_or_else(|| {
-                    sprite_error(SpriteError::Decode("the image was not read".into()))
+                    sprite_error(ImageError::Decode("the image was not read".into()).into())
                 })?;
-                let mask = AlphaMask::from_png(bytes).map_err(sprite_error)?;
-                let mesh = tessellate(&cage, &mask, sprite).map_err(sprite_error)?;
+                let mask = AlphaMask::from_png(bytes, limits).map_err(sprite_error)?;
+                let mesh = tessellate(&cage, &mask, sprite, limits).map_err(sprite_error)?;
                 (mesh.positions, mesh.triangles, Some(mesh.uvs))
             }
             (None, None) => return Err(shape("the file has neither `mesh` nor `sprite`".into())),
@@ -299,10 +446,18 @@ impl Rig {
             method: parsed.solver.method,
             resolution: Resolution::CellsOnLongerSide(parsed.solver.cells),
             tolerance: parsed.solver.tolerance,
+            memory_budget: limits.memory_budget,
             outside: parsed.outside,
             solver: parsed.solver.grid_solver,
-            ..BindSettings::default()
         };
+        if settings.method == Method::Harmonic {
+            Grid::fit(&cage, settings.resolution, settings.memory_budget).map_err(|source| {
+                CageFileError::Solver {
+                    file: name(),
+                    source,
+                }
+            })?;
+        }
         Ok(Self {
             name: name(),
             cage,
@@ -355,45 +510,5 @@ impl Rig {
             self.cage.len(),
             self.positions.len(),
         )
-    }
-
-    /// The poses of every clip that are not simple polygons: each key, and `samples` evenly spaced
-    /// times between consecutive keys (interpolation can fold a cage whose keys are fine).
-    pub fn clip_problems(&self, samples: usize) -> Vec<ClipProblem> {
-        let mut problems = Vec::new();
-        let mut pose = Vec::new();
-        for (name, clip) in &self.clips {
-            for (k, (time, _)) in clip.keys.iter().enumerate() {
-                let mut times = vec![(*time, Some(k))];
-                if let Some((next, _)) = clip.keys.get(k + 1) {
-                    times.extend(
-                        (1..=samples)
-                            .map(|s| time + (next - time) * s as f32 / (samples + 1) as f32)
-                            .map(|t| (t, None)),
-                    );
-                }
-                for (t, key) in times {
-                    // Keys are checked as written: sampling a looping clip at its last key's
-                    // time would wrap to the first key.
-                    match key {
-                        Some(k) => pose.clone_from(&clip.keys[k].1),
-                        None => clip.sample(t, &mut pose),
-                    }
-                    if let Err(problem) = Cage::from_vec2(&pose) {
-                        problems.push(ClipProblem {
-                            clip: name.clone(),
-                            time: t,
-                            key,
-                            problem,
-                        });
-                        // One report per stretch between keys is enough.
-                        if key.is_none() {
-                            break;
-                        }
-                    }
-                }
-            }
-        }
-        problems
     }
 }

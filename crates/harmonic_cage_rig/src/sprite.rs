@@ -12,9 +12,8 @@ use harmonic_cage::{Cage, Location, Problem, check_rest};
 use thiserror::Error;
 
 use crate::file::SpriteSpec;
-
-/// Most grid nodes a tessellation may have (a guard against a tiny spacing).
-pub const MAX_SPRITE_NODES: usize = 1 << 22;
+use crate::image::{ImageError, decode_alpha};
+use crate::limits::Limits;
 
 /// The alpha channel of an image, row 0 at the top.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,9 +26,9 @@ pub struct AlphaMask {
 /// Why a sprite could not be made into a mesh.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SpriteError {
-    /// The image is not a PNG this crate can read.
-    #[error("cannot decode the image: {0}")]
-    Decode(String),
+    /// The image could not be read, or claims more pixels than the limits allow.
+    #[error(transparent)]
+    Image(#[from] ImageError),
     /// A setting is not a positive finite number.
     #[error("sprite `{setting}` must be a positive finite number, got {value}")]
     BadSetting {
@@ -39,12 +38,21 @@ pub enum SpriteError {
         value: f32,
     },
     /// The spacing would make too many vertices.
-    #[error("sprite spacing {spacing} gives {nodes} grid nodes, more than {MAX_SPRITE_NODES}")]
+    #[error(
+        "sprite spacing {spacing} over a size of {width} x {height} gives about {nodes:.3e} grid \
+         nodes, more than the limit of {limit} (`Limits::max_sprite_nodes`): raise `spacing`"
+    )]
     TooFine {
         /// The spacing asked for.
         spacing: f32,
-        /// Nodes it would need.
-        nodes: usize,
+        /// The sprite's width in world units.
+        width: f32,
+        /// The sprite's height in world units.
+        height: f32,
+        /// Nodes it would need (a float: a huge size must not overflow the count).
+        nodes: f64,
+        /// The limit in force.
+        limit: u64,
     },
     /// No opaque pixel lies inside the cage.
     #[error("no opaque part of the sprite lies inside the cage")]
@@ -63,28 +71,12 @@ impl AlphaMask {
         )
     }
 
-    /// Decodes a PNG's alpha (an image without alpha is fully opaque).
-    pub fn from_png(bytes: &[u8]) -> Result<Self, SpriteError> {
-        let fail = |e: png::DecodingError| SpriteError::Decode(e.to_string());
-        let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-        let mut reader = decoder.read_info().map_err(fail)?;
-        let size = reader
-            .output_buffer_size()
-            .ok_or_else(|| SpriteError::Decode("image too large".into()))?;
-        let mut buffer = vec![0; size];
-        let info = reader.next_frame(&mut buffer).map_err(fail)?;
-        let channels = info.color_type.samples();
-        let has_alpha = matches!(
-            info.color_type,
-            png::ColorType::Rgba | png::ColorType::GrayscaleAlpha
-        );
-        let alpha = buffer[..info.buffer_size()]
-            .chunks_exact(channels)
-            .map(|px| if has_alpha { px[channels - 1] } else { 255 })
-            .collect();
-        Self::new(info.width, info.height, alpha)
-            .ok_or_else(|| SpriteError::Decode("image has no pixels".into()))
+    /// Decodes a PNG's alpha (an image without alpha is fully opaque), refusing an image whose
+    /// header claims more pixels than `limits` allow before decoding it.
+    pub fn from_png(bytes: &[u8], limits: &Limits) -> Result<Self, SpriteError> {
+        let (width, height, alpha) = decode_alpha(bytes, limits)?;
+        Self::new(width, height, alpha)
+            .ok_or_else(|| ImageError::Decode("image has no pixels".into()).into())
     }
 
     /// Width in pixels.
@@ -125,6 +117,7 @@ pub fn tessellate(
     cage: &Cage,
     mask: &AlphaMask,
     spec: &SpriteSpec,
+    limits: &Limits,
 ) -> Result<SpriteMesh, SpriteError> {
     for (setting, value) in [
         ("size.0", spec.size.0),
@@ -139,10 +132,13 @@ pub fn tessellate(
     let s = spec.spacing as f64;
     // Count in floating point first: a huge size or a tiny spacing must not overflow a cast.
     let nodes = ((w / s).ceil() + 1.0) * ((h / s).ceil() + 1.0);
-    if nodes > MAX_SPRITE_NODES as f64 {
+    if nodes > limits.max_sprite_nodes as f64 {
         return Err(SpriteError::TooFine {
             spacing: spec.spacing,
-            nodes: nodes.min(usize::MAX as f64) as usize,
+            width: spec.size.0,
+            height: spec.size.1,
+            nodes,
+            limit: limits.max_sprite_nodes,
         });
     }
     let cells_x = (w / s).ceil() as usize;

@@ -20,7 +20,7 @@ use super::label::{CageVersions, build_mesh};
 use crate::asset::CageAsset;
 use crate::components::{CageRig, RigBinding, RigState, RigStatus};
 use crate::error::CageRigError;
-use crate::messages::{CageProblem, ProblemStage, RigFailed};
+use crate::messages::{CageProblem, ProblemStage, RigFailed, RigWarning};
 
 /// What a finished solve gives every rig of one asset version: rigs sharing a cage file share one
 /// solve, one weight table and, if it failed, one error.
@@ -160,6 +160,7 @@ pub(super) fn apply_solves(
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
     mut problems: MessageWriter<CageProblem>,
+    mut warnings: MessageWriter<RigWarning>,
 ) {
     for (entity, rig, mut state, mut status) in &mut rigs {
         let id = rig.asset.id();
@@ -179,6 +180,9 @@ pub(super) fn apply_solves(
                         stage: ProblemStage::Bind,
                         kind: problem.clone(),
                     });
+                }
+                for message in asset.warning_messages() {
+                    warnings.write(RigWarning { entity, message });
                 }
                 // A hot reload may change the mesh itself: rebuild the rig's own mesh then.
                 if let Some(handle) = &state.mesh

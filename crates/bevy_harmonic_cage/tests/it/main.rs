@@ -1,5 +1,6 @@
 //! The integration tests of `bevy_harmonic_cage`, one module per area, in one test binary (one link instead of one per file).
 
+mod broken_files;
 mod clips;
 mod common;
 mod files;

@@ -60,7 +60,8 @@ fn baked_weights_next_to_the_file_are_used_and_stale_ones_refused() {
     std::fs::write(dir.join("u.cage.ron"), u_file(48, 8.0)).unwrap();
     // Weights that match the file's key but are not what the solve gives (mean value ones): if the
     // rig deforms with them, it used the baked file and did not solve.
-    let rig_file = bevy_harmonic_cage::Rig::load(&dir.join("u.cage.ron")).unwrap();
+    let rig_file =
+        bevy_harmonic_cage::Rig::load(&dir.join("u.cage.ron"), &Default::default()).unwrap();
     let mvc = harmonic_cage::Binding::new(
         &MeanValueCoordinates::new(rig_file.cage.clone()),
         &rig_file.rest_mesh(),

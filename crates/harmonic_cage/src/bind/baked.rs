@@ -51,6 +51,32 @@ pub enum BakeError {
         /// Version supported.
         supported: u32,
     },
+    /// The file is longer than its header says.
+    #[error("baked weights file is {got} bytes, its header says {expected}: re-bake")]
+    TrailingBytes {
+        /// Bytes the header gives.
+        expected: usize,
+        /// Bytes present.
+        got: usize,
+    },
+    /// A weight is not a finite number.
+    #[error("baked weight of mesh vertex {vertex}, cage vertex {cage_vertex} is {value}")]
+    NotFinite {
+        /// The mesh vertex (row).
+        vertex: usize,
+        /// The cage vertex (column).
+        cage_vertex: usize,
+        /// The value.
+        value: f32,
+    },
+    /// A row of weights does not sum to one.
+    #[error("baked weights of mesh vertex {vertex} sum to {sum}, not 1")]
+    RowSum {
+        /// The mesh vertex (row).
+        vertex: usize,
+        /// The row's sum.
+        sum: f64,
+    },
     /// The weights do not match their checksum.
     #[error("baked weights are corrupted (checksum mismatch)")]
     Corrupted,
@@ -155,8 +181,14 @@ pub fn read_baked(
             got: bytes.len(),
         });
     }
-    let weights = &bytes[HEADER..expected as usize];
-    if xxh3_64(weights) != checksum || bytes.len() as u128 != expected {
+    if bytes.len() as u128 != expected {
+        return Err(BakeError::TrailingBytes {
+            expected: expected as usize,
+            got: bytes.len(),
+        });
+    }
+    let weights = &bytes[HEADER..];
+    if xxh3_64(weights) != checksum {
         return Err(BakeError::Corrupted);
     }
     if found_key != key {
@@ -173,9 +205,35 @@ pub fn read_baked(
             found_mesh,
         });
     }
-    let weights = weights
+    let weights: Vec<f32> = weights
         .chunks_exact(4)
         .map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes")))
         .collect();
+    check_rows(&weights, found_cage)?;
     Binding::from_weights(found_cage, weights).ok_or(BakeError::Corrupted)
+}
+
+/// How far a baked row's sum may be from one: the weights are `f32`, summed here in `f64`, and a
+/// row of a truncated binding is renormalised in `f32` (a few ulps per weight).
+const ROW_SUM_TOLERANCE: f64 = 1e-4;
+
+/// Every weight finite and every row summing to one. A checksum proves the bytes are the ones
+/// written, not that what was written is weights: a file made by other code (or edited, its
+/// checksum recomputed) could hold a NaN that would put a mesh vertex nowhere. Only partition-
+/// of-unity bindings are baked (Green bindings are not), so every row must sum to one.
+fn check_rows(weights: &[f32], cage_vertices: usize) -> Result<(), BakeError> {
+    for (vertex, row) in weights.chunks_exact(cage_vertices).enumerate() {
+        if let Some(cage_vertex) = row.iter().position(|w| !w.is_finite()) {
+            return Err(BakeError::NotFinite {
+                vertex,
+                cage_vertex,
+                value: row[cage_vertex],
+            });
+        }
+        let sum: f64 = row.iter().map(|&w| w as f64).sum();
+        if (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
+            return Err(BakeError::RowSum { vertex, sum });
+        }
+    }
+    Ok(())
 }

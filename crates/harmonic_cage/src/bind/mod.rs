@@ -4,6 +4,7 @@
 
 pub(crate) mod baked;
 pub(crate) mod binding;
+pub(crate) mod estimate;
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};

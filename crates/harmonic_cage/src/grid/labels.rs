@@ -85,8 +85,8 @@ impl LineCrossings {
             // exactly (a cage vertex on a grid line), and dropping that line from one of the
             // vertex's two edges but not the other flips the parity of the whole row.
             let first = (((lo - origin) / spacing).ceil() - 1.0).max(0.0) as usize;
-            let last = ((((hi - origin) / spacing).floor() + 1.0).max(-1.0) as i64)
-                .min(lines as i64 - 1);
+            let last =
+                ((((hi - origin) / spacing).floor() + 1.0).max(-1.0) as i64).min(lines as i64 - 1);
             for k in first as i64..=last {
                 let y = origin + k as f64 * spacing;
                 if y < lo || y > hi {

@@ -70,8 +70,10 @@ pub struct Grid {
     pub cells_y: u32,
 }
 
-/// Default memory budget for a solve: 8 GiB.
-pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
+/// Default memory budget for a solve: 1 GiB, what one rig's bind may take on a player's machine
+/// (the default character's solve at 128 cells takes about 5 MiB; 2048 cells with multigrid,
+/// far past what a game character needs, 340 MiB). Tools that solve offline may raise it.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 1 << 30;
 
 impl Grid {
     /// A grid given explicitly. Fails on a spacing that is not positive and finite, a non-finite

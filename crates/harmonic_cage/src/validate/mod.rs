@@ -9,16 +9,23 @@
 //! - [`pose`]: the per-frame check, which tests only the mesh's boundary against the posed cage;
 //! - [`clearance`]: what a clean full check proves about the poses near it, so that
 //!   [`PoseCheck::check_moving`] skips the poses that cannot have problems;
-//! - [`crossings`]: mesh edges against a polygon, and the polygon predicates both checks use.
+//! - [`crossings`]: mesh edges against a polygon, and the polygon predicates both checks use;
+//! - [`motion`]: between two poses rather than at one: the first time a straight-line motion makes
+//!   the cage non-simple or folds a mesh triangle, found exactly (a clip's keys are interpolated
+//!   that way, and a fold between keys can last an instant no sampling lands on).
 
 pub(crate) mod clearance;
 pub(crate) mod crossings;
+pub(crate) mod motion;
 pub(crate) mod pose;
 pub(crate) mod rest;
 
 use serde::{Deserialize, Serialize};
 
 pub use clearance::{Clearance, MeshMismatch};
+pub use motion::{
+    EXTENT_SLACK, FirstFault, MotionError, MotionFault, first_cage_fault, first_triangle_fold,
+};
 pub use pose::PoseCheck;
 pub use rest::check_rest;
 

@@ -63,12 +63,64 @@ fn corruption_is_detected() {
             "byte {at}"
         );
     }
-    let mut longer = bytes.clone();
-    longer.push(0);
-    assert_eq!(
-        read_baked(&longer, key, n, m).unwrap_err(),
-        BakeError::Corrupted
-    );
+    // Bytes past the weights are named as such (once, "checksum mismatch").
+    for extra in 1..9 {
+        let mut longer = bytes.clone();
+        longer.extend(std::iter::repeat_n(0, extra));
+        assert_eq!(
+            read_baked(&longer, key, n, m).unwrap_err(),
+            BakeError::TrailingBytes {
+                expected: bytes.len(),
+                got: bytes.len() + extra
+            }
+        );
+    }
+}
+
+/// `bytes` with weight `index` (row-major) set to `value` and the checksum recomputed: a file
+/// that other code, or an editor, could write.
+fn with_weight(bytes: &[u8], index: usize, value: f32) -> Vec<u8> {
+    const HEADER: usize = 36;
+    let mut bad = bytes.to_vec();
+    let at = HEADER + 4 * index;
+    bad[at..at + 4].copy_from_slice(&value.to_le_bytes());
+    let checksum = xxhash_rust::xxh3::xxh3_64(&bad[HEADER..]);
+    bad[28..36].copy_from_slice(&checksum.to_le_bytes());
+    bad
+}
+
+#[test]
+fn weights_are_checked_even_when_the_checksum_matches() {
+    let (_, key, bytes, n, m) = baked();
+    // Unchanged weights rewritten through the same path are accepted: the check is not the
+    // rewrite.
+    let weight = |i: usize| f32::from_le_bytes(bytes[36 + 4 * i..40 + 4 * i].try_into().unwrap());
+    assert!(read_baked(&with_weight(&bytes, 0, weight(0)), key, n, m).is_ok());
+    for index in [0, n + 1, (m / 2) * n + n - 1, m * n - 1] {
+        let (vertex, cage_vertex) = (index / n, index % n);
+        for value in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let err = read_baked(&with_weight(&bytes, index, value), key, n, m).unwrap_err();
+            assert!(
+                matches!(err, BakeError::NotFinite { vertex: v, cage_vertex: c, .. }
+                    if v == vertex && c == cage_vertex),
+                "{index} = {value}: {err}"
+            );
+        }
+        // A row off one by more than round-off.
+        for shift in [1e-3f32, -1e-3, 0.5, 2.0] {
+            let err = read_baked(
+                &with_weight(&bytes, index, weight(index) + shift),
+                key,
+                n,
+                m,
+            )
+            .unwrap_err();
+            assert!(
+                matches!(err, BakeError::RowSum { vertex: v, .. } if v == vertex),
+                "{index} + {shift}: {err}"
+            );
+        }
+    }
 }
 
 #[test]

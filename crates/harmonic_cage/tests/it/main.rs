@@ -2,6 +2,7 @@
 
 mod baked;
 mod binding;
+mod cage_validation;
 mod common;
 mod containment;
 mod convergence;
@@ -11,6 +12,7 @@ mod exact_cases;
 mod green;
 mod labels;
 mod mean_value;
+mod motion;
 mod multigrid;
 mod pose_sequences;
 mod prototype_table;

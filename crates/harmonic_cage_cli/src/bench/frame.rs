@@ -1,5 +1,7 @@
 //! The per-frame tables: deforming a large mesh against the memory-bandwidth bound, what
-//! truncating a binding to its k largest weights costs, and the per-frame containment check.
+//! truncating a binding to its k largest weights costs, the per-frame containment check, and
+//! cage validation (`Cage::new`, which runs on every posed cage) from the game's cage to
+//! 200 000 vertices.
 
 use std::error::Error;
 use std::io::{Write, stdout};
@@ -278,4 +280,124 @@ pub(super) fn deform_table(format: Format) -> Result<(), Box<dyn Error>> {
         }
     }
     Ok(())
+}
+
+/// The example game's 22-vertex character cage, embedded so the bench runs from any directory.
+const CHARACTER: &str = include_str!("../../../../assets/character.cage.ron");
+
+/// `Cage::new` on the game's cage, on circles either side of the size where it switches from the
+/// all-pairs test to the sweep line, and on 200 000-vertex cages: a circle, a comb (half its
+/// edges long, parallel and crossed by one vertical line, so the sweep's ordered set holds
+/// 100 000 at once) and the comb with one tooth's tip moved across the next tooth.
+pub(super) fn validation_table(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
+    use std::time::Instant;
+    let character: Vec<DVec2> = harmonic_cage_rig::parse("character.cage.ron", CHARACTER)?
+        .cage
+        .iter()
+        .map(|&(x, y)| DVec2::new(x.into(), y.into()))
+        .collect();
+    let large = 200_000;
+    let teeth = large / 4;
+    let mut crossed = comb(teeth);
+    // The tip of a tooth halfway up, moved up across the next tooth.
+    let k = teeth / 2;
+    crossed[4 * k + 2] = DVec2::new(999.5, 2.0 * k as f64 + 2.5);
+    let cases: [(&str, Vec<DVec2>); 6] = [
+        ("the game's character", character),
+        ("circle", circle(64)),
+        ("circle", circle(65)),
+        ("circle", circle(large)),
+        ("comb", comb(teeth)),
+        ("comb, one tip moved across the next tooth", crossed),
+    ];
+    if !format.json() {
+        format.heading(
+            "Cage validation",
+            "`Cage::new`: finite, no repeated vertex, non-zero area, and simple, exactly. Up to \
+             64 vertices the simple test compares every pair of edges; above, a sweep line \
+             (Shamos-Hoey) compares each edge with its neighbours in an ordered set, in \
+             O(n log n). Best of several runs.",
+        )?;
+        writeln!(stdout(), "| cage | vertices | test | result | time |")?;
+        writeln!(stdout(), "|---|---|---|---|---|")?;
+    }
+    for (name, points) in &cases {
+        let n = points.len();
+        let verdict = Cage::new(points.iter().copied()).map(|_| ());
+        // Small cages are timed in batches (one call is far below the clock's resolution), large
+        // ones one call at a time.
+        let batch = (20_000 / n).max(1);
+        let runs = match (quick, n > 10_000) {
+            (true, true) => 3,
+            (false, true) => 10,
+            (true, false) => 20,
+            (false, false) => 100,
+        };
+        let seconds = (0..runs)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..batch {
+                    let _ = std::hint::black_box(Cage::new(
+                        std::hint::black_box(points).iter().copied(),
+                    ));
+                }
+                t.elapsed().as_secs_f64() / batch as f64
+            })
+            .fold(f64::INFINITY, f64::min);
+        // Which test `Cage::new` runs: all pairs up to 64 vertices (`ALL_PAIRS_UP_TO` in
+        // `harmonic_cage`'s `cage.rs`).
+        let test = if n <= 64 { "all pairs" } else { "sweep" };
+        let result = match &verdict {
+            Ok(()) => "accepted".to_string(),
+            Err(harmonic_cage::CageError::SelfIntersection { first, second, .. }) => {
+                format!("refused: edges {first} and {second} meet")
+            }
+            Err(e) => format!("refused: {e}"),
+        };
+        if format.json() {
+            writeln!(
+                stdout(),
+                "{}",
+                serde_json::json!({"case": "cage_validation", "cage": name, "vertices": n, "test": test, "accepted": verdict.is_ok(), "seconds": seconds})
+            )?;
+        } else {
+            writeln!(
+                stdout(),
+                "| {name} | {n} | {test} | {result} | {} |",
+                if seconds < 1e-5 {
+                    // A few microseconds: `seconds_text` would round to a whole one.
+                    format!("{:.2} µs", seconds * 1e6)
+                } else {
+                    seconds_text(seconds)
+                }
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// `n` vertices on the unit circle.
+fn circle(n: usize) -> Vec<DVec2> {
+    (0..n)
+        .map(|k| DVec2::from_angle(std::f64::consts::TAU * k as f64 / n as f64))
+        .collect()
+}
+
+/// A comb of `teeth` horizontal teeth 1000 long and 1 wide, 1 apart, on a spine from `x = -1` to
+/// `0`: `4 teeth` vertices; tooth `k`'s tip is vertex `4 k + 2`.
+fn comb(teeth: usize) -> Vec<DVec2> {
+    // Tooth k runs (0, 2k) -> (1000, 2k) -> (1000, 2k + 1) -> (0, 2k + 1); the spine's two ends
+    // stick out to x = -1.
+    let mut points: Vec<DVec2> = (0..teeth)
+        .flat_map(|k| {
+            let y = 2.0 * k as f64;
+            [[0.0, y], [1000.0, y], [1000.0, y + 1.0], [0.0, y + 1.0]]
+        })
+        .map(DVec2::from)
+        .collect();
+    points[0].x = -1.0;
+    if let Some(last) = points.last_mut() {
+        last.x = -1.0;
+    }
+    points
 }

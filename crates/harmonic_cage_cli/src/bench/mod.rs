@@ -16,7 +16,7 @@ use crate::alloc::measure_peak;
 
 mod frame;
 
-use frame::{containment_table, deform_table, truncation_table};
+use frame::{containment_table, deform_table, truncation_table, validation_table};
 
 /// The prototype's three benchmark cases, embedded so the bench runs from any directory.
 const SEED_CASES: [(&str, &str); 3] = [
@@ -360,6 +360,7 @@ pub fn run(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
     deform_table(format)?;
     truncation_table(format)?;
     containment_table(format)?;
+    validation_table(format, quick)?;
     Ok(())
 }
 

@@ -71,11 +71,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     std::fs::write(&path, text)?;
     // Check what was written, the way the game and `harmonic-cage validate` read it.
-    let rig = Rig::load(&path)?;
+    let rig = Rig::load(&path, &Default::default())?;
     if let Some(problem) = rig.warnings.first() {
         return Err(format!("{}: mesh: {problem}", path.display()).into());
     }
-    if let Some(p) = rig.clip_problems(16).first() {
+    if let Some(p) = rig.clip_problems().first() {
         return Err(format!("clip `{}` at t = {}: {}", p.clip, p.time, p.problem).into());
     }
     println!(

@@ -70,4 +70,23 @@ fn quick_json_bench_prints_the_tables() {
         );
     }
     assert!(rows.iter().any(|r| r["case"] == "deform_100k"));
+    // Cage validation: the 200 000-vertex cages accepted, the comb with a crossing refused.
+    let validation: Vec<&serde_json::Value> = rows
+        .iter()
+        .filter(|r| r["case"] == "cage_validation")
+        .collect();
+    for (cage, accepted) in [
+        ("circle", true),
+        ("comb", true),
+        ("comb, one tip moved across the next tooth", false),
+    ] {
+        assert!(
+            validation.iter().any(|r| r["cage"] == cage
+                && r["vertices"] == 200_000
+                && r["test"] == "sweep"
+                && r["accepted"] == accepted
+                && r["seconds"].as_f64().is_some()),
+            "{cage}: {validation:?}"
+        );
+    }
 }

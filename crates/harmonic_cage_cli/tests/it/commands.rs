@@ -377,6 +377,32 @@ fn validate_names_what_is_wrong_in_each_broken_file() {
             2,
             "syntax_error.cage.ron:4:36: Expected comma",
         ),
+        (
+            "huge_image",
+            2,
+            "sprite `huge_image.png`: the image claims 32 x 2147483647 pixels, more than the limit",
+        ),
+        (
+            "misspelt_field",
+            2,
+            "unknown field `cell` in `solver`, did you mean `cells`?",
+        ),
+        ("byte_order_mark", 2, "starts with a UTF-8 byte-order mark"),
+        (
+            "over_budget",
+            1,
+            "solver: a grid of 7700 x 7700 cells for 4 cage vertices needs about",
+        ),
+        (
+            "tolerance_nan",
+            1,
+            "`solver.tolerance`: must be a number between 0 and 1 (exclusive), got NaN",
+        ),
+        (
+            "nan_vertex",
+            1,
+            "`mesh.positions[2]`: (NaN, 0.5) is not a finite point",
+        ),
     ];
     for (name, code, message) in expected {
         let file = format!("tests/broken/{name}.cage.ron");
@@ -465,7 +491,7 @@ fn bake_writes_weights_the_rig_accepts() {
         stderr(&out)
     );
     let baked = std::fs::read(dir.join("flag.cage.weights")).expect("written next to the rig");
-    let loaded = harmonic_cage_rig::Rig::load(&rig).expect("a valid rig");
+    let loaded = harmonic_cage_rig::Rig::load(&rig, &Default::default()).expect("a valid rig");
     let binding = loaded.read_baked(&baked).expect("the key matches");
     let solved = loaded.bind().unwrap();
     assert_eq!(binding.weights(), solved.weights());

@@ -27,7 +27,7 @@ fn saved_keyframes_read_back_in_order() {
     higher[5].y += 0.25;
     write_keyframe(&saved, &higher, "lift", 1.0, &path).unwrap();
 
-    let rig = Rig::load(&path).unwrap();
+    let rig = Rig::load(&path, &Default::default()).unwrap();
     let clip = &rig.clips["lift"];
     let times: Vec<f32> = clip.keys.iter().map(|k| k.0).collect();
     assert_eq!(times, [0.0, 1.0]);

@@ -1,15 +1,12 @@
 //! Rig files: parsing, the errors that name what is wrong, clips, baked weights next to the file,
 //! and a file written back reading the same.
 
-use harmonic_cage_rig::{CageFileError, Rig, baked_path, parse, sibling};
+use crate::common::load;
+use harmonic_cage_rig::{CageFileError, Limits, Rig, baked_path, parse, sibling};
 
 const SQUARE: &str = "cage: [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)]";
 const MESH: &str =
     "mesh: (positions: [(0.5, 0.5), (1.5, 0.5), (1.0, 1.5)], triangles: [(0, 1, 2)])";
-
-fn load(text: &str) -> Result<Rig, CageFileError> {
-    Rig::from_file("t.cage.ron", parse("t.cage.ron", text)?, None)
-}
 
 #[test]
 fn syntax_errors_name_the_line_and_column() {
@@ -110,7 +107,7 @@ fn clip_sampling_interpolates_wraps_and_holds() {
     assert_eq!(pose[2].x, 4.0, "holds the last key");
     rig.clips["once"].sample(-1.0, &mut pose);
     assert_eq!(pose[2].x, 2.0, "holds the first key");
-    assert!(rig.clip_problems(8).is_empty());
+    assert!(rig.clip_problems().is_empty());
 }
 
 #[test]
@@ -123,7 +120,7 @@ fn the_last_key_of_a_looping_clip_is_checked_as_written() {
         ])}})"
     );
     let rig = load(&text).unwrap();
-    let problems = rig.clip_problems(4);
+    let problems = rig.clip_problems();
     assert!(problems.iter().any(|p| p.key == Some(1)), "{problems:?}");
 }
 
@@ -176,8 +173,8 @@ mod no_panic {
                 outside: harmonic_cage::Outside::Clamp,
                 clips: Default::default(),
             };
-            if let Ok(rig) = Rig::from_file("p", file, None) {
-                let _ = rig.clip_problems(4);
+            if let Ok(rig) = Rig::from_file("p", file, None, &Limits::default()) {
+                let _ = rig.clip_problems();
             }
         }
     }

@@ -1,4 +1,7 @@
 //! The integration tests of `harmonic_cage_rig`, one module per area, in one test binary (one link instead of one per file).
 
+mod clips;
+mod common;
 mod files;
+mod hostile;
 mod sprite;

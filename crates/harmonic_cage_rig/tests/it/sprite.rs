@@ -2,7 +2,7 @@
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::{Cage, check_rest};
-use harmonic_cage_rig::{AlphaMask, SpriteError, SpriteSpec, tessellate};
+use harmonic_cage_rig::{AlphaMask, Limits, SpriteError, SpriteSpec, tessellate};
 
 /// An `n x n` image, opaque inside a disc of radius `n / 3` around the centre.
 fn disc(n: u32) -> AlphaMask {
@@ -48,7 +48,7 @@ fn u_cage() -> Cage {
 fn the_mesh_covers_the_opaque_part_and_stays_inside_the_cage() {
     let cage = u_cage();
     let mask = disc(64);
-    let mesh = tessellate(&cage, &mask, &spec(0.05)).unwrap();
+    let mesh = tessellate(&cage, &mask, &spec(0.05), &Limits::default()).unwrap();
     let rest: Vec<DVec2> = mesh.positions.iter().map(|p| p.as_dvec2()).collect();
     assert!(
         check_rest(&cage, &rest, &mesh.triangles).is_empty(),
@@ -93,7 +93,7 @@ fn the_mesh_covers_the_opaque_part_and_stays_inside_the_cage() {
 
 #[test]
 fn a_spacing_that_does_not_divide_the_image_keeps_the_mesh_on_it() {
-    let mesh = tessellate(&u_cage(), &disc(64), &spec(0.3)).unwrap();
+    let mesh = tessellate(&u_cage(), &disc(64), &spec(0.3), &Limits::default()).unwrap();
     assert!(mesh.uvs.iter().flatten().all(|c| (0.0..=1.0).contains(c)));
     assert!(
         mesh.positions
@@ -117,7 +117,7 @@ fn huge_sizes_and_tiny_spacings_are_refused_not_overflowed() {
             ..spec(0.1)
         };
         assert!(matches!(
-            tessellate(&cage, &mask, &spec),
+            tessellate(&cage, &mask, &spec, &Limits::default()),
             Err(SpriteError::TooFine { .. })
         ));
     }
@@ -128,24 +128,24 @@ fn bad_sprites_are_typed_errors() {
     let cage = u_cage();
     let mask = disc(16);
     assert!(matches!(
-        tessellate(&cage, &mask, &spec(0.0)),
+        tessellate(&cage, &mask, &spec(0.0), &Limits::default()),
         Err(SpriteError::BadSetting {
             setting: "spacing",
             ..
         })
     ));
     assert!(matches!(
-        tessellate(&cage, &mask, &spec(1e-5)),
+        tessellate(&cage, &mask, &spec(1e-5), &Limits::default()),
         Err(SpriteError::TooFine { .. })
     ));
     let clear = AlphaMask::new(4, 4, vec![0; 16]).unwrap();
     assert_eq!(
-        tessellate(&cage, &clear, &spec(0.1)),
+        tessellate(&cage, &clear, &spec(0.1), &Limits::default()),
         Err(SpriteError::Empty)
     );
     assert!(matches!(
-        AlphaMask::from_png(b"not a png"),
-        Err(SpriteError::Decode(_))
+        AlphaMask::from_png(b"not a png", &Limits::default()),
+        Err(SpriteError::Image(harmonic_cage_rig::ImageError::Decode(_)))
     ));
     assert!(AlphaMask::new(2, 2, vec![0; 3]).is_none());
 }
@@ -157,7 +157,7 @@ fn the_shipped_character_png_decodes() {
         "/../../assets/character.png"
     ))
     .unwrap();
-    let mask = AlphaMask::from_png(&bytes).unwrap();
+    let mask = AlphaMask::from_png(&bytes, &Limits::default()).unwrap();
     assert_eq!((mask.width(), mask.height()), (200, 300));
     // Transparent corner, opaque torso (the image centre).
     assert_eq!(mask.alpha(0, 0), 0);
