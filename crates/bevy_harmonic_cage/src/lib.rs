@@ -90,7 +90,7 @@ pub use harmonic_cage;
 pub use harmonic_cage_rig::{
     self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
 };
-pub use messages::{CageProblem, ProblemStage, RigFailed, RigWarning};
+pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
 pub use rig::{CageRigPlugin, CageSettings, CageSystems};
 
 /// Registers the `.cage.ron` asset and its loader.
@@ -120,6 +120,6 @@ impl PluginGroup for HarmonicCagePlugins {
 pub mod prelude {
     pub use crate::{
         CageAsset, CagePose, CageProblem, CageRig, CageRigError, CageSettings, CageSystems,
-        ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigStatus, RigWarning,
+        ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady, RigStatus, RigWarning,
     };
 }

@@ -1,5 +1,7 @@
-//! What the plugin tells a game: containment problems and failed bindings, as Bevy messages naming
-//! the rig entity and the indices at fault. The problems are the core crate's own
+//! What the plugin tells a game: a rig ready, a rig failed, containment problems and what a file
+//! is wrong about, as Bevy messages naming the rig entity and the indices at fault. The lifecycle
+//! messages ([`RigReady`], [`RigFailed`], [`RigWarning`]) are also entity events, triggered on the
+//! rig the same frame, so a game can `.observe()` one rig instead of reading every rig's messages. The problems are the core crate's own
 //! [`Problem`] values (reflected through its `bevy_reflect` feature), not a copy of them, so a
 //! game matches the same variants the core's checks return.
 
@@ -30,9 +32,17 @@ pub struct CageProblem {
     pub kind: Problem,
 }
 
+/// A rig has a new binding (its first, or one of a changed file): its mesh follows its
+/// [`CagePose`](crate::CagePose) from now on. A message, and an entity event on the rig.
+#[derive(Message, EntityEvent, Reflect, Debug, Clone, Copy, PartialEq)]
+pub struct RigReady {
+    /// The rig entity.
+    pub entity: Entity,
+}
+
 /// A rig could not be bound (bad cage file, failed solve), or a pose it was given was not used.
 /// The mesh keeps its last good shape.
-#[derive(Message, Reflect, Debug, Clone, PartialEq)]
+#[derive(Message, EntityEvent, Reflect, Debug, Clone, PartialEq)]
 pub struct RigFailed {
     /// The rig entity.
     pub entity: Entity,
@@ -47,7 +57,7 @@ pub struct RigFailed {
 /// file that was refused. The findings are the ones `harmonic-cage validate` prints for the
 /// file, in its words ([`harmonic_cage_rig::Finding`]); sent once per binding, beside the
 /// typed [`CageProblem`] of each mesh problem.
-#[derive(Message, Reflect, Debug, Clone, PartialEq)]
+#[derive(Message, EntityEvent, Reflect, Debug, Clone, PartialEq)]
 pub struct RigWarning {
     /// The rig entity.
     pub entity: Entity,
@@ -59,9 +69,30 @@ pub struct RigWarning {
 /// Adds the plugin's messages, registered for reflection (the core's `Problem` with them).
 pub(crate) fn register(app: &mut App) {
     app.add_message::<CageProblem>()
+        .add_message::<RigReady>()
         .add_message::<RigFailed>()
         .add_message::<RigWarning>()
         .register_type::<CageProblem>()
+        .register_type::<RigReady>()
         .register_type::<RigFailed>()
         .register_type::<RigWarning>();
+}
+
+/// This frame's lifecycle messages, triggered as entity events on their rigs: one place, after
+/// every stage that writes them, so an observer sees exactly what a message reader sees.
+pub(crate) fn trigger_rig_events(
+    mut commands: Commands,
+    mut ready: MessageReader<RigReady>,
+    mut failed: MessageReader<RigFailed>,
+    mut warned: MessageReader<RigWarning>,
+) {
+    for event in ready.read() {
+        commands.trigger(*event);
+    }
+    for event in failed.read() {
+        commands.trigger(event.clone());
+    }
+    for event in warned.read() {
+        commands.trigger(event.clone());
+    }
 }

@@ -48,6 +48,21 @@ pub enum CageFileError {
         /// What is wrong, with the vertex or edges at fault.
         source: CageError,
     },
+    /// Two consecutive cage vertices are equal as `f32`, at a magnitude where `f32` cannot tell
+    /// apart numbers much closer than the cage is large: the file's numbers may differ, and
+    /// the parser merged them (a cage at 1e7 +/- 0.5, say).
+    #[error(
+        "{file}: cage: {source}, but f32 (the file's number type) resolves only {spacing:e} \
+         there, so the file may give them apart: move the cage nearer the origin"
+    )]
+    Precision {
+        /// The cage file.
+        file: String,
+        /// The repeated vertices.
+        source: CageError,
+        /// The distance between neighbouring `f32` values at the vertex.
+        spacing: f32,
+    },
     /// The mesh does not fit the cage, or names missing vertices.
     #[error("{file}: mesh: {problem}")]
     Mesh {
@@ -259,6 +274,7 @@ impl CageFileError {
             CageFileError::Io { file, .. }
             | CageFileError::Syntax { file, .. }
             | CageFileError::Cage { file, .. }
+            | CageFileError::Precision { file, .. }
             | CageFileError::Mesh { file, .. }
             | CageFileError::MeshShape { file, .. }
             | CageFileError::Sprite { file, .. }
@@ -269,6 +285,24 @@ impl CageFileError {
             | CageFileError::Clip { file, .. } => file,
         }
     }
+}
+
+/// For a repeated-vertex error, the `f32` spacing at the vertex when it is coarse next to the
+/// cage's size (over a ten-thousandth of its extent): then the two vertices may well differ in the
+/// file, and only the parse into `f32` made them equal.
+fn merged_by_f32(cage: &[(f32, f32)], error: &CageError) -> Option<f32> {
+    let CageError::RepeatedVertex { x, y, .. } = error else {
+        return None;
+    };
+    let (lo, hi) = cage
+        .iter()
+        .fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(lo, hi), &(x, y)| {
+            (lo.min(Vec2::new(x, y)), hi.max(Vec2::new(x, y)))
+        });
+    let extent = (hi - lo).max_element();
+    let magnitude = (*x as f32).abs().max((*y as f32).abs());
+    let spacing = magnitude.next_up() - magnitude;
+    (spacing > extent * 1e-4).then_some(spacing)
 }
 
 /// The path of the baked weights next to a cage file: `hero.cage.ron` -> `hero.cage.weights`.
@@ -330,9 +364,16 @@ impl Rig {
                 .iter()
                 .map(|&(x, y)| DVec2::new(x as f64, y as f64)),
         )
-        .map_err(|source| CageFileError::Cage {
-            file: name(),
-            source,
+        .map_err(|source| match merged_by_f32(&parsed.cage, &source) {
+            Some(spacing) => CageFileError::Precision {
+                file: name(),
+                source,
+                spacing,
+            },
+            None => CageFileError::Cage {
+                file: name(),
+                source,
+            },
         })?;
         let (positions, triangles, uvs) = match (&parsed.mesh, &parsed.sprite) {
             (Some(mesh), None) => {

@@ -40,8 +40,10 @@ use bevy::prelude::*;
 ///    current version (stale results are dropped).
 /// 5. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
 ///    changed.
-/// 6. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`](crate::CageProblem) messages (skipping,
-///    with a proof, the poses a rig's last clean check vouches for).
+/// 6. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`](crate::CageProblem)
+///    messages (skipping, with a proof, the poses a rig's last clean check vouches for); then
+///    triggers the frame's [`RigReady`](crate::RigReady), [`RigFailed`](crate::RigFailed) and
+///    [`RigWarning`](crate::RigWarning) messages as entity events on their rigs, for observers.
 ///
 /// Game code that writes [`CagePose`](crate::CagePose) of a rig no clip plays may also run before `PostUpdate`
 /// (in `Update`, say); a rig whose clip plays gets its pose overwritten in `Animate`, so adjust
@@ -124,8 +126,12 @@ impl Plugin for CageRigPlugin {
                     .chain()
                     .in_set(CageSystems::Solve),
                 deform::deform_rigs.in_set(CageSystems::Deform),
-                validate::validate_rigs
-                    .run_if(|settings: Res<CageSettings>| settings.validate_poses)
+                (
+                    validate::validate_rigs
+                        .run_if(|settings: Res<CageSettings>| settings.validate_poses),
+                    crate::messages::trigger_rig_events,
+                )
+                    .chain()
                     .in_set(CageSystems::Validate),
             ),
         );

@@ -20,7 +20,7 @@ use super::label::{CageVersions, build_mesh};
 use crate::asset::CageAsset;
 use crate::components::{CageRig, RigBinding, RigState, RigStatus};
 use crate::error::CageRigError;
-use crate::messages::{CageProblem, ProblemStage, RigFailed, RigWarning};
+use crate::messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
 
 /// What a finished solve gives every rig of one asset version: rigs sharing a cage file share one
 /// solve, one weight table and, if it failed, one error.
@@ -161,6 +161,7 @@ pub(super) fn apply_solves(
     mut failed: MessageWriter<RigFailed>,
     mut problems: MessageWriter<CageProblem>,
     mut warnings: MessageWriter<RigWarning>,
+    mut ready: MessageWriter<RigReady>,
 ) {
     for (entity, rig, mut state, mut status) in &mut rigs {
         let id = rig.asset.id();
@@ -198,6 +199,7 @@ pub(super) fn apply_solves(
                 state.dirty = true;
                 state.revalidate = true;
                 *status = RigStatus::Ready;
+                ready.write(RigReady { entity });
             }
             Err(error) => {
                 warn!("cage rig {entity}: {error}");

@@ -144,3 +144,59 @@ fn changing_only_the_solver_settings_resolves() {
     );
     assert!(second.interior < first.interior);
 }
+
+/// How many times each lifecycle event reached the rig's own observers.
+#[derive(Resource, Default, Debug, PartialEq)]
+struct Observed {
+    ready: usize,
+    failed: usize,
+}
+
+#[test]
+fn observers_on_the_rig_see_ready_and_failed() {
+    let dir = asset_dir("observers");
+    std::fs::write(dir.join("good.cage.ron"), u_file(16, 8.0)).unwrap();
+    std::fs::write(
+        dir.join("bad.cage.ron"),
+        "(cage: [(0.0, 0.0)], mesh: (positions: [], triangles: []))",
+    )
+    .unwrap();
+    let mut app = app(&dir);
+    app.init_resource::<Observed>();
+    collect::<RigReady>(&mut app);
+    let server = app.world().resource::<AssetServer>().clone();
+    let spawn = |app: &mut App, file: &str| {
+        app.world_mut()
+            .spawn(CageRig::new(server.load(file.to_string())))
+            .observe(|_: On<RigReady>, mut seen: ResMut<Observed>| seen.ready += 1)
+            .observe(|_: On<RigFailed>, mut seen: ResMut<Observed>| seen.failed += 1)
+            .id()
+    };
+    let good = spawn(&mut app, "good.cage.ron");
+    assert!(run_until(&mut app, |app| status(app, good) == RigStatus::Ready));
+    app.update();
+    assert_eq!(
+        *app.world().resource::<Observed>(),
+        Observed {
+            ready: 1,
+            failed: 0
+        }
+    );
+    assert_eq!(seen::<RigReady>(&app), &[RigReady { entity: good }]);
+    let bad = spawn(&mut app, "bad.cage.ron");
+    assert!(run_until(&mut app, |app| matches!(
+        status(app, bad),
+        RigStatus::Failed { .. }
+    )));
+    for _ in 0..5 {
+        app.update();
+    }
+    // Each observer saw its own rig's event once; the good rig's observers saw no failure.
+    assert_eq!(
+        *app.world().resource::<Observed>(),
+        Observed {
+            ready: 1,
+            failed: 1
+        }
+    );
+}

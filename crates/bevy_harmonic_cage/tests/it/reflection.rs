@@ -31,6 +31,8 @@ fn components_settings_and_messages_are_registered_for_inspectors() {
         CageSettings,
         CageProblem,
         RigFailed,
+        RigReady,
+        RigWarning,
         ProblemStage,
         Problem,
         Method,

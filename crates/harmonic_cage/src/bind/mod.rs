@@ -207,7 +207,7 @@ pub fn bind_with_progress(
     settings: &BindSettings,
     progress: &Progress,
 ) -> Result<(Binding, BindReport), RigError> {
-    let started = std::time::Instant::now();
+    let started = web_time::Instant::now();
     let (mut solve, mut fallback) = (None, None);
     let binding = match settings.method {
         Method::Harmonic => {

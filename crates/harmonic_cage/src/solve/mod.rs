@@ -15,7 +15,7 @@ pub(crate) mod laplacian;
 pub(crate) mod multigrid;
 pub(crate) mod prototype;
 
-use std::time::Instant;
+use web_time::Instant;
 
 use serde::{Deserialize, Serialize};
 

@@ -8,7 +8,7 @@
 //! is reported beside it), its boundary values are only O(h) accurate, and its look-up is
 //! piecewise constant.
 
-use std::time::Instant;
+use web_time::Instant;
 
 use glam::DVec2;
 

@@ -331,13 +331,16 @@ pub fn run(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
     // The prototype's framing, refined: the same square around the cage.
     let grid_of =
         |cells: u32| Grid::from_top_left(DVec2::new(-8.0, 8.0), 16.0 / cells as f64, cells, cells);
+    // The scaling rows go past what a game's bind may take (the 1 GiB default budget): the
+    // direct solve at 2048 cells is 1.7 GiB. The bench is run on a developer's machine.
+    const BENCH_BUDGET: u64 = 8 << 30;
     let mut solved = Vec::new();
     for &cells in sizes {
-        let (field, report, peak) = timed(
-            &CholeskySolver::with_tolerance(tolerance),
-            &cage,
-            &grid_of(cells)?,
-        )?;
+        let direct = CholeskySolver {
+            memory_budget: BENCH_BUDGET,
+            ..CholeskySolver::with_tolerance(tolerance)
+        };
+        let (field, report, peak) = timed(&direct, &cage, &grid_of(cells)?)?;
         solved.push((field, report, peak));
     }
     let finest = &solved.last().ok_or("no sizes")?.0;
@@ -350,6 +353,7 @@ pub fn run(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
         for &cells in sizes {
             let solver = MultigridSolver {
                 threads,
+                memory_budget: BENCH_BUDGET,
                 ..MultigridSolver::with_tolerance(tolerance)
             };
             let (field, report, peak) = timed(&solver, &cage, &grid_of(cells)?)?;

@@ -486,3 +486,31 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn vertices_merged_by_f32_are_named_as_such() {
+    // Around 1e7, f32 resolves 1.0: a cage 1 wide there has its vertices merged by the parse.
+    for (centre, merged) in [(1e7f64, true), (3e7, true), (1.0, false), (1e3, false)] {
+        let cage: Vec<String> = [
+            (-0.5, -0.5),
+            (0.5, -0.5),
+            (0.5, 0.5),
+            (0.5, 0.5),
+            (-0.5, 0.5),
+        ]
+        .iter()
+        .map(|(x, y)| format!("({}, {})", centre + x, centre + y))
+        .collect();
+        let text = format!(
+            "(cage: [{}], mesh: (positions: [], triangles: []))",
+            cage.join(", ")
+        );
+        let err = load(&text, None).unwrap_err();
+        assert_eq!(
+            matches!(err, CageFileError::Precision { .. }),
+            merged,
+            "{centre}: {err}"
+        );
+        assert!(err.to_string().contains(" coincide at "), "{err}");
+    }
+}
