@@ -91,7 +91,7 @@ pub enum SettingsError {
     /// The grid would need more memory than the budget allows.
     #[error(
         "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs about {needed_human} ({needed_bytes} bytes), over the memory budget of {} ({budget_bytes} bytes): lower `cells`, or raise `memory_budget`",
-        crate::grid::human_bytes(*budget_bytes as u128)
+        human_bytes(*budget_bytes as u128)
     )]
     OverMemoryBudget {
         /// Cells along x.
@@ -182,4 +182,20 @@ pub enum SolveError {
         /// Rounds spent.
         rounds: usize,
     },
+}
+
+/// `1536` -> `"1.5 KiB"`: the sizes the budget errors print.
+pub fn human_bytes(bytes: u128) -> String {
+    const UNITS: [&str; 7] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut value = bytes as f64;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < UNITS.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    if unit == 0 {
+        format!("{bytes} B")
+    } else {
+        format!("{value:.1} {}", UNITS[unit])
+    }
 }

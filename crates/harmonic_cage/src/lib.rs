@@ -133,11 +133,10 @@ pub use coordinates::green::{GreenCoordinates, GreenWeights};
 pub use coordinates::harmonic::HarmonicCoordinates;
 pub use coordinates::mean_value::MeanValueCoordinates;
 pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
-pub use error::{CageError, LookupError, SettingsError, SolveError};
+pub use error::{CageError, LookupError, SettingsError, SolveError, human_bytes};
 pub use grid::labels::{Label, Labels};
 pub use grid::{
     DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_multigrid_bytes, estimated_solve_bytes,
-    human_bytes,
 };
 pub use progress::Progress;
 pub use solve::{

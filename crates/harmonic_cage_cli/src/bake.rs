@@ -11,8 +11,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::input::InputError;
 
-pub fn run(rig_path: &Path, out: Option<PathBuf>) -> Result<(), InputError> {
-    let rig = Rig::load(rig_path, &Default::default())?;
+pub fn run(rig_path: &Path, out: Option<PathBuf>, memory_budget: u64) -> Result<(), InputError> {
+    let limits = harmonic_cage_rig::Limits {
+        memory_budget,
+        ..Default::default()
+    };
+    let rig = Rig::load(rig_path, &limits)?;
     let out = out.unwrap_or_else(|| PathBuf::from(baked_path(&rig_path.to_string_lossy())));
     let progress = Progress::new();
     let started = Instant::now();

@@ -16,11 +16,23 @@ pub struct CageInput {
 /// An input error: what the exit-code-2 path prints.
 pub type InputError = Box<dyn std::error::Error>;
 
-/// Reads a cage from `path`: a rig file when the name ends in `.ron`, JSON otherwise.
-pub fn read_cage(path: &Path) -> Result<CageInput, InputError> {
+/// `--memory-budget` (MiB) in bytes: the game's default when not given.
+pub fn budget_bytes(mib: Option<u64>) -> u64 {
+    mib.map_or(harmonic_cage::DEFAULT_MEMORY_BUDGET, |m| {
+        m.saturating_mul(1 << 20)
+    })
+}
+
+/// Reads a cage from `path`: a rig file when the name ends in `.ron` (loaded with the game's
+/// limits, but `memory_budget` bytes for the solve), JSON otherwise.
+pub fn read_cage(path: &Path, memory_budget: u64) -> Result<CageInput, InputError> {
     let name = path.display().to_string();
     if name.ends_with(".ron") {
-        let rig = Rig::load(path, &Default::default())?;
+        let limits = harmonic_cage_rig::Limits {
+            memory_budget,
+            ..Default::default()
+        };
+        let rig = Rig::load(path, &limits)?;
         return Ok(CageInput {
             cage: rig.cage.clone(),
             rig: Some(rig),

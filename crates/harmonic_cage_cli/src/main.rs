@@ -4,8 +4,8 @@
 //! ```text
 //! harmonic-cage weights CAGE --at POINTS.csv [--method harmonic|mvc|green] [--cells N | --s S]
 //!                            [--tolerance T] [--solver auto|cholesky|multigrid] [--threads N]
-//!                            [--outside error|clamp|extrapolate] --out W.csv
-//! harmonic-cage bake RIG.cage.ron [--out FILE]
+//!                            [--outside error|clamp|extrapolate] [--memory-budget MIB] --out W.csv
+//! harmonic-cage bake RIG.cage.ron [--out FILE] [--memory-budget MIB]
 //! harmonic-cage validate FILE...
 //! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh]
 //!                      --out PNG
@@ -53,6 +53,9 @@ enum Command {
         /// Where to write (default: next to the rig file).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Largest solve accepted, in MiB (default 1024, what a game's bind may take).
+        #[arg(long, value_name = "MIB")]
+        memory_budget: Option<u64>,
     },
     /// Check cage files: one line per problem. Exit 0 clean, 1 problems, 2 unreadable.
     Validate {
@@ -81,7 +84,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Weights(args) => weights::run(args),
-        Command::Bake { rig, out } => bake::run(&rig, out),
+        Command::Bake {
+            rig,
+            out,
+            memory_budget,
+        } => bake::run(&rig, out, input::budget_bytes(memory_budget)),
         Command::Validate { files } => return ExitCode::from(validate::run(&files) as u8),
         Command::Render(args) => render::run(args),
         Command::Bench {

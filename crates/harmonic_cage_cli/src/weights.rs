@@ -9,7 +9,7 @@ use harmonic_cage::{
     Resolution,
 };
 
-use crate::input::{InputError, read_cage, read_points};
+use crate::input::{InputError, budget_bytes, read_cage, read_points};
 
 /// Which coordinates to compute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -90,6 +90,10 @@ pub struct WeightsArgs {
     /// Threads for the multigrid solver (the Cholesky solver runs on one).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Largest solve accepted, in MiB (default 1024, what a game's bind may take; the message of
+    /// a refused solve says how much it needs).
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget: Option<u64>,
     /// Points outside the cage.
     #[arg(long, value_enum, default_value = "error")]
     pub outside: OutsideArg,
@@ -99,7 +103,8 @@ pub struct WeightsArgs {
 }
 
 pub fn run(args: WeightsArgs) -> Result<(), InputError> {
-    let input = read_cage(&args.cage)?;
+    let budget = budget_bytes(args.memory_budget);
+    let input = read_cage(&args.cage, budget)?;
     let points = read_points(&args.at)?;
     let from_file = input.rig.as_ref().map(|r| r.settings);
     let method = args.method.unwrap_or(match from_file.map(|s| s.method) {
@@ -120,17 +125,13 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
     let n = cage.len();
     let rows: Vec<Vec<f64>> = match method {
         MethodArg::Harmonic => {
-            let grid = Grid::fit(&cage, resolution, harmonic_cage::DEFAULT_MEMORY_BUDGET)?;
+            let grid = Grid::fit(&cage, resolution, budget)?;
             let solver = args
                 .solver
                 .map(GridSolver::from)
                 .or(from_file.map(|s| s.solver))
                 .unwrap_or_default();
-            let solvers = GridSolvers::new(
-                tolerance,
-                harmonic_cage::DEFAULT_MEMORY_BUDGET,
-                args.threads,
-            );
+            let solvers = GridSolvers::new(tolerance, budget, args.threads);
             let (coords, report, fallback) =
                 solver.solve(&solvers, &cage, &grid, &harmonic_cage::Progress::new())?;
             if let Some(why) = fallback {

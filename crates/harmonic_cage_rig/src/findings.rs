@@ -5,7 +5,7 @@
 
 use harmonic_cage::{Outside, Problem};
 
-use crate::clip::ClipProblem;
+use crate::clip_faults::ClipProblem;
 use crate::rig::Rig;
 
 /// One thing a loaded rig is wrong about. `Display` gives the text after the file's name:

@@ -70,6 +70,7 @@
 
 mod check;
 mod clip;
+mod clip_faults;
 mod file;
 mod findings;
 mod image;
@@ -78,7 +79,8 @@ mod rig;
 mod sprite;
 
 pub use check::MAX_CELLS;
-pub use clip::{Clip, ClipFault, ClipProblem};
+pub use clip::Clip;
+pub use clip_faults::{ClipFault, ClipProblem};
 pub use file::{CageFile, ClipSpec, KeySpec, MeshSpec, SolverSpec, SpriteSpec};
 pub use findings::Finding;
 pub use image::{ImageError, check_png};

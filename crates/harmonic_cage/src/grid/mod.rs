@@ -9,7 +9,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::cage::Cage;
-use crate::error::SettingsError;
+use crate::error::{SettingsError, human_bytes};
 
 /// "No unknown here" (or "no row here") in the maps from grid nodes to the solve's unknowns and
 /// to the weights table's rows, and in neighbour lists.
@@ -319,20 +319,4 @@ pub(crate) fn check_needed(
         });
     }
     Ok(())
-}
-
-/// `1536` -> `"1.5 KiB"`.
-pub fn human_bytes(bytes: u128) -> String {
-    const UNITS: [&str; 7] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    let mut value = bytes as f64;
-    let mut unit = 0;
-    while value >= 1024.0 && unit + 1 < UNITS.len() {
-        value /= 1024.0;
-        unit += 1;
-    }
-    if unit == 0 {
-        format!("{bytes} B")
-    } else {
-        format!("{value:.1} {}", UNITS[unit])
-    }
 }

@@ -4,22 +4,31 @@ use crate::common;
 
 use harmonic_cage::{Grid, Label, Labels, Resolution};
 
+/// The first node whose label disagrees with the point-in-polygon test (interior and exterior
+/// nodes off the boundary, boundary nodes within the snap distance of it), with its label.
+fn wrong_node(cage: &harmonic_cage::Cage, labels: &Labels) -> Option<(usize, usize, Label)> {
+    let grid = labels.grid();
+    (0..grid.nodes_y())
+        .flat_map(|j| (0..grid.nodes_x()).map(move |i| (i, j)))
+        .find_map(|(i, j)| {
+            let p = grid.node_position(i, j);
+            let d = cage.closest_boundary_point(p).distance;
+            let label = labels.node(i, j);
+            let right = match label {
+                Label::Interior => cage.parity_inside(p) && d > 0.0,
+                Label::Exterior => !cage.parity_inside(p) && d > 0.0,
+                Label::Boundary => d <= 1e-9 * grid.spacing,
+            };
+            (!right).then_some((i, j, label))
+        })
+}
+
 #[test]
 fn node_labels_agree_with_point_in_polygon() {
     for cage in common::test_cages() {
         let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(64), u64::MAX).unwrap();
         let labels = Labels::new(&cage, &grid);
-        for j in 0..grid.nodes_y() {
-            for i in 0..grid.nodes_x() {
-                let p = grid.node_position(i, j);
-                let d = cage.closest_boundary_point(p).distance;
-                match labels.node(i, j) {
-                    Label::Interior => assert!(cage.parity_inside(p) && d > 0.0),
-                    Label::Exterior => assert!(!cage.parity_inside(p) && d > 0.0),
-                    Label::Boundary => assert!(d <= 1e-9 * grid.spacing),
-                }
-            }
-        }
+        assert_eq!(wrong_node(&cage, &labels), None);
         // Cells touched by an edge are boundary cells; every other cell is all-in or all-out.
         for j in 0..grid.cells_y as usize {
             for i in 0..grid.cells_x as usize {
@@ -64,7 +73,7 @@ fn a_4096_grid_labels_without_recursion() {
 
 mod on_grid_lines {
     use glam::DVec2;
-    use harmonic_cage::{Cage, Grid, Label, Labels};
+    use harmonic_cage::{Cage, Grid, Labels};
     use proptest::prelude::*;
 
     proptest! {
@@ -107,17 +116,7 @@ mod on_grid_lines {
             let grid = Grid::new(origin, spacing, cells, cells).unwrap();
             prop_assume!(grid.check_covers(&cage).is_ok());
             let labels = Labels::new(&cage, &grid);
-            for j in 0..grid.nodes_y() {
-                for i in 0..grid.nodes_x() {
-                    let p = grid.node_position(i, j);
-                    let d = cage.closest_boundary_point(p).distance;
-                    match labels.node(i, j) {
-                        Label::Interior => prop_assert!(cage.parity_inside(p) && d > 0.0, "({i}, {j}) interior"),
-                        Label::Exterior => prop_assert!(!cage.parity_inside(p) && d > 0.0, "({i}, {j}) exterior"),
-                        Label::Boundary => prop_assert!(d <= 1e-9 * grid.spacing),
-                    }
-                }
-            }
+            prop_assert_eq!(super::wrong_node(&cage, &labels), None);
         }
     }
 }

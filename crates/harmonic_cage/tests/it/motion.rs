@@ -28,6 +28,17 @@ fn fault(start: &[Vec2], end: &[Vec2]) -> Option<FirstFault> {
 
 const SQUARE: [[f32; 2]; 4] = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
 
+/// The time and the triangle of the first fold of a motion that has one.
+fn first_fold(start: &[Vec2], end: &[Vec2], triangles: &[[u32; 3]]) -> (f64, u32) {
+    let first = first_triangle_fold(start, end, triangles)
+        .unwrap()
+        .expect("a fold");
+    match first.fault {
+        MotionFault::TriangleFolds { triangle, .. } => (first.t, triangle),
+        other => panic!("not a fold: {other}"),
+    }
+}
+
 #[test]
 fn a_mirrored_key_collapses_the_cage_half_way() {
     // The square mirrored about x = 1: both poses are cages, and every vertex reaches x = 1 at
@@ -205,25 +216,13 @@ fn triangles_fold_when_their_area_reaches_zero() {
     // Triangle 0: area 4 (1 - 2t)^2 touches zero at t = 1/2. Triangle 1 is flat at the start
     // (two corners at the origin) and skipped; triangle 2 names a missing vertex.
     let triangles = [[0, 1, 2], [0, 4, 1], [0, 1, 7]];
-    let first = first_triangle_fold(&start, &end, &triangles)
-        .unwrap()
-        .unwrap();
-    assert!((first.t - 0.5).abs() < 1e-6, "{first}");
-    assert!(matches!(
-        first.fault,
-        MotionFault::TriangleFolds { triangle: 0, .. }
-    ));
+    let (t, triangle) = first_fold(&start, &end, &triangles);
+    assert!((t - 0.5).abs() < 1e-6 && triangle == 0, "{t} {triangle}");
     // The earliest of several: triangle 1's apex crosses its base at t = 1/4.
     let start = points(&[[0.0, 0.0], [2.0, 0.0], [1.0, 1.0], [1.0, 1.0]]);
     let end = points(&[[0.0, 0.0], [2.0, 0.0], [1.0, -1.0], [1.0, -3.0]]);
-    let first = first_triangle_fold(&start, &end, &[[0, 1, 2], [0, 1, 3]])
-        .unwrap()
-        .unwrap();
-    assert!((first.t - 0.25).abs() < 1e-12, "{first}");
-    assert!(matches!(
-        first.fault,
-        MotionFault::TriangleFolds { triangle: 1, .. }
-    ));
+    let (t, triangle) = first_fold(&start, &end, &[[0, 1, 2], [0, 1, 3]]);
+    assert!((t - 0.25).abs() < 1e-12 && triangle == 1, "{t} {triangle}");
     assert_eq!(
         first_triangle_fold(&start, &start, &[[0, 1, 2]]).unwrap(),
         None

@@ -174,3 +174,39 @@ fn validate_says_what_the_game_would_for_every_broken_file() {
     }
     assert!(checked >= 14, "{checked} files");
 }
+
+#[test]
+fn the_memory_budget_is_the_games_unless_the_command_is_given_one() {
+    let dir = scratch("budget");
+    // 128 cells on 4 vertices: a few MiB, within the game's 1 GiB, over a 1 MiB budget.
+    std::fs::write(
+        dir.path().join("t.cage.ron"),
+        format!("({SQUARE}, {MESH}, solver: (cells: 128))"),
+    )
+    .unwrap();
+    let at = dir.path().join("p.csv");
+    std::fs::write(&at, "0,0\n").unwrap();
+    let weights = |budget: Option<&str>| {
+        let mut args = vec!["weights", "t.cage.ron", "--at", "p.csv", "--out", "w.csv"];
+        args.extend(budget.map(|b| ["--memory-budget", b]).into_iter().flatten());
+        run(dir.path(), &args)
+    };
+    let bake = |budget: Option<&str>| {
+        let mut args = vec!["bake", "t.cage.ron"];
+        args.extend(budget.map(|b| ["--memory-budget", b]).into_iter().flatten());
+        run(dir.path(), &args)
+    };
+    for out in [
+        weights(None),
+        bake(None),
+        weights(Some("64")),
+        bake(Some("64")),
+    ] {
+        assert!(out.status.success(), "{}", text(&out));
+    }
+    for out in [weights(Some("1")), bake(Some("1"))] {
+        let said = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{said}");
+        assert!(said.contains("over the memory budget of 1.0 MiB"), "{said}");
+    }
+}

@@ -4,7 +4,7 @@
 
 use glam::Vec2;
 use harmonic_cage::{Cage, MotionFault};
-use harmonic_cage_rig::{Clip, ClipFault};
+use harmonic_cage_rig::{Clip, ClipFault, Rig};
 use proptest::prelude::*;
 
 const SQUARE: &str = "cage: [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)]";
@@ -24,13 +24,14 @@ fn clip(looping: bool, keys: &[(f32, &str)]) -> String {
     format!("\"c\": (looping: {looping}, keys: [{}])", keys.join(", "))
 }
 
+/// The square rig with `settings` (each followed by a comma) and the clip `c`.
+fn rig_with(settings: &str, clip: String) -> Rig {
+    load(&format!("({SQUARE}, {MESH}, {settings}clips: {{{clip}}})")).unwrap()
+}
+
 #[test]
 fn a_mirrored_key_is_refused_half_way_between_keys() {
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, clips: {{{}}})",
-        clip(false, &[(1.0, REST), (3.0, MIRRORED)])
-    ))
-    .unwrap();
+    let rig = rig_with("", clip(false, &[(1.0, REST), (3.0, MIRRORED)]));
     // Both keys are cages, and every one of 8 evenly spaced samples between them is one too:
     // the old check passed this clip.
     let mut pose = Vec::new();
@@ -63,27 +64,15 @@ fn a_looping_clip_has_no_stretch_from_its_last_key_to_its_first() {
     // `Clip::sample` wraps the time into [0, duration): it holds the first key there and never
     // interpolates from the last key back to the first, so there is nothing to check between
     // them. Rest -> mirrored -> rest: one collapse in each stretch, at 0.5 and 1.5.
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, clips: {{{}}})",
-        clip(true, &[(0.0, REST), (1.0, MIRRORED), (2.0, REST)])
-    ))
-    .unwrap();
+    let rig = rig_with("", clip(true, &[(0.0, REST), (1.0, MIRRORED), (2.0, REST)]));
     let times: Vec<f32> = rig.clip_problems().iter().map(|p| p.time).collect();
     assert_eq!(times.len(), 2, "{times:?}");
     assert!((times[0] - 0.5).abs() < 1e-6 && (times[1] - 1.5).abs() < 1e-6);
     // Rest -> mirrored, looping: the jump back is no stretch, so only the one collapse.
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, clips: {{{}}})",
-        clip(true, &[(0.0, REST), (1.0, MIRRORED)])
-    ))
-    .unwrap();
+    let rig = rig_with("", clip(true, &[(0.0, REST), (1.0, MIRRORED)]));
     assert_eq!(rig.clip_problems().len(), 1);
     // Keys at the same time are a jump, not a stretch.
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, clips: {{{}}})",
-        clip(false, &[(0.0, REST), (0.0, MIRRORED)])
-    ))
-    .unwrap();
+    let rig = rig_with("", clip(false, &[(0.0, REST), (0.0, MIRRORED)]));
     assert!(rig.clip_problems().is_empty());
 }
 
@@ -92,11 +81,7 @@ fn a_bad_key_is_reported_as_a_key_and_the_stretch_into_it_where_it_starts() {
     // Vertex 2 goes down through edge 0: the stretch crosses y = 0 two thirds of the way, and
     // the key is folded.
     let folded = "[(0.0, 0.0), (2.0, 0.0), (1.0, -1.0), (0.0, 2.0)]";
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, clips: {{{}}})",
-        clip(false, &[(0.0, REST), (3.0, folded), (4.0, REST)])
-    ))
-    .unwrap();
+    let rig = rig_with("", clip(false, &[(0.0, REST), (3.0, folded), (4.0, REST)]));
     let problems = rig.clip_problems();
     let between: Vec<_> = problems.iter().filter(|p| p.key.is_none()).collect();
     assert!(problems.iter().any(|p| p.key == Some(1)), "{problems:?}");
@@ -109,11 +94,7 @@ fn a_bad_key_is_reported_as_a_key_and_the_stretch_into_it_where_it_starts() {
     assert!((between[0].time - 2.0).abs() < 1e-5, "{problems:?}");
     // A key that merely touches is the key's report, not also the stretch's.
     let touching = "[(0.0, 0.0), (2.0, 0.0), (1.0, 0.0), (0.0, 2.0)]";
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, clips: {{{}}})",
-        clip(false, &[(0.0, REST), (1.0, touching)])
-    ))
-    .unwrap();
+    let rig = rig_with("", clip(false, &[(0.0, REST), (1.0, touching)]));
     let problems = rig.clip_problems();
     assert_eq!(problems.len(), 1, "{problems:?}");
     assert_eq!(problems[0].key, Some(1));
@@ -121,11 +102,10 @@ fn a_bad_key_is_reported_as_a_key_and_the_stretch_into_it_where_it_starts() {
 
 #[test]
 fn with_a_binding_the_mesh_is_checked_at_and_between_keys() {
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, solver: (method: MeanValue), clips: {{{}}})",
-        clip(false, &[(0.0, REST), (2.0, MIRRORED)])
-    ))
-    .unwrap();
+    let rig = rig_with(
+        "solver: (method: MeanValue), ",
+        clip(false, &[(0.0, REST), (2.0, MIRRORED)]),
+    );
     let binding = rig.bind().unwrap();
     let problems = rig.clip_problems_with_binding(&binding).unwrap();
     // The cage collapses at t = 1, and with it the mesh (mean value coordinates reproduce the
@@ -176,11 +156,10 @@ fn with_a_binding_the_mesh_is_checked_at_and_between_keys() {
     );
     // A clip that bends the cage gently folds nothing.
     let gentle = "[(0.0, 0.0), (2.0, 0.0), (2.4, 2.2), (0.0, 2.0)]";
-    let rig = load(&format!(
-        "({SQUARE}, {MESH}, solver: (method: MeanValue), clips: {{{}}})",
-        clip(true, &[(0.0, REST), (1.0, gentle), (2.0, REST)])
-    ))
-    .unwrap();
+    let rig = rig_with(
+        "solver: (method: MeanValue), ",
+        clip(true, &[(0.0, REST), (1.0, gentle), (2.0, REST)]),
+    );
     assert!(rig.clip_problems_with_binding(&binding).unwrap().is_empty());
     // A binding for another mesh is refused.
     let other = load(&format!(
