@@ -115,16 +115,6 @@ pub enum CageFileError {
         /// The estimate and the budget.
         source: SettingsError,
     },
-    /// An image the file names could not be read or is too large.
-    #[error("{file}: texture `{image}`: {source}")]
-    Texture {
-        /// The cage file.
-        file: String,
-        /// The image it names.
-        image: String,
-        /// What is wrong.
-        source: ImageError,
-    },
     /// A clip is malformed.
     #[error("{file}: clip `{clip}`: {problem}")]
     Clip {
@@ -281,7 +271,6 @@ impl CageFileError {
             | CageFileError::Encoding { file, .. }
             | CageFileError::Setting { file, .. }
             | CageFileError::Solver { file, .. }
-            | CageFileError::Texture { file, .. }
             | CageFileError::Clip { file, .. } => file,
         }
     }
@@ -461,13 +450,6 @@ impl Rig {
                             "key {k} time {} is not finite and increasing",
                             key.time
                         )));
-                    }
-                    if let Some(v) = key
-                        .pose
-                        .iter()
-                        .position(|p| !(p.0.is_finite() && p.1.is_finite()))
-                    {
-                        return Err(fail(format!("key {k} vertex {v} is not finite")));
                     }
                     keys.push((
                         key.time,
