@@ -48,6 +48,14 @@ pub enum RigStatus {
     },
     /// Bound: the mesh follows the pose.
     Ready,
+    /// Bound to the last good version of the cage file, whose newest version failed to load (a
+    /// hot reload of a broken file): the mesh still follows the pose, and the next good version
+    /// binds as usual. The [`RigFailed`](crate::RigFailed) message sent then holds the same
+    /// error, naming the file, line and column.
+    Stale {
+        /// Why the newest version was refused. Reflected as an opaque value.
+        error: Arc<CageRigError>,
+    },
     /// The binding failed (or the cage file did not load); the [`RigFailed`](crate::RigFailed)
     /// message sent then holds the same error.
     Failed {
@@ -55,6 +63,14 @@ pub enum RigStatus {
         /// solve failed). Reflected as an opaque value.
         error: Arc<CageRigError>,
     },
+}
+
+impl RigStatus {
+    /// Whether the mesh follows the pose: [`RigStatus::Ready`], or [`RigStatus::Stale`] (bound to
+    /// the file's last good version).
+    pub fn is_bound(&self) -> bool {
+        matches!(self, Self::Ready | Self::Stale { .. })
+    }
 }
 
 /// The rig's binding in use and what made it: inserted (and replaced) by the solve stage whenever a
@@ -101,21 +117,39 @@ pub(crate) struct RigState {
     pub clearance: Clearance,
     /// The mesh this rig owns.
     pub mesh: Option<Handle<Mesh>>,
-    /// Which version of the asset the binding is for (0: none yet).
-    pub generation: u64,
+    /// The asset and version the binding is for (`None`: no binding yet, or the rig's handle was
+    /// swapped for another file's).
+    pub bound: Option<(AssetId<CageAsset>, u64)>,
+    /// The asset and version the mesh and pose were last prepared for by the label stage.
+    pub prepared: Option<(AssetId<CageAsset>, u64)>,
+    /// The rest pose of the version last prepared: a pose still equal to it follows the rest cage
+    /// of the next version.
+    pub rest: Vec<Vec2>,
     /// Set when the deform stage must write the mesh even if the pose did not change.
     pub dirty: bool,
     /// Set when the validate stage must check the pose even if it did not change (new binding).
     pub revalidate: bool,
+    /// The failed load of the rig's file last reported (so that it is reported once), while the
+    /// file's newest version is refused.
+    pub refused: Option<Arc<CageRigError>>,
     /// The mesh positions last written (for the containment checks).
     pub posed: Vec<Vec2>,
     /// What the parallel half of the deform stage left for its sequential half.
     pub deformed: Deformed,
     /// Problems the parallel half of the validate stage found, for its sequential half to report.
     pub found: Vec<Problem>,
-    /// The vertex count of the cage last prepared (a pose of that length after a reload is the
-    /// old cage's, not a mistake).
-    pub cage_vertices: Option<usize>,
+}
+
+impl RigState {
+    /// Drops the binding and what was made for it (the rig's file was swapped for another).
+    pub fn forget_binding(&mut self) {
+        self.binding = None;
+        self.pose_check = None;
+        self.clearance = Clearance::default();
+        self.bound = None;
+        self.posed.clear();
+        self.found.clear();
+    }
 }
 
 /// The outcome of deforming one rig this frame, handed from the parallel pass to the one that

@@ -19,8 +19,8 @@ use thiserror::Error;
 ///
 /// Equality compares variant by variant and field by field, except for [`Self::Load`]: Bevy's
 /// [`AssetLoadError`] has no `PartialEq`, so two load failures are equal when they are the same
-/// value (the asset server shares one per failed load) or print the same message (which names
-/// the file and what its loader said). A rig's status is thus equal from frame to frame while its
+/// value (the asset server shares one per failed load) or print the same message (the cage
+/// file's own error, naming the file, line and column; or Bevy's words for other failures). A rig's status is thus equal from frame to frame while its
 /// file keeps failing the same way.
 #[derive(Debug, Clone, Error, TypePath)]
 #[non_exhaustive]
@@ -29,7 +29,7 @@ pub enum CageRigError {
     /// and refused, [`CageRigError::cage_file_error`] gives the [`CageFileError`] naming the
     /// file, the line and column, and the vertex at fault; other failures (a missing file, no
     /// loader) are Bevy's own.
-    #[error(transparent)]
+    #[error("{}", load_message(.0))]
     Load(Arc<AssetLoadError>),
     /// Binding the mesh to the cage failed: a setting was refused, the harmonic solve failed, or
     /// a rest vertex could not be bound.
@@ -63,18 +63,31 @@ pub enum CageRigError {
     Deform(#[from] DeformError),
 }
 
+/// A load failure in words: the cage file's own error when the file was read and refused (it
+/// names the file, line and column), else Bevy's. (Bevy's words for a loader's error carry the
+/// backtrace of where it was converted, when backtraces are captured: noise in a game's log, and
+/// different for every failure.)
+fn load_message(error: &AssetLoadError) -> String {
+    match cage_file_error(error) {
+        Some(file) => file.to_string(),
+        None => error.to_string(),
+    }
+}
+
+fn cage_file_error(error: &AssetLoadError) -> Option<&CageFileError> {
+    match error {
+        AssetLoadError::AssetLoaderError(error) => error.error().downcast_ref::<CageFileError>(),
+        _ => None,
+    }
+}
+
 impl CageRigError {
     /// The cage file's own error, when the file was read and refused (bad RON, an invalid cage, a
     /// mesh outside it, ...): `None` for other errors, and for load failures of Bevy's (a missing
     /// file, say).
     pub fn cage_file_error(&self) -> Option<&CageFileError> {
         match self {
-            Self::Load(error) => match &**error {
-                AssetLoadError::AssetLoaderError(error) => {
-                    error.error().downcast_ref::<CageFileError>()
-                }
-                _ => None,
-            },
+            Self::Load(error) => cage_file_error(error),
             _ => None,
         }
     }
@@ -83,7 +96,9 @@ impl CageRigError {
 impl PartialEq for CageRigError {
     fn eq(&self, other: &Self) -> bool {
         match (self, other) {
-            (Self::Load(a), Self::Load(b)) => Arc::ptr_eq(a, b) || a.to_string() == b.to_string(),
+            (Self::Load(a), Self::Load(b)) => {
+                Arc::ptr_eq(a, b) || load_message(a) == load_message(b)
+            }
             (
                 Self::Bind { file, source },
                 Self::Bind {

@@ -91,7 +91,7 @@ pub use harmonic_cage_rig::{
     self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
 };
 pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
-pub use rig::{CageRigPlugin, CageSettings, CageSystems};
+pub use rig::{CageRigPlugin, CageSettings, CageSystems, SolveStats};
 
 /// Registers the `.cage.ron` asset and its loader.
 pub struct CageAssetPlugin;

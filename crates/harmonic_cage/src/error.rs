@@ -182,6 +182,9 @@ pub enum SolveError {
         /// Rounds spent.
         rounds: usize,
     },
+    /// The solve was asked to stop ([`Progress::cancel`](crate::Progress::cancel)) and did.
+    #[error("the solve was cancelled")]
+    Cancelled,
 }
 
 /// `1536` -> `"1.5 KiB"`: the sizes the budget errors print.

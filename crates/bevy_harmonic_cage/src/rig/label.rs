@@ -13,7 +13,7 @@ use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology};
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
-use crate::components::{CagePose, CageRig, RigState, RigStatus};
+use crate::components::{CagePose, CageRig, RigBinding, RigState, RigStatus};
 use crate::error::CageRigError;
 use crate::messages::RigFailed;
 
@@ -64,6 +64,9 @@ pub(super) fn build_mesh(asset: &CageAsset) -> Mesh {
     mesh
 }
 
+/// Gets each rig ready for the version of the file its handle points at: its own mesh, a pose
+/// for the current cage, and the word to the game when the file failed to load (at first, or
+/// on a reload while the last good version stays in use).
 pub(super) fn prepare_rigs(
     mut commands: Commands,
     mut rigs: Query<(
@@ -74,38 +77,63 @@ pub(super) fn prepare_rigs(
         &mut CagePose,
     )>,
     assets: Res<Assets<CageAsset>>,
+    versions: Res<CageVersions>,
     server: Res<AssetServer>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
 ) {
     for (entity, rig, mut state, mut status, mut pose) in &mut rigs {
         let id = rig.asset.id();
+        if state.prepared.is_some_and(|(prepared, _)| prepared != id) {
+            // The handle was swapped for another file's (a costume change): nothing of the old
+            // binding applies. The mesh keeps its last shape until the new file binds, and the
+            // pose starts again from the new rest cage.
+            state.forget_binding();
+            commands.entity(entity).remove::<RigBinding>();
+            state.prepared = None;
+            state.rest.clear();
+            pose.0.clear();
+            *status = RigStatus::Pending;
+        }
+        let load = match server.get_load_state(id) {
+            Some(LoadState::Failed(load)) => Some(load),
+            _ => None,
+        };
         let Some(asset) = assets.get(id) else {
-            if let Some(LoadState::Failed(load)) = server.get_load_state(id) {
+            if let Some(load) = load {
                 // The server hands out the same shared error every frame: one message per
                 // failure, not one a frame.
-                let error = CageRigError::Load(load);
-                if !matches!(&*status, RigStatus::Failed { error: e } if **e == error) {
-                    let error = Arc::new(error);
-                    warn!("cage rig {entity}: {error}");
-                    failed.write(RigFailed {
-                        entity,
-                        error: error.clone(),
-                    });
-                    *status = RigStatus::Failed { error };
-                }
+                report_refused(entity, &mut state, &load, &mut failed, |error| {
+                    *status = RigStatus::Failed { error }
+                });
             }
             continue;
         };
+        match load {
+            // A reload of this file failed: the last good version stays in use, and says so.
+            Some(load) => report_refused(entity, &mut state, &load, &mut failed, |error| {
+                if status.is_bound() {
+                    *status = RigStatus::Stale { error };
+                }
+            }),
+            // The file loads again: a new version is on its way, or this is the last good one.
+            None => {
+                if state.refused.take().is_some() && matches!(*status, RigStatus::Stale { .. }) {
+                    *status = RigStatus::Ready;
+                }
+            }
+        }
         if state.mesh.is_none() {
             let handle = meshes.add(build_mesh(asset));
             commands.entity(entity).insert(Mesh2d(handle.clone()));
             state.mesh = Some(handle);
         }
+        let current = (id, versions.get(id));
+        let fresh = state.prepared != Some(current);
         if pose.0.len() != asset.cage.len() {
             // An empty pose (a new rig) or one sized for the cage before a reload is expected;
             // any other length was written by game code, and is reported before it is replaced.
-            let expected = pose.0.is_empty() || state.cage_vertices == Some(pose.0.len());
+            let expected = pose.0.is_empty() || pose.0.len() == state.rest.len();
             if !expected {
                 let error = Arc::new(CageRigError::PoseLength {
                     pose: pose.0.len(),
@@ -115,7 +143,46 @@ pub(super) fn prepare_rigs(
                 failed.write(RigFailed { entity, error });
             }
             pose.0 = asset.rest_pose();
+        } else if fresh && !state.rest.is_empty() && pose.0 == state.rest {
+            // A rig at rest stays at rest when its rest cage is edited (not posed as the old one).
+            let rest = asset.rest_pose();
+            if pose.0 != rest {
+                pose.0 = rest;
+            }
         }
-        state.cage_vertices = Some(asset.cage.len());
+        if fresh {
+            state.rest = asset.rest_pose();
+            state.prepared = Some(current);
+        }
     }
+}
+
+/// Reports a refused load once: a [`RigFailed`] message (and, through it, an entity event), and
+/// `set_status` with the shared error.
+fn report_refused(
+    entity: Entity,
+    state: &mut RigState,
+    load: &Arc<bevy::asset::AssetLoadError>,
+    failed: &mut MessageWriter<RigFailed>,
+    set_status: impl FnOnce(Arc<CageRigError>),
+) {
+    if let Some(seen) = &state.refused
+        && matches!(&**seen, CageRigError::Load(seen) if Arc::ptr_eq(seen, load))
+    {
+        return;
+    }
+    let error = Arc::new(CageRigError::Load(load.clone()));
+    // Bevy may fail one reload twice (it retries a failed reload untyped), each time with a new
+    // shared error: the same words are the same failure, reported once.
+    if state.refused.as_ref().is_some_and(|seen| **seen == *error) {
+        state.refused = Some(error);
+        return;
+    }
+    state.refused = Some(error.clone());
+    warn!("cage rig {entity}: {error}");
+    failed.write(RigFailed {
+        entity,
+        error: error.clone(),
+    });
+    set_status(error);
 }

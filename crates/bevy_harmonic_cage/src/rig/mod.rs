@@ -13,6 +13,8 @@ mod label;
 mod solve;
 mod validate;
 
+pub use solve::SolveStats;
+
 use bevy::asset::AssetEventSystems;
 use bevy::camera::visibility::VisibilitySystems;
 use bevy::prelude::*;
@@ -112,6 +114,8 @@ impl Plugin for CageRigPlugin {
         .init_resource::<CageSettings>()
         .init_resource::<label::CageVersions>()
         .init_resource::<solve::Solves>()
+        .register_type::<SolveStats>()
+        .init_resource::<SolveStats>()
         .add_systems(
             PostUpdate,
             (

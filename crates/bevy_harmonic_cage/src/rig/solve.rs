@@ -2,19 +2,24 @@
 //! cage is the one slow step (a harmonic solve takes from milliseconds to seconds), so it runs
 //! on Bevy's async compute pool and never stalls a frame. There is one solve per cage asset
 //! version, shared by every rig of that asset, so a hundred rigs of one file solve once and share
-//! one weight table. A rig keeps its last good binding while a reloaded file re-solves, and a
-//! result for a version that is no longer current is dropped rather than applied.
+//! one weight table. A rig keeps its last good binding while a reloaded file re-solves. A solve
+//! made stale by a newer version, or by its asset going unused, is cancelled (through its
+//! [`Progress`] handle: it stops within one stage or V-cycle), so a burst of saves ends with one
+//! solve of the last; results are kept only while their asset is in use.
 //!
 //! Three systems, in order: [`start_solves`] starts what rigs are waiting for and reports the
-//! running solves' progress, [`collect_solves`] polls the running ones, and [`apply_solves`]
-//! hands a finished result to each rig still waiting for it.
+//! running solves' progress, [`collect_solves`] cancels and forgets what is no longer wanted and
+//! polls the running ones, and [`apply_solves`] hands a finished result to each rig still waiting
+//! for it. [`SolveStats`] counts what they did.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
-use harmonic_cage::{BindReport, Binding, Clearance, PoseCheck, Progress, bind_with_progress};
+use harmonic_cage::{
+    BindReport, Binding, Clearance, PoseCheck, Progress, RigError, SolveError, bind_with_progress,
+};
 
 use super::label::{CageVersions, build_mesh};
 use crate::asset::CageAsset;
@@ -39,11 +44,41 @@ struct Running {
     progress: Progress,
 }
 
-/// Solves per cage asset: at most one running (for the newest version seen), and the last result.
+/// Solves per cage asset: at most one running (for the newest version seen), and the last result;
+/// and the cancelled ones still finishing their current step.
 #[derive(Resource, Default)]
 pub(super) struct Solves {
     running: HashMap<AssetId<CageAsset>, Running>,
     done: HashMap<AssetId<CageAsset>, Solved>,
+    stopping: Vec<Running>,
+}
+
+impl Solves {
+    /// Asks a solve to stop and keeps it until it has (to count how it ended).
+    fn cancel(&mut self, running: Running, stats: &mut SolveStats) {
+        running.progress.cancel();
+        stats.cancelled += 1;
+        self.stopping.push(running);
+    }
+}
+
+/// What the solve stage has done since the app started, and what it holds now: for a game's
+/// diagnostics, and for tests that a burst of edits or a level's unloading does not pile up
+/// work or memory.
+#[derive(Resource, Reflect, Debug, Clone, Default, PartialEq, Eq)]
+#[reflect(Resource)]
+pub struct SolveStats {
+    /// Solves started (baked weights handed over count as solves).
+    pub started: u64,
+    /// Solves that ran to their end, applied or not (a cancelled solve that finished before it
+    /// noticed counts here).
+    pub completed: u64,
+    /// Solves asked to stop: superseded by a newer version of their file, or their file unused.
+    pub cancelled: u64,
+    /// Solves running now (cancelled ones still stopping included).
+    pub running: usize,
+    /// Finished results kept now: one per cage asset in use.
+    pub kept: usize,
 }
 
 /// A background solve of `asset` (or, for baked weights that match the file, a task that only
@@ -82,11 +117,14 @@ pub(super) fn start_solves(
     assets: Res<Assets<CageAsset>>,
     versions: Res<CageVersions>,
     mut solves: ResMut<Solves>,
+    mut stats: ResMut<SolveStats>,
 ) {
     for (rig, state, mut status) in &mut rigs {
         let id = rig.asset.id();
         let version = versions.get(id);
-        if version == state.generation {
+        // Version 0: the asset arrived this frame and is counted the next (Bevy announces it
+        // after the plugin's stages).
+        if version == 0 || state.bound == Some((id, version)) {
             continue;
         }
         let Some(asset) = assets.get(id) else {
@@ -98,8 +136,11 @@ pub(super) fn start_solves(
         let solved = solves.done.get(&id).is_some_and(|d| d.version == version);
         let running = solves.running.get(&id).map(|r| r.version);
         if !solved && running != Some(version) {
-            // Replacing a running task drops it: its result would be stale.
-            solves.running.insert(id, spawn_solve(asset, version));
+            // A running solve of an older version would be stale: it is asked to stop.
+            stats.started += 1;
+            if let Some(old) = solves.running.insert(id, spawn_solve(asset, version)) {
+                solves.cancel(old, &mut stats);
+            }
         }
         if let Some(running) = solves.running.get(&id)
             && running.version == version
@@ -112,16 +153,46 @@ pub(super) fn start_solves(
     }
 }
 
-/// Polls running solves; a finished one becomes the asset's result if it is still current.
+/// Forgets the results and cancels the solves of assets no longer in use (or of versions no
+/// longer current), then polls the running solves: a finished one becomes the asset's result if
+/// it is still current.
 pub(super) fn collect_solves(
     mut solves: ResMut<Solves>,
+    mut stats: ResMut<SolveStats>,
     assets: Res<Assets<CageAsset>>,
     versions: Res<CageVersions>,
 ) {
     let solves = &mut *solves;
+    // The label stage forgets the version of an asset that went unused or was removed.
+    solves.done.retain(|id, _| versions.get(*id) != 0);
+    let unwanted: Vec<_> = solves
+        .running
+        .iter()
+        .filter(|(id, running)| versions.get(**id) != running.version)
+        .map(|(id, _)| *id)
+        .collect();
+    for id in unwanted {
+        if let Some(running) = solves.running.remove(&id) {
+            solves.cancel(running, &mut stats);
+        }
+    }
+    solves
+        .stopping
+        .retain_mut(|stopping| match check_ready(&mut stopping.task) {
+            Some(Err(CageRigError::Bind {
+                source: RigError::Solve(SolveError::Cancelled),
+                ..
+            })) => false,
+            Some(_) => {
+                stats.completed += 1;
+                false
+            }
+            None => true,
+        });
     let mut finished = Vec::new();
     for (id, running) in solves.running.iter_mut() {
         if let Some(result) = check_ready(&mut running.task) {
+            stats.completed += 1;
             finished.push((*id, running.version, result));
         }
     }
@@ -149,6 +220,14 @@ pub(super) fn collect_solves(
         });
         solves.done.insert(id, Solved { version, result });
     }
+    let (running, kept) = (
+        solves.running.len() + solves.stopping.len(),
+        solves.done.len(),
+    );
+    if stats.running != running || stats.kept != kept {
+        stats.running = running;
+        stats.kept = kept;
+    }
 }
 
 /// Gives each rig whose binding is out of date its asset's finished result.
@@ -168,10 +247,10 @@ pub(super) fn apply_solves(
         let (Some(solved), Some(asset)) = (solves.done.get(&id), assets.get(id)) else {
             continue;
         };
-        if solved.version == state.generation {
+        if state.bound == Some((id, solved.version)) {
             continue;
         }
-        state.generation = solved.version;
+        state.bound = Some((id, solved.version));
         match &solved.result {
             Ok((binding, check, info)) => {
                 commands.entity(entity).insert(info.clone());
@@ -185,12 +264,9 @@ pub(super) fn apply_solves(
                 for message in asset.warning_messages() {
                     warnings.write(RigWarning { entity, message });
                 }
-                // A hot reload may change the mesh itself: rebuild the rig's own mesh then.
-                if let Some(handle) = &state.mesh
-                    && meshes
-                        .get(handle)
-                        .is_some_and(|m| m.count_vertices() != asset.positions.len())
-                {
+                // Every new binding is of a new file or version, whose mesh (triangles, UVs, even
+                // the vertex count) may differ: the rig's own mesh is rebuilt from it.
+                if let Some(handle) = &state.mesh {
                     meshes.insert(handle.id(), build_mesh(asset)).ok();
                 }
                 state.pose_check = Some(check.clone());
@@ -198,7 +274,12 @@ pub(super) fn apply_solves(
                 state.binding = Some(binding.clone());
                 state.dirty = true;
                 state.revalidate = true;
-                *status = RigStatus::Ready;
+                *status = match &state.refused {
+                    Some(error) => RigStatus::Stale {
+                        error: error.clone(),
+                    },
+                    None => RigStatus::Ready,
+                };
                 ready.write(RigReady { entity });
             }
             Err(error) => {

@@ -111,18 +111,18 @@ fn hot_reload_resolves_and_keeps_the_last_good_version() {
     }
     assert_eq!(
         app.world().get::<CagePose>(rig).unwrap().0[2].y,
-        8.0,
-        "the pose is the user's: kept"
+        6.0,
+        "a rig at rest follows its rest cage"
     );
 
     // A broken file keeps the last good version in use.
     std::fs::write(&path, "(cage: [").unwrap();
     app.world().resource::<AssetServer>().reload("u.cage.ron");
-    for _ in 0..50 {
-        app.update();
-    }
+    assert!(run_until(&mut app, |app| matches!(
+        status(app, rig),
+        RigStatus::Stale { .. }
+    )));
     assert_eq!(cage_top(&app), 6.0);
-    assert_eq!(status(&app, rig), RigStatus::Ready);
 }
 
 #[test]

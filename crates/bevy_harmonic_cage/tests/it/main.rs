@@ -6,4 +6,5 @@ mod common;
 mod files;
 mod reflection;
 mod rigs;
+mod runtime;
 mod sprites_and_baked;

@@ -81,9 +81,12 @@ impl GridSolver {
         match multigrid {
             Ok((field, report)) => Ok((field, report, None)),
             // What the settings or the grid refuse, the direct solver refuses too.
-            Err(error @ (SolveError::Settings(_) | SolveError::NoInteriorNodes { .. })) => {
-                Err(error)
-            }
+            // So does a cancelled solve not want another one.
+            Err(
+                error @ (SolveError::Settings(_)
+                | SolveError::NoInteriorNodes { .. }
+                | SolveError::Cancelled),
+            ) => Err(error),
             Err(error)
                 if self == GridSolver::Auto
                     && direct_fits(cage, grid, solvers.cholesky.memory_budget) =>
@@ -208,6 +211,7 @@ pub fn bind_with_progress(
     progress: &Progress,
 ) -> Result<(Binding, BindReport), RigError> {
     let started = web_time::Instant::now();
+    progress.check()?;
     let (mut solve, mut fallback) = (None, None);
     let binding = match settings.method {
         Method::Harmonic => {
@@ -252,11 +256,12 @@ fn bind_in_chunks(
     rest: &[DVec2],
     outside: Outside,
     progress: &Progress,
-) -> Result<Binding, BindError> {
+) -> Result<Binding, RigError> {
     const CHUNK: usize = 4096;
     let start = progress.get();
     let mut weights = Vec::with_capacity(rest.len() * coordinates.vertex_count());
     for (c, chunk) in rest.chunks(CHUNK).enumerate() {
+        progress.check()?;
         let part = Binding::new(coordinates, chunk, outside).map_err(|mut e| {
             e.vertex += c * CHUNK;
             e

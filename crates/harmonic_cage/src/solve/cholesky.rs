@@ -130,16 +130,20 @@ impl Solver for CholeskySolver {
         // neighbours.
         let (ids, count) = nested_dissection(grid, &solve.labels);
         solve.check_unknowns(count)?;
+        progress.check()?;
         progress.set(0.1 * SOLVED);
         let system = Laplacian::assemble(cage, grid, &solve.labels, &ids, count);
         let rhs = system.dense_rhs();
+        progress.check()?;
         progress.set(0.2 * SOLVED);
         let llt = Factor::new(&upper_matrix(&system))?;
+        progress.check()?;
         progress.set(0.7 * SOLVED);
         let factor_bytes = llt.bytes();
         let mut x = rhs.clone();
         llt.solve_in_place(x.as_mut());
         let mut rounds = 1;
+        progress.check()?;
         progress.set(0.85 * SOLVED);
         let mut residual = system.residual_norm(&rhs, &x);
         while !solve.converged(residual) && rounds <= self.max_refinements {

@@ -3,6 +3,7 @@
 mod baked;
 mod binding;
 mod cage_validation;
+mod cancel;
 mod common;
 mod containment;
 mod convergence;

@@ -120,6 +120,12 @@ pub(super) fn panel(
                 RigStatus::Failed { error } => {
                     ui.colored_label(egui::Color32::RED, error.to_string());
                 }
+                RigStatus::Stale { error } => {
+                    ui.colored_label(
+                        egui::Color32::YELLOW,
+                        format!("running on the last good version: {error}"),
+                    );
+                }
                 _ => {}
             }
             if let Some(b) = binding {

@@ -21,7 +21,7 @@ pub(super) fn demo_pose(
     let Ok((mut pose, status)) = players.single_mut() else {
         return;
     };
-    if !matches!(status, RigStatus::Ready) || pose.0.len() != 22 {
+    if !status.is_bound() || pose.0.len() != 22 {
         return;
     }
     let hip = Vec2::new(-14.0, -14.0);

@@ -45,13 +45,16 @@ pub fn ready_rig(
     (dir, app, handle, rig)
 }
 
-/// A headless app: MinimalPlugins, assets from `dir`, meshes, and the plugin.
+/// A headless app: MinimalPlugins, assets from `dir` (not watched), meshes, and the plugin.
 pub fn app(dir: &Path) -> App {
     let mut app = App::new();
     app.add_plugins((
         MinimalPlugins,
         AssetPlugin {
             file_path: dir.to_string_lossy().into_owned(),
+            // Reloads happen when a test asks (`AssetServer::reload`), not again when the file
+            // watcher (on in a workspace build, for the examples) notices the write.
+            watch_for_changes_override: Some(false),
             ..default()
         },
         bevy::mesh::MeshPlugin,

@@ -194,6 +194,7 @@ impl Solver for MultigridSolver {
         );
         let count = colors.last().map_or(0, |c| c.end);
         solve.check_unknowns(count)?;
+        progress.check()?;
         progress.set(0.05 * SOLVED);
         let mut system = Laplacian::assemble(cage, grid, labels, &ids, count);
         let colors = [colors[0].clone(), colors[1].clone()];
@@ -201,6 +202,7 @@ impl Solver for MultigridSolver {
         // The stencils now live in the hierarchy (the neighbour lists as the cut bits).
         system.neighbours = Vec::new();
         let hierarchy = Hierarchy::new(finest)?;
+        progress.check()?;
         progress.set(0.15 * SOLVED);
 
         // The solved vertices are stored first, in blocks of lanes, so each block is solved in
@@ -229,7 +231,7 @@ impl Solver for MultigridSolver {
             // The derived columns carry every solved column's error; where that adds up past the
             // tolerance (many vertices, or the boundary nodes' own tiny departure from linear
             // precision), solve them too.
-            let again = self.solve_apart(&ctx, &derived, &mut table)?;
+            let again = self.solve_apart(&ctx, &derived, &mut table, progress)?;
             rounds = rounds.max(again);
             residual = table_residual(&hierarchy, &system, &table);
         }
@@ -298,7 +300,7 @@ impl MultigridSolver {
                     return;
                 }
                 let rhs = rhs_lanes(ctx.system, &vertices);
-                match self.solve_block(ctx.hierarchy, &rhs, target, x, &mut work) {
+                match self.solve_block(ctx.hierarchy, &rhs, target, x, &mut work, progress) {
                     Ok(cycles) => {
                         rounds.fetch_max(cycles, Ordering::Relaxed);
                         let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -334,6 +336,7 @@ impl MultigridSolver {
         ctx: &Context<'_>,
         vertices: &[usize],
         table: &mut WeightTable,
+        progress: &Progress,
     ) -> Result<usize, SolveError> {
         debug_assert!(vertices.len() <= LANES);
         let mut x = vec![[0.0; LANES]; ctx.count + 1];
@@ -345,6 +348,7 @@ impl MultigridSolver {
             0.25 * self.tolerance,
             &mut x,
             &mut work,
+            progress,
         )?;
         for (u, lanes) in x[..ctx.count].iter().enumerate() {
             for (&v, &value) in vertices.iter().zip(lanes) {
@@ -364,6 +368,7 @@ impl MultigridSolver {
         target: f64,
         x: &mut [Lanes],
         work: &mut [LevelWork],
+        progress: &Progress,
     ) -> Result<usize, SolveError> {
         let mut b2 = [0.0; LANES];
         for (_, b) in rhs {
@@ -375,6 +380,7 @@ impl MultigridSolver {
         let within = |r2: Lanes| (0..LANES).all(|k| r2[k] <= goal[k]);
         x.fill([0.0; LANES]);
         for cycles in 0..self.max_iterations {
+            progress.check()?;
             if within(hierarchy.fine_cycle(rhs, x, work, goal)) {
                 return Ok(cycles);
             }
