@@ -74,13 +74,17 @@ mod components;
 #[cfg(feature = "debug")]
 mod debug;
 mod error;
+#[cfg(feature = "material")]
+mod material;
 mod messages;
 mod rig;
+mod texture;
+mod watch;
 
 use bevy::app::{PluginGroup, PluginGroupBuilder};
 use bevy::prelude::*;
 
-pub use asset::{CageAsset, CageAssetLoader};
+pub use asset::{CageAsset, CageAssetLoader, CageLoaderSettings};
 pub use clip::{CageClipPlugin, ClipPlayer};
 pub use components::{CagePose, CageRig, RigBinding, RigStatus};
 #[cfg(feature = "debug")]
@@ -90,6 +94,8 @@ pub use harmonic_cage;
 pub use harmonic_cage_rig::{
     self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
 };
+#[cfg(feature = "material")]
+pub use material::{CageMaterialPlugin, RigTexture};
 pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
 pub use rig::{CageRigPlugin, CageSettings, CageSystems, SolveStats};
 
@@ -100,24 +106,35 @@ impl Plugin for CageAssetPlugin {
     fn build(&self, app: &mut App) {
         app.init_asset::<CageAsset>()
             .register_asset_loader(CageAssetLoader);
+        // The texture sub-assets are `Image`s: an app without Bevy's `ImagePlugin` (a headless
+        // server, a test) gets the asset type here. (Added after this plugin, `ImagePlugin`
+        // sets it up afresh, before anything is loaded.)
+        if !app.world().contains_resource::<Assets<Image>>() {
+            app.init_asset::<Image>();
+        }
     }
 }
 
-/// Everything: assets, rigs, clips. Needs `AssetPlugin` and Bevy's `MeshPlugin` (both in
-/// `DefaultPlugins`).
+/// Everything: assets, rigs, clips (and, with the `material` feature, `RigTexture`'s
+/// materials). Needs `AssetPlugin` and Bevy's `MeshPlugin` (both in `DefaultPlugins`).
 pub struct HarmonicCagePlugins;
 
 impl PluginGroup for HarmonicCagePlugins {
     fn build(self) -> PluginGroupBuilder {
-        PluginGroupBuilder::start::<Self>()
+        let group = PluginGroupBuilder::start::<Self>()
             .add(CageAssetPlugin)
             .add(CageRigPlugin)
-            .add(CageClipPlugin)
+            .add(CageClipPlugin);
+        #[cfg(feature = "material")]
+        let group = group.add(CageMaterialPlugin);
+        group
     }
 }
 
 /// The names a game needs.
 pub mod prelude {
+    #[cfg(feature = "material")]
+    pub use crate::RigTexture;
     pub use crate::{
         CageAsset, CagePose, CageProblem, CageRig, CageRigError, CageSettings, CageSystems,
         ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady, RigStatus, RigWarning,

@@ -28,10 +28,7 @@ impl Plugin for GamePlugin {
                 Startup,
                 (spawn_level, spawn_player, spawn_flag, spawn_crowd),
             )
-            .add_systems(
-                Update,
-                (control_player.run_if(in_state(Mode::Play)), texture_rigs),
-            )
+            .add_systems(Update, control_player.run_if(in_state(Mode::Play)))
             .add_systems(bevy_egui::EguiPrimaryContextPass, help);
     }
 }
@@ -51,10 +48,6 @@ struct Motion {
     velocity: Vec2,
     airborne: bool,
 }
-
-/// A rig that should get its cage file's texture as its material once the file is loaded.
-#[derive(Component)]
-pub struct Textured;
 
 #[derive(Resource)]
 struct Crowd(usize);
@@ -105,7 +98,7 @@ fn spawn_player(mut commands: Commands, server: Res<AssetServer>) {
         Name::new("player"),
         Player,
         Motion::default(),
-        Textured,
+        RigTexture::default(),
         CageRig::new(server.load(CHARACTER)),
         ClipPlayer::new("idle"),
         Transform::from_xyz(-300.0, GROUND + FEET, 1.0),
@@ -135,7 +128,7 @@ fn spawn_crowd(mut commands: Commands, server: Res<AssetServer>, crowd: Res<Crow
         clip.time = k as f32 * 0.13;
         clip.speed = 0.8 + 0.05 * (k % 5) as f32;
         commands.spawn((
-            Textured,
+            RigTexture::default(),
             CageRig::new(handle.clone()),
             clip,
             Transform::from_xyz(
@@ -145,34 +138,6 @@ fn spawn_crowd(mut commands: Commands, server: Res<AssetServer>, crowd: Res<Crow
             )
             .with_scale(Vec3::splat(0.45)),
         ));
-    }
-}
-
-/// Gives textured rigs their cage file's texture once the file has loaded.
-fn texture_rigs(
-    mut commands: Commands,
-    rigs: Query<(Entity, &CageRig), (With<Textured>, Without<MeshMaterial2d<ColorMaterial>>)>,
-    assets: Res<Assets<CageAsset>>,
-    server: Res<AssetServer>,
-    mut materials: ResMut<Assets<ColorMaterial>>,
-    mut cache: Local<Option<(AssetId<CageAsset>, Handle<ColorMaterial>)>>,
-) {
-    for (entity, rig) in &rigs {
-        let Some(asset) = assets.get(&rig.asset) else {
-            continue;
-        };
-        let material = match &*cache {
-            Some((id, material)) if *id == rig.asset.id() => material.clone(),
-            _ => {
-                let material = materials.add(ColorMaterial {
-                    texture: asset.texture.clone().map(|path| server.load(path)),
-                    ..default()
-                });
-                *cache = Some((rig.asset.id(), material.clone()));
-                material
-            }
-        };
-        commands.entity(entity).insert(MeshMaterial2d(material));
     }
 }
 

@@ -63,6 +63,11 @@ pub struct SpriteSpec {
     /// Alpha (0 to 1) from which a pixel counts as opaque.
     #[serde(default = "default_threshold")]
     pub threshold: f32,
+    /// The part of the image this sprite is, in pixels: `(x, y, width, height)` from the image's
+    /// top-left corner, so that one sheet holds many parts. The whole image when absent. `size`
+    /// is the size of this part in world units, and the mesh's UVs point into the sheet.
+    #[serde(default)]
+    pub rect: Option<(u32, u32, u32, u32)>,
 }
 
 fn default_threshold() -> f32 {

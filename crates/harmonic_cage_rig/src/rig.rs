@@ -337,6 +337,29 @@ impl Rig {
         sprite_png: Option<&[u8]>,
         limits: &Limits,
     ) -> Result<Self, CageFileError> {
+        let mask = match (&parsed.sprite, sprite_png) {
+            (Some(sprite), Some(bytes)) => {
+                Some(AlphaMask::from_png(bytes, limits).map_err(|source| {
+                    CageFileError::Sprite {
+                        file: file.to_string(),
+                        image: sprite.image.clone(),
+                        source,
+                    }
+                })?)
+            }
+            _ => None,
+        };
+        Self::from_file_with_mask(file, parsed, mask.as_ref(), limits)
+    }
+
+    /// [`Rig::from_file`] with the sprite's image already decoded to its alpha channel (by a
+    /// game engine's own image loader, say, so any format it reads will do).
+    pub fn from_file_with_mask(
+        file: &str,
+        parsed: CageFile,
+        sprite_mask: Option<&AlphaMask>,
+        limits: &Limits,
+    ) -> Result<Self, CageFileError> {
         let name = || file.to_string();
         let shape = |problem: String| CageFileError::MeshShape {
             file: name(),
@@ -394,11 +417,10 @@ impl Rig {
                     image: sprite.image.clone(),
                     source,
                 };
-                let bytes = sprite_png.ok_or_else(|| {
+                let mask = sprite_mask.ok_or_else(|| {
                     sprite_error(ImageError::Decode("the image was not read".into()).into())
                 })?;
-                let mask = AlphaMask::from_png(bytes, limits).map_err(sprite_error)?;
-                let mesh = tessellate(&cage, &mask, sprite, limits).map_err(sprite_error)?;
+                let mesh = tessellate(&cage, mask, sprite, limits).map_err(sprite_error)?;
                 (mesh.positions, mesh.triangles, Some(mesh.uvs))
             }
             (None, None) => return Err(shape("the file has neither `mesh` nor `sprite`".into())),

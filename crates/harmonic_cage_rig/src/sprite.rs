@@ -54,6 +54,19 @@ pub enum SpriteError {
         /// The limit in force.
         limit: u64,
     },
+    /// The sprite's `rect` does not lie within its image.
+    #[error(
+        "sprite `rect` {rect:?} (x, y, width, height) does not fit in the {width} x {height} \
+         pixel image"
+    )]
+    RectOutside {
+        /// The rectangle asked for.
+        rect: (u32, u32, u32, u32),
+        /// The image's width in pixels.
+        width: u32,
+        /// The image's height in pixels.
+        height: u32,
+    },
     /// No opaque pixel lies inside the cage.
     #[error("no opaque part of the sprite lies inside the cage")]
     Empty,
@@ -101,7 +114,7 @@ impl AlphaMask {
 }
 
 /// A tessellated sprite: positions in world units, counter-clockwise triangles, uvs with `(0, 0)`
-/// at the image's top-left.
+/// at the image's top-left (of the whole sheet, when the sprite is a `rect` of it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpriteMesh {
     /// Vertex positions.
@@ -127,6 +140,18 @@ pub fn tessellate(
         if !(value.is_finite() && value > 0.0) {
             return Err(SpriteError::BadSetting { setting, value });
         }
+    }
+    // The part of the image the sprite is (the whole image by default), checked to fit.
+    let rect = spec.rect.unwrap_or((0, 0, mask.width, mask.height));
+    let fits = |at: u32, extent: u32, limit: u32| {
+        extent > 0 && at.checked_add(extent).is_some_and(|end| end <= limit)
+    };
+    if !(fits(rect.0, rect.2, mask.width) && fits(rect.1, rect.3, mask.height)) {
+        return Err(SpriteError::RectOutside {
+            rect,
+            width: mask.width,
+            height: mask.height,
+        });
     }
     let (w, h) = (spec.size.0 as f64, spec.size.1 as f64);
     let s = spec.spacing as f64;
@@ -157,14 +182,16 @@ pub fn tessellate(
     let outside = |p: DVec2| matches!(cage.locate(p, tolerance), Location::Outside(_));
     let inside: Vec<bool> = all.iter().map(|p| !outside(*p)).collect();
     let index = |i: usize, j: usize| j * (cells_x + 1) + i;
-    let pixel_span = |from: f64, to: f64, extent: f64, pixels: u32| {
+    // The pixels under `[from, to]` (world units along the sprite) of a rect's side starting at
+    // pixel `at` and `pixels` long.
+    let pixel_span = |from: f64, to: f64, extent: f64, (at, pixels): (u32, u32)| {
         let a = ((from / extent) * pixels as f64)
             .floor()
             .clamp(0.0, pixels as f64) as u32;
         let b = ((to / extent) * pixels as f64)
             .ceil()
             .clamp(0.0, pixels as f64) as u32;
-        (a, b)
+        (at + a, at + b)
     };
     let threshold = (spec.threshold.clamp(0.0, 1.0) * 255.0).round() as u8;
     let mut triangles = Vec::new();
@@ -179,8 +206,18 @@ pub fn tessellate(
             if !corners.iter().all(|&c| inside[c]) {
                 continue;
             }
-            let xs = pixel_span(i as f64 * s, ((i + 1) as f64 * s).min(w), w, mask.width);
-            let ys = pixel_span(j as f64 * s, ((j + 1) as f64 * s).min(h), h, mask.height);
+            let xs = pixel_span(
+                i as f64 * s,
+                ((i + 1) as f64 * s).min(w),
+                w,
+                (rect.0, rect.2),
+            );
+            let ys = pixel_span(
+                j as f64 * s,
+                ((j + 1) as f64 * s).min(h),
+                h,
+                (rect.1, rect.3),
+            );
             if mask.any_at_least(xs, ys, threshold.max(1)) {
                 let [a, b, c, d] = corners.map(|c| c as u32);
                 triangles.push([a, b, c]);
@@ -229,8 +266,10 @@ pub fn tessellate(
         remap[old] = new as u32;
         let p = all[old];
         mesh.positions.push(p.as_vec2());
-        mesh.uvs
-            .push([((p.x - left) / w) as f32, ((top - p.y) / h) as f32]);
+        // Into the sheet: the rect's share of the image, offset to where the rect starts.
+        let u = (rect.0 as f64 + (p.x - left) / w * rect.2 as f64) / mask.width as f64;
+        let v = (rect.1 as f64 + (top - p.y) / h * rect.3 as f64) / mask.height as f64;
+        mesh.uvs.push([u as f32, v as f32]);
     }
     for t in &mut mesh.triangles {
         *t = t.map(|v| remap[v as usize]);

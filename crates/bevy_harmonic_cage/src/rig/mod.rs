@@ -77,12 +77,17 @@ pub struct CageSettings {
     /// costs about a pass over the cage per rig on most frames of a smooth animation; a game can
     /// still turn it off and keep the bind-time checks.
     pub validate_poses: bool,
+    /// While the asset server watches for changes (hot reload), how often to look for baked
+    /// weights saved next to a cage file after it loaded (seconds; 1 by default). A look is one
+    /// read attempt per cage file without baked weights, on Bevy's IO pool.
+    pub baked_poll_seconds: f32,
 }
 
 impl Default for CageSettings {
     fn default() -> Self {
         Self {
             validate_poses: true,
+            baked_poll_seconds: 1.0,
         }
     }
 }
@@ -113,13 +118,18 @@ impl Plugin for CageRigPlugin {
         .register_type::<CageSettings>()
         .init_resource::<CageSettings>()
         .init_resource::<label::CageVersions>()
+        .init_resource::<crate::watch::BakedWatch>()
         .init_resource::<solve::Solves>()
         .register_type::<SolveStats>()
         .init_resource::<SolveStats>()
         .add_systems(
             PostUpdate,
             (
-                (label::track_versions, label::prepare_rigs)
+                (
+                    label::track_versions,
+                    label::prepare_rigs,
+                    crate::watch::watch_baked,
+                )
                     .chain()
                     .in_set(CageSystems::Label),
                 (

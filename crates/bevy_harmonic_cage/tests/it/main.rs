@@ -4,6 +4,7 @@ mod broken_files;
 mod clips;
 mod common;
 mod files;
+mod images;
 mod reflection;
 mod rigs;
 mod runtime;

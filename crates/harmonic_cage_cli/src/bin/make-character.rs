@@ -389,6 +389,7 @@ fn rig_file() -> CageFile {
             center: (0.0, 0.0),
             spacing: 3.0,
             threshold: 0.5,
+            rect: None,
         }),
         texture: None,
         solver: SolverSpec {

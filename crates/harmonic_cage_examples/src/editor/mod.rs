@@ -196,7 +196,6 @@ fn prepare(
     mut assets: ResMut<Assets<CageAsset>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<ColorMaterial>>,
-    server: Res<AssetServer>,
 ) {
     let Ok((player, rig, debug)) = players.single() else {
         return;
@@ -219,7 +218,7 @@ fn prepare(
     mvc.rig.settings.method = Method::MeanValue;
     mvc.baked = None;
     let material = materials.add(ColorMaterial {
-        texture: asset.texture.clone().map(|path| server.load(path)),
+        texture: asset.texture.clone(),
         ..default()
     });
     let heat_material = materials.add(ColorMaterial {

@@ -23,6 +23,7 @@ fn spec(spacing: f32) -> SpriteSpec {
         center: (0.0, 0.0),
         spacing,
         threshold: 0.5,
+        rect: None,
     }
 }
 
@@ -162,4 +163,92 @@ fn the_shipped_character_png_decodes() {
     // Transparent corner, opaque torso (the image centre).
     assert_eq!(mask.alpha(0, 0), 0);
     assert_eq!(mask.alpha(100, 110), 255);
+}
+
+/// `mask` pasted into a transparent `width x height` sheet at `(x, y)`.
+fn sheet(mask: &AlphaMask, width: u32, height: u32, (x, y): (u32, u32)) -> AlphaMask {
+    let mut alpha = vec![0u8; (width * height) as usize];
+    for j in 0..mask.height() {
+        for i in 0..mask.width() {
+            alpha[((y + j) * width + x + i) as usize] = mask.alpha(i, j);
+        }
+    }
+    AlphaMask::new(width, height, alpha).unwrap()
+}
+
+#[test]
+fn a_rect_of_a_sheet_makes_the_mesh_of_that_part_with_uvs_into_the_sheet() {
+    // The disc alone, and the disc at many places in bigger sheets: the same mesh, and UVs that
+    // land on the same pixels of the sheet.
+    let cage = u_cage();
+    let part = disc(32);
+    let alone = tessellate(&cage, &part, &spec(0.07), &Limits::default()).unwrap();
+    for (width, height, at) in [
+        (32, 32, (0, 0)),
+        (64, 32, (32, 0)),
+        (100, 77, (13, 40)),
+        (33, 200, (1, 168)),
+    ] {
+        let sheet = sheet(&part, width, height, at);
+        let in_sheet = SpriteSpec {
+            rect: Some((at.0, at.1, 32, 32)),
+            ..spec(0.07)
+        };
+        let mesh = tessellate(&cage, &sheet, &in_sheet, &Limits::default()).unwrap();
+        assert_eq!(
+            mesh.positions, alone.positions,
+            "{width} x {height} at {at:?}"
+        );
+        assert_eq!(mesh.triangles, alone.triangles);
+        for (uv, own) in mesh.uvs.iter().zip(&alone.uvs) {
+            let pixel = [uv[0] * width as f32, uv[1] * height as f32];
+            let expected = [at.0 as f32 + own[0] * 32.0, at.1 as f32 + own[1] * 32.0];
+            for k in 0..2 {
+                assert!(
+                    (pixel[k] - expected[k]).abs() < 1e-3,
+                    "{pixel:?} vs {expected:?}"
+                );
+            }
+        }
+        // The rest of the sheet is transparent: a part of it beside the disc is empty.
+        if at.0 >= 32 {
+            let beside = SpriteSpec {
+                rect: Some((0, at.1, 32, 32)),
+                ..spec(0.07)
+            };
+            assert_eq!(
+                tessellate(&cage, &sheet, &beside, &Limits::default()),
+                Err(SpriteError::Empty)
+            );
+        }
+    }
+}
+
+#[test]
+fn a_rect_outside_its_image_is_refused() {
+    let cage = u_cage();
+    let mask = disc(16);
+    for rect in [
+        (0, 0, 17, 16),
+        (1, 0, 16, 16),
+        (0, 16, 16, 1),
+        (0, 0, 0, 16),
+        (0, 0, 16, 0),
+        (u32::MAX, 0, 2, 2),
+        (0, u32::MAX - 1, 1, 5),
+    ] {
+        let spec = SpriteSpec {
+            rect: Some(rect),
+            ..spec(0.1)
+        };
+        assert_eq!(
+            tessellate(&cage, &mask, &spec, &Limits::default()),
+            Err(SpriteError::RectOutside {
+                rect,
+                width: 16,
+                height: 16
+            }),
+            "{rect:?}"
+        );
+    }
 }
