@@ -69,6 +69,7 @@
 #![warn(missing_docs)]
 
 mod asset;
+mod build;
 mod clip;
 mod components;
 #[cfg(feature = "debug")]

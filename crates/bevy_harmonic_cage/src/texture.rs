@@ -37,15 +37,30 @@ pub(crate) fn decode(bytes: &[u8], limits: &Limits) -> Result<(Image, AlphaMask)
         Some((u64::from(width) * u64::from(height)).saturating_mul(8) + (1 << 20));
     reader.limits(decoder_limits);
     let decoded = reader.decode().map_err(failed)?;
+    let mask = alpha(&decoded)?;
+    Ok((
+        Image::from_dynamic(decoded, true, RenderAssetUsages::default()),
+        mask,
+    ))
+}
+
+/// The alpha of an image already in memory (a rig made in code from an `Image`).
+pub(crate) fn alpha_of(image: &Image) -> Result<AlphaMask, ImageError> {
+    let decoded = image
+        .clone()
+        .try_into_dynamic()
+        .map_err(|e| ImageError::Decode(e.to_string()))?;
+    alpha(&decoded)
+}
+
+/// A decoded image's alpha, row 0 at the top (an image without alpha is opaque).
+fn alpha(decoded: &image::DynamicImage) -> Result<AlphaMask, ImageError> {
+    let (width, height) = (decoded.width(), decoded.height());
     let alpha = if decoded.color().has_alpha() {
         decoded.to_rgba8().pixels().map(|px| px.0[3]).collect()
     } else {
         vec![u8::MAX; width as usize * height as usize]
     };
-    let mask = AlphaMask::new(decoded.width(), decoded.height(), alpha)
-        .ok_or_else(|| ImageError::Decode("the image has no pixels".into()))?;
-    Ok((
-        Image::from_dynamic(decoded, true, RenderAssetUsages::default()),
-        mask,
-    ))
+    AlphaMask::new(width, height, alpha)
+        .ok_or_else(|| ImageError::Decode("the image has no pixels".into()))
 }

@@ -5,6 +5,7 @@ mod clips;
 mod common;
 mod files;
 mod images;
+mod loading;
 mod reflection;
 mod rigs;
 mod runtime;
