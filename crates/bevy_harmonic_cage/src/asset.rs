@@ -2,7 +2,7 @@
 //! [`harmonic_cage_rig`] crate (so the command-line tool reads files the same way); this module
 //! wraps a validated [`Rig`] as a Bevy asset, reads the image it may name through the asset
 //! system (decoded once: the sprite's alpha and the texture sub-asset), picks up baked weights
-//! saved next to it, and takes [`CageLoaderSettings`] from `load_with_settings` or a `.meta` file.
+//! saved next to it, and takes [`CageLoaderSettings`] from `load_builder().with_settings(..)` or a `.meta` file.
 
 use std::sync::Arc;
 
@@ -92,7 +92,7 @@ pub struct CageAssetLoader;
 
 /// How a cage file is loaded: overrides of the file's solver settings, whether baked weights next
 /// to it are used, and the [`Limits`] it is read within. Given to
-/// `AssetServer::load_with_settings`, or in a `.meta` file beside the cage file:
+/// `AssetServer::load_builder().with_settings(..)`, or in a `.meta` file beside the cage file:
 ///
 /// ```ron
 /// (

@@ -46,9 +46,12 @@ fn loader_settings_override_the_file_in_code_and_in_a_meta_file() {
     let meta = spawn_ready(&mut app, server.load("b.cage.ron"));
     let in_code = spawn_ready(
         &mut app,
-        server.load_with_settings("c.cage.ron", |s: &mut CageLoaderSettings| {
-            s.method = Some(Method::MeanValue);
-        }),
+        server
+            .load_builder()
+            .with_settings(|s: &mut CageLoaderSettings| {
+                s.method = Some(Method::MeanValue);
+            })
+            .load("c.cage.ron"),
     );
     let (plain, meta, in_code) = (
         binding(&app, plain),
@@ -68,10 +71,12 @@ fn loader_settings_override_the_file_in_code_and_in_a_meta_file() {
 
     // Limits in the settings: a budget too small for the file's solve refuses it at load.
     std::fs::write(dir.join("d.cage.ron"), u_file(48, 8.0)).unwrap();
-    let handle: Handle<CageAsset> =
-        server.load_with_settings("d.cage.ron", |s: &mut CageLoaderSettings| {
+    let handle: Handle<CageAsset> = server
+        .load_builder()
+        .with_settings(|s: &mut CageLoaderSettings| {
             s.memory_budget = 1024;
-        });
+        })
+        .load("d.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
     assert!(run_until(&mut app, |app| matches!(
         status(app, rig),
@@ -106,9 +111,12 @@ fn use_baked_false_solves_although_a_matching_baked_file_is_there() {
     std::fs::copy(dir.join("u.cage.weights"), dir.join("v.cage.weights")).unwrap();
     let solving = spawn_ready(
         &mut app,
-        server.load_with_settings("v.cage.ron", |s: &mut CageLoaderSettings| {
-            s.use_baked = false;
-        }),
+        server
+            .load_builder()
+            .with_settings(|s: &mut CageLoaderSettings| {
+                s.use_baked = false;
+            })
+            .load("v.cage.ron"),
     );
     assert!(!binding(&app, solving).baked);
     assert!(binding(&app, solving).interior > 0);
