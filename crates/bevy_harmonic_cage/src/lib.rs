@@ -89,7 +89,7 @@ pub use asset::{CageAsset, CageAssetLoader, CageLoaderSettings};
 pub use clip::{CageClipPlugin, ClipPlayer};
 pub use components::{CagePose, CageRig, RigBinding, RigStatus};
 #[cfg(feature = "debug")]
-pub use debug::{CageDebug, CageDebugPlugin, RigProblems};
+pub use debug::{CageDebug, CageDebugPlugin, CageGizmos, RigProblems};
 pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
