@@ -50,6 +50,31 @@
 //! rig's own mesh only when its [`CagePose`] or binding changed; it is a pure function of the rest
 //! mesh, the weights and the pose.
 //!
+//! ## A rig's life
+//! A rig is bound to the current version of its file. [`RigStatus`] says where it stands:
+//! `Solving { progress }`, `Ready`, `Failed { error }`, or `Stale { error }` (a hot reload broke
+//! the file; the rig runs on the last good version). Swapping [`CageRig::asset`] rebinds and
+//! starts the pose from the new rest cage; every binding rebuilds the rig's mesh (positions,
+//! triangles, UVs); a rig at rest follows an edited rest cage. Solves superseded by a newer save,
+//! or whose file went unused, are cancelled, and results are freed with their file
+//! ([`SolveStats`] counts them). Each change is a message and, on the rig, an entity event:
+//! [`RigReady`], [`RigFailed`], [`RigWarning`].
+//!
+//! ## Assets
+//! A `.cage.ron` file is a [`CageAsset`]. The image it names is decoded once, through the asset
+//! server: the sprite's alpha for the tessellation, and the texture as the sub-asset
+//! `FILE#texture` (`RigTexture`, feature `material`, draws a rig with it). [`CageLoaderSettings`]
+//! override the file's solver settings, the use of baked weights and the read [`Limits`]
+//! (`load_builder().with_settings(..)` or a `.meta` file). Rigs can also be made in code:
+//! [`CageAsset::from_mesh`] (any Bevy triangle mesh) and [`CageAsset::from_image`].
+//!
+//! ## Features
+//! `debug`: `CageDebugPlugin`, gizmo drawings of cages, wireframes and problems in their own
+//! config group. `material`: `RigTexture`. `file_watcher`: Bevy's hot reload of cage files (and
+//! baked weights saved while the game runs are picked up). The library asks Bevy for nothing
+//! else: threads, image formats and rendering are the game's choice. On `wasm32` a solve runs on
+//! the frame's thread: bake the weights for a web build.
+//!
 //! ## Problems
 //! Nothing here panics on user data. A bad cage file fails to load with a [`CageFileError`] naming
 //! the file, the line and column, and the vertex at fault; rigs using it get
@@ -93,7 +118,8 @@ pub use debug::{CageDebug, CageDebugPlugin, CageGizmos, RigProblems};
 pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
-    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, MeshSpec, Rig, SolverSpec, SpriteSpec,
+    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Rig, SolverSpec,
+    SpriteSpec,
 };
 #[cfg(feature = "material")]
 pub use material::{CageMaterialPlugin, RigTexture};
@@ -139,5 +165,6 @@ pub mod prelude {
     pub use crate::{
         CageAsset, CagePose, CageProblem, CageRig, CageRigError, CageSettings, CageSystems,
         ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady, RigStatus, RigWarning,
+        SolveStats,
     };
 }

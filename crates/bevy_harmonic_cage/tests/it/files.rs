@@ -54,13 +54,7 @@ fn a_broken_file_is_a_message_and_the_app_keeps_running() {
     collect::<RigFailed>(&mut app);
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("bad.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| matches!(
-        status(app, rig),
-        RigStatus::Failed { .. }
-    )));
-    let RigStatus::Failed { error } = status(&app, rig) else {
-        unreachable!()
-    };
+    let error = failed(&mut app, rig);
     // The load failure as Bevy reports it, holding the cage file's own error.
     assert!(matches!(*error, CageRigError::Load(_)), "{error:?}");
     assert!(

@@ -145,13 +145,7 @@ fn a_rect_of_a_sprite_sheet_binds_that_part_with_uvs_into_the_sheet() {
     std::fs::write(dir.join("past.cage.ron"), file).unwrap();
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("past.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| matches!(
-        status(app, rig),
-        RigStatus::Failed { .. }
-    )));
-    let RigStatus::Failed { error } = status(&app, rig) else {
-        unreachable!()
-    };
+    let error = failed(&mut app, rig);
     let text = error.to_string();
     assert!(
         text.contains("past.cage.ron") && text.contains("200 x 300 pixel image"),

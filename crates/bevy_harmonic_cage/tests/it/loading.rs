@@ -78,13 +78,7 @@ fn loader_settings_override_the_file_in_code_and_in_a_meta_file() {
         })
         .load("d.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| matches!(
-        status(app, rig),
-        RigStatus::Failed { .. }
-    )));
-    let RigStatus::Failed { error } = status(&app, rig) else {
-        unreachable!()
-    };
+    let error = failed(&mut app, rig);
     assert!(
         matches!(error.cage_file_error(), Some(CageFileError::Solver { .. })),
         "{error}"
@@ -96,13 +90,7 @@ fn loader_settings_override_the_file_in_code_and_in_a_meta_file() {
 fn use_baked_false_solves_although_a_matching_baked_file_is_there() {
     let dir = asset_dir("no_baked");
     std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
-    let rig = bevy_harmonic_cage::Rig::load(&dir.join("u.cage.ron"), &Default::default()).unwrap();
-    let solved = harmonic_cage::bind(&rig.cage, &rig.rest_mesh(), &rig.settings).unwrap();
-    std::fs::write(
-        dir.join("u.cage.weights"),
-        harmonic_cage::write_baked(&solved, rig.bake_key()).unwrap(),
-    )
-    .unwrap();
+    bake_beside(&dir, "u.cage.ron");
     let mut app = app(&dir);
     let server = app.world().resource::<AssetServer>().clone();
     let baked = spawn_ready(&mut app, server.load("u.cage.ron"));
@@ -127,17 +115,7 @@ fn use_baked_false_solves_although_a_matching_baked_file_is_there() {
 fn a_baked_file_saved_while_the_game_runs_is_picked_up() {
     let dir = asset_dir("baked_later");
     std::fs::write(dir.join("u.cage.ron"), u_file(32, 8.0)).unwrap();
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        AssetPlugin {
-            file_path: dir.to_string_lossy().into_owned(),
-            watch_for_changes_override: Some(true),
-            ..default()
-        },
-        bevy::mesh::MeshPlugin,
-        HarmonicCagePlugins,
-    ));
+    let mut app = app_watching(&dir, true);
     app.world_mut()
         .resource_mut::<CageSettings>()
         .baked_poll_seconds = 0.02;
@@ -145,13 +123,7 @@ fn a_baked_file_saved_while_the_game_runs_is_picked_up() {
     let rig = spawn_ready(&mut app, server.load("u.cage.ron"));
     assert!(!binding(&app, rig).baked, "no baked file yet: solved");
     // `harmonic-cage bake`'s output, written beside the file while the app runs.
-    let file = bevy_harmonic_cage::Rig::load(&dir.join("u.cage.ron"), &Default::default()).unwrap();
-    let solved = harmonic_cage::bind(&file.cage, &file.rest_mesh(), &file.settings).unwrap();
-    std::fs::write(
-        dir.join("u.cage.weights"),
-        harmonic_cage::write_baked(&solved, file.bake_key()).unwrap(),
-    )
-    .unwrap();
+    bake_beside(&dir, "u.cage.ron");
     let mut picked = false;
     for _ in 0..2000 {
         app.update();

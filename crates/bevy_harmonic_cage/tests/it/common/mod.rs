@@ -47,20 +47,52 @@ pub fn ready_rig(
 
 /// A headless app: MinimalPlugins, assets from `dir` (not watched), meshes, and the plugin.
 pub fn app(dir: &Path) -> App {
+    app_watching(dir, false)
+}
+
+/// [`app`], with the asset server watching for changes (hot reload) or not. Reloads in tests
+/// happen when a test asks (`AssetServer::reload`); watching, the file watcher (on in a
+/// workspace build, for the examples) would also notice each write.
+pub fn app_watching(dir: &Path, watch: bool) -> App {
     let mut app = App::new();
     app.add_plugins((
         MinimalPlugins,
         AssetPlugin {
             file_path: dir.to_string_lossy().into_owned(),
-            // Reloads happen when a test asks (`AssetServer::reload`), not again when the file
-            // watcher (on in a workspace build, for the examples) notices the write.
-            watch_for_changes_override: Some(false),
+            watch_for_changes_override: Some(watch),
             ..default()
         },
         bevy::mesh::MeshPlugin,
         HarmonicCagePlugins,
     ));
     app
+}
+
+/// Runs until the rig's status is `Failed`, and returns its error.
+pub fn failed(app: &mut App, rig: Entity) -> std::sync::Arc<CageRigError> {
+    assert!(run_until(app, |app| matches!(
+        status(app, rig),
+        RigStatus::Failed { .. }
+    )));
+    match status(app, rig) {
+        RigStatus::Failed { error } => error,
+        other => unreachable!("{other:?}"),
+    }
+}
+
+/// Solves the cage file `name` in `dir` as `harmonic-cage bake` does, and writes its baked
+/// weights beside it.
+pub fn bake_beside(dir: &Path, name: &str) {
+    let rig = bevy_harmonic_cage::Rig::load(&dir.join(name), &Default::default()).unwrap();
+    let solved =
+        bevy_harmonic_cage::harmonic_cage::bind(&rig.cage, &rig.rest_mesh(), &rig.settings)
+            .unwrap();
+    let baked = bevy_harmonic_cage::harmonic_cage_rig::baked_path(name);
+    std::fs::write(
+        dir.join(baked),
+        bevy_harmonic_cage::harmonic_cage::write_baked(&solved, rig.bake_key()).unwrap(),
+    )
+    .unwrap();
 }
 
 /// Every message of type `M` sent after [`collect`], for a test to read.
