@@ -222,10 +222,10 @@ impl AssetLoader for CageAssetLoader {
                     file: path.to_string(),
                     source: std::io::Error::other(e.to_string()),
                 })?;
-            let (image, alpha) =
-                crate::texture::decode(&bytes, &limits).map_err(|e| refused(e.into()))?;
+            let (image, alpha) = crate::texture::decode(&bytes, &limits, parsed.sprite.is_some())
+                .map_err(|e| refused(e.into()))?;
             texture = Some(load_context.add_labeled_asset("texture".to_string(), image));
-            mask = parsed.sprite.is_some().then_some(alpha);
+            mask = alpha;
         }
         let rig = Rig::from_file_with_mask(&file, parsed, mask.as_ref(), &limits)?;
         let mut asset = CageAsset::from_rig(rig);

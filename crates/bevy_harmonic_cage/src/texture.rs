@@ -11,9 +11,13 @@ use bevy::asset::RenderAssetUsages;
 use bevy::image::Image;
 use harmonic_cage_rig::{AlphaMask, ImageError, Limits};
 
-/// Decodes `bytes` within `limits`: the texture, and its alpha (row 0 at the top; an image
-/// without alpha is opaque).
-pub(crate) fn decode(bytes: &[u8], limits: &Limits) -> Result<(Image, AlphaMask), ImageError> {
+/// Decodes `bytes` within `limits`: the texture, and (when `with_alpha`: a sprite's image) its
+/// alpha, row 0 at the top (an image without alpha is opaque).
+pub(crate) fn decode(
+    bytes: &[u8],
+    limits: &Limits,
+    with_alpha: bool,
+) -> Result<(Image, Option<AlphaMask>), ImageError> {
     let failed = |e: image::ImageError| ImageError::Decode(e.to_string());
     let reader = || {
         image::ImageReader::new(std::io::Cursor::new(bytes))
@@ -37,7 +41,7 @@ pub(crate) fn decode(bytes: &[u8], limits: &Limits) -> Result<(Image, AlphaMask)
         Some((u64::from(width) * u64::from(height)).saturating_mul(8) + (1 << 20));
     reader.limits(decoder_limits);
     let decoded = reader.decode().map_err(failed)?;
-    let mask = alpha(&decoded)?;
+    let mask = with_alpha.then(|| alpha(&decoded)).transpose()?;
     Ok((
         Image::from_dynamic(decoded, true, RenderAssetUsages::default()),
         mask,

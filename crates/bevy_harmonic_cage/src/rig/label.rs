@@ -8,7 +8,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use bevy::asset::{AssetEvent, LoadState, RenderAssetUsages};
+use bevy::asset::{AssetEvent, AssetLoadError, LoadState, RenderAssetUsages};
 use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology};
 use bevy::prelude::*;
 
@@ -81,7 +81,10 @@ pub(super) fn prepare_rigs(
     server: Res<AssetServer>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
+    mut refused: Local<HashMap<AssetId<CageAsset>, Option<Arc<AssetLoadError>>>>,
 ) {
+    // Each file's load state once a frame (it takes the asset server's lock), not once per rig.
+    refused.clear();
     for (entity, rig, mut state, mut status, mut pose) in &mut rigs {
         let id = rig.asset.id();
         if state.prepared.is_some_and(|(prepared, _)| prepared != id) {
@@ -95,10 +98,13 @@ pub(super) fn prepare_rigs(
             pose.0.clear();
             *status = RigStatus::Pending;
         }
-        let load = match server.get_load_state(id) {
-            Some(LoadState::Failed(load)) => Some(load),
-            _ => None,
-        };
+        let load = refused
+            .entry(id)
+            .or_insert_with(|| match server.get_load_state(id) {
+                Some(LoadState::Failed(load)) => Some(load),
+                _ => None,
+            })
+            .clone();
         let Some(asset) = assets.get(id) else {
             if let Some(load) = load {
                 // The server hands out the same shared error every frame: one message per
@@ -143,15 +149,14 @@ pub(super) fn prepare_rigs(
                 failed.write(RigFailed { entity, error });
             }
             pose.0 = asset.rest_pose();
-        } else if fresh && !state.rest.is_empty() && pose.0 == state.rest {
-            // A rig at rest stays at rest when its rest cage is edited (not posed as the old one).
-            let rest = asset.rest_pose();
-            if pose.0 != rest {
-                pose.0 = rest;
-            }
         }
         if fresh {
-            state.rest = asset.rest_pose();
+            let rest = asset.rest_pose();
+            // A rig at rest stays at rest when its rest cage is edited (not posed as the old one).
+            if !state.rest.is_empty() && pose.0 == state.rest && pose.0 != rest {
+                pose.0 = rest.clone();
+            }
+            state.rest = rest;
             state.prepared = Some(current);
         }
     }
@@ -162,7 +167,7 @@ pub(super) fn prepare_rigs(
 fn report_refused(
     entity: Entity,
     state: &mut RigState,
-    load: &Arc<bevy::asset::AssetLoadError>,
+    load: &Arc<AssetLoadError>,
     failed: &mut MessageWriter<RigFailed>,
     set_status: impl FnOnce(Arc<CageRigError>),
 ) {
