@@ -182,6 +182,10 @@ pub enum SolveError {
         /// Rounds spent.
         rounds: usize,
     },
+    /// The graded mesh could not follow the cage (points that rounding made coincide, or
+    /// constraints that rounding made cross: a cage with edges far closer than its size).
+    #[error("the graded mesh could not be built: {0}")]
+    Mesh(String),
     /// The solve was asked to stop ([`Progress::cancel`](crate::Progress::cancel)) and did.
     #[error("the solve was cancelled")]
     Cancelled,

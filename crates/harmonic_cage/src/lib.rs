@@ -31,11 +31,19 @@
 //!      four vertices per pass, in the weights table itself; beyond the weights it keeps the
 //!      coarse levels (1.4x the weights in all at 1024 x 1024 with the human cage)
 //!      ([`GridSolver`] picks between the two; `Auto` switches at [`MULTIGRID_FROM_NODES`]);
+//!    - [`GradedSolver`]: not on the grid but on a constrained Delaunay mesh graded toward the
+//!      cage's corners (the grid's cell size far from them), linear finite elements, one sparse
+//!      Cholesky factorisation. Where characters bend (crotch, armpits) the uniform grid's error
+//!      is first order and jumps with how the grid falls on the corner; the graded mesh's falls
+//!      steadily with the resolution, below 1e-3 at the default 128 cells on the example
+//!      character;
 //!    - [`PrototypeSolver`], the student prototype's Gauss-Seidel, reproduced exactly as a baseline.
 //! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in
 //!    full cells, linear over a constrained triangulation in cells the boundary cuts, the exact edge
 //!    interpolation on the boundary. Points outside follow the caller's [`Outside`] policy.
-//!    [`MeanValueCoordinates`] sit behind the same trait; [`GreenCoordinates`] (which add
+//!    [`GradedCoordinates`] interpolate linearly over the graded mesh's triangles; a
+//!    [`GridSolver`] choice gives either as a [`HarmonicField`]. [`MeanValueCoordinates`] sit
+//!    behind the same trait; [`GreenCoordinates`] (which add
 //!    edge-normal terms) have their own evaluate and deform.
 //! 6. [`Binding`] stores one `f32` row of weights per mesh vertex; [`Binding::deform`] is a pure
 //!    function of the cage pose. [`bind`] makes one with the [`Method`] of your choice.
@@ -75,9 +83,13 @@
 //!   sweep           the sweep-line test (large cages), exact, in O(n log n)
 //! grid/           the grid and the memory budget
 //!   labels          exterior / boundary / interior nodes and cells
+//! mesh/           the graded mesh: a constrained Delaunay triangulation of the cage's inside
+//!   sizing          how large its triangles are at each point (graded toward the corners)
+//!   points          its points: along the edges, and from a quadtree inside
 //! coordinates/    the Coordinates trait and the outside policy
 //!   table           the weights table of a grid solve (columns in blocks of four)
 //!   harmonic        HarmonicCoordinates: the continuous look-up of solved weights
+//!   graded          GradedCoordinates: the look-up over the graded mesh
 //!   mean_value      mean value coordinates (closed form)
 //!   green           Green coordinates (closed form, with edge-normal terms)
 //! solve/          the Solver trait, SolveReport, what every grid solver shares
@@ -85,6 +97,7 @@
 //!   factor          the sparse Cholesky factor (faer)
 //!   cholesky        the direct solver
 //!   multigrid/      the multigrid solver: finest, coarse, cycle, derived, lanes
+//!   graded          linear finite elements on the graded mesh
 //!   prototype       the student prototype's Gauss-Seidel, as a baseline
 //! bind/           Method, BindSettings, bind()
 //!   estimate        a solve's memory and time, known before it runs
@@ -118,6 +131,7 @@ mod coordinates;
 mod error;
 mod geometry;
 mod grid;
+mod mesh;
 mod progress;
 mod solve;
 mod validate;
@@ -129,10 +143,11 @@ pub use bind::{
     BindReport, BindSettings, GridSolver, GridSolvers, Method, RigError, bind, bind_with_progress,
 };
 pub use cage::{BoundaryPoint, Cage, Location};
+pub use coordinates::graded::GradedCoordinates;
 pub use coordinates::green::{GreenCoordinates, GreenWeights};
 pub use coordinates::harmonic::HarmonicCoordinates;
 pub use coordinates::mean_value::MeanValueCoordinates;
-pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, Outside, reproduce};
+pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, HarmonicField, Outside, reproduce};
 pub use error::{CageError, LookupError, SettingsError, SolveError, human_bytes};
 pub use grid::labels::{Label, Labels};
 pub use grid::{
@@ -140,8 +155,9 @@ pub use grid::{
 };
 pub use progress::Progress;
 pub use solve::{
-    CholeskySolver, MULTIGRID_FROM_NODES, MultigridSolver, PrototypeField, PrototypeSolver,
-    SolveReport, Solver, SolverKind,
+    CholeskySolver, GradedSolver, MULTIGRID_FROM_NODES, MultigridSolver, PrototypeField,
+    PrototypeSolver, SolveReport, Solver, SolverKind, estimated_graded_bytes,
+    estimated_graded_points,
 };
 pub use validate::{
     Clearance, EXTENT_SLACK, FirstFault, MeshMismatch, MotionError, MotionFault, PoseCheck,

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! harmonic-cage weights CAGE --at POINTS.csv [--method harmonic|mvc|green] [--cells N | --s S]
-//!                            [--tolerance T] [--solver auto|cholesky|multigrid] [--threads N]
+//!                            [--tolerance T] [--solver auto|cholesky|multigrid|graded] [--threads N]
 //!                            [--outside error|clamp|extrapolate] [--memory-budget MIB] --out W.csv
 //! harmonic-cage bake RIG.cage.ron [--out FILE] [--memory-budget MIB]
 //! harmonic-cage validate FILE...

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use harmonic_cage::{
-    Coordinates, GreenCoordinates, Grid, GridSolver, GridSolvers, MeanValueCoordinates, Outside,
+    Coordinates, GreenCoordinates, GridSolver, GridSolvers, MeanValueCoordinates, Outside,
     Resolution,
 };
 
@@ -31,6 +31,9 @@ pub enum SolverArg {
     Cholesky,
     /// Multigrid V-cycles: peak memory about 1.4x the weights.
     Multigrid,
+    /// Linear finite elements on a mesh graded toward the cage's corners: accurate where the
+    /// uniform grid is not.
+    Graded,
 }
 
 impl From<SolverArg> for GridSolver {
@@ -39,6 +42,7 @@ impl From<SolverArg> for GridSolver {
             SolverArg::Auto => GridSolver::Auto,
             SolverArg::Cholesky => GridSolver::Cholesky,
             SolverArg::Multigrid => GridSolver::Multigrid,
+            SolverArg::Graded => GridSolver::Graded,
         }
     }
 }
@@ -125,12 +129,18 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
     let n = cage.len();
     let rows: Vec<Vec<f64>> = match method {
         MethodArg::Harmonic => {
-            let grid = Grid::fit(&cage, resolution, budget)?;
             let solver = args
                 .solver
                 .map(GridSolver::from)
                 .or(from_file.map(|s| s.solver))
                 .unwrap_or_default();
+            let settings = harmonic_cage::BindSettings {
+                resolution,
+                memory_budget: budget,
+                solver,
+                ..Default::default()
+            };
+            let grid = settings.grid(&cage)?;
             let solvers = GridSolvers::new(tolerance, budget, args.threads);
             let (coords, report, fallback) =
                 solver.solve(&solvers, &cage, &grid, &harmonic_cage::Progress::new())?;

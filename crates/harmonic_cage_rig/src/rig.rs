@@ -5,8 +5,8 @@ use std::path::Path;
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::{
-    BakeError, BindSettings, Binding, Cage, CageError, Grid, GridSolver, Method, Outside, Problem,
-    Resolution, RigError, SettingsError, bake_key, bind, check_rest, read_baked,
+    BakeError, BindSettings, Binding, Cage, CageError, GridSolver, Outside, Problem, Resolution,
+    RigError, SettingsError, bake_key, bind, check_rest, read_baked,
 };
 use thiserror::Error;
 
@@ -495,14 +495,12 @@ impl Rig {
             outside: parsed.outside,
             solver: parsed.solver.grid_solver,
         };
-        if settings.method == Method::Harmonic {
-            Grid::fit(&cage, settings.resolution, settings.memory_budget).map_err(|source| {
-                CageFileError::Solver {
-                    file: name(),
-                    source,
-                }
+        settings
+            .check_budget(&cage)
+            .map_err(|source| CageFileError::Solver {
+                file: name(),
+                source,
             })?;
-        }
         Ok(Self {
             name: name(),
             cage,

@@ -12,13 +12,13 @@ use thiserror::Error;
 
 use crate::cage::Cage;
 use crate::coordinates::green::GreenCoordinates;
-use crate::coordinates::harmonic::HarmonicCoordinates;
 use crate::coordinates::mean_value::MeanValueCoordinates;
-use crate::coordinates::{Coordinates, Outside};
+use crate::coordinates::{Coordinates, HarmonicField, Outside};
 use crate::error::{SettingsError, SolveError};
 use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes};
 use crate::progress::Progress;
 use crate::solve::cholesky::CholeskySolver;
+use crate::solve::graded::GradedSolver;
 use crate::solve::multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
 use crate::solve::{SolveReport, Solver};
 use binding::{BindError, Binding};
@@ -36,12 +36,17 @@ pub enum Method {
     Green,
 }
 
-/// Which solver computes harmonic coordinates on the grid. Both solve the same discrete system to
-/// the same tolerance; they differ in speed and memory (`docs/benchmarks.md`).
+/// Which discretisation and solver compute harmonic coordinates. The resolution setting sizes
+/// all of them: the grid's cells, or the graded mesh's largest triangles.
+///
+/// The uniform grid's solvers (`Auto`, `Cholesky`, `Multigrid`) solve the same discrete system
+/// to the same tolerance and differ in speed and memory. `Graded` solves on a mesh graded toward
+/// the cage's corners, where the grid's error is largest (`docs/benchmarks.md`, *Convergence*).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 pub enum GridSolver {
-    /// Cholesky below [`MULTIGRID_FROM_NODES`] grid nodes, multigrid from there on. The default.
+    /// On the uniform grid: Cholesky below [`MULTIGRID_FROM_NODES`] grid nodes, multigrid from
+    /// there on. The default.
     #[default]
     Auto,
     /// [`CholeskySolver`]: fastest on small and medium grids, exact to round-off, but its factor
@@ -49,6 +54,10 @@ pub enum GridSolver {
     Cholesky,
     /// [`MultigridSolver`]: its peak memory is about 1.4x the weights' own (one thread).
     Multigrid,
+    /// [`GradedSolver`]: linear finite elements on a mesh graded toward the corners, the grid's
+    /// cell size far from them. Accurate where characters bend, and its error falls steadily
+    /// with the resolution.
+    Graded,
 }
 
 impl GridSolver {
@@ -72,14 +81,22 @@ impl GridSolver {
         cage: &Cage,
         grid: &Grid,
         progress: &Progress,
-    ) -> Result<(HarmonicCoordinates, SolveReport, Option<SolveError>), SolveError> {
-        let direct = || solvers.cholesky.solve_with_progress(cage, grid, progress);
-        if self.resolve(grid) != GridSolver::Multigrid {
-            return direct().map(|(field, report)| (field, report, None));
+    ) -> Result<(HarmonicField, SolveReport, Option<SolveError>), SolveError> {
+        let direct = || {
+            let (field, report) = solvers.cholesky.solve_with_progress(cage, grid, progress)?;
+            Ok((HarmonicField::Grid(field), report))
+        };
+        match self.resolve(grid) {
+            GridSolver::Multigrid => {}
+            GridSolver::Graded => {
+                let (field, report) = solvers.graded.solve_with_progress(cage, grid, progress)?;
+                return Ok((HarmonicField::Graded(field), report, None));
+            }
+            _ => return direct().map(|(field, report)| (field, report, None)),
         }
         let multigrid = solvers.multigrid.solve_with_progress(cage, grid, progress);
         match multigrid {
-            Ok((field, report)) => Ok((field, report, None)),
+            Ok((field, report)) => Ok((HarmonicField::Grid(field), report, None)),
             // What the settings or the grid refuse, the direct solver refuses too.
             // So does a cancelled solve not want another one.
             Err(
@@ -99,13 +116,15 @@ impl GridSolver {
     }
 }
 
-/// The two real grid solvers as a [`GridSolver`] choice runs them.
+/// The real solvers as a [`GridSolver`] choice runs them.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct GridSolvers {
     /// The direct solver (below [`MULTIGRID_FROM_NODES`], and `Auto`'s fallback).
     pub cholesky: CholeskySolver,
     /// The multigrid solver (from [`MULTIGRID_FROM_NODES`] on).
     pub multigrid: MultigridSolver,
+    /// The graded mesh's solver.
+    pub graded: GradedSolver,
 }
 
 impl GridSolvers {
@@ -122,6 +141,11 @@ impl GridSolvers {
                 memory_budget,
                 threads: threads.max(1),
                 ..MultigridSolver::default()
+            },
+            graded: GradedSolver {
+                tolerance,
+                memory_budget,
+                ..GradedSolver::default()
             },
         }
     }
@@ -155,6 +179,19 @@ impl Default for BindSettings {
             outside: Outside::Error,
             solver: GridSolver::Auto,
         }
+    }
+}
+
+impl BindSettings {
+    /// The grid these settings fit around `cage`. For the graded mesh it only sizes the
+    /// triangles and is never allocated, so the grid solvers' budget check is left to the
+    /// graded solver's own.
+    pub fn grid(&self, cage: &Cage) -> Result<Grid, SettingsError> {
+        let budget = match self.solver {
+            GridSolver::Graded => u64::MAX,
+            _ => self.memory_budget,
+        };
+        Grid::fit(cage, self.resolution, budget)
     }
 }
 
@@ -215,7 +252,7 @@ pub fn bind_with_progress(
     let (mut solve, mut fallback) = (None, None);
     let binding = match settings.method {
         Method::Harmonic => {
-            let grid = Grid::fit(cage, settings.resolution, settings.memory_budget)?;
+            let grid = settings.grid(cage)?;
             let solvers = GridSolvers::new(settings.tolerance, settings.memory_budget, 1);
             let (coordinates, report, failed) =
                 settings.solver.solve(&solvers, cage, &grid, progress)?;

@@ -299,7 +299,7 @@ impl Coordinates for HarmonicCoordinates {
 /// reports is that of the weights in use; projecting there instead would move rows next to the
 /// boundary, whose diagonal is up to `1 / SNAP` times the others', far in the residual while
 /// moving them by round-off only. Moves no weight by more than the solve's error.
-fn project(row: &mut [f64]) {
+pub(crate) fn project(row: &mut [f64]) {
     // (`if w < 0`, not `max`: a NaN stays NaN.)
     row.iter_mut().filter(|w| **w < 0.0).for_each(|w| *w = 0.0);
     let sum: f64 = row.iter().sum();

@@ -1,6 +1,7 @@
 //! The one small interface every kind of cage coordinates sits behind, in the spirit of CGAL's
 //! `Barycentric_coordinates_2`: give a point, get one weight per cage vertex.
 
+pub(crate) mod graded;
 pub(crate) mod green;
 pub(crate) mod harmonic;
 pub(crate) mod mean_value;
@@ -94,6 +95,33 @@ pub trait Coordinates {
         let mut out = vec![0.0; self.vertex_count()];
         self.coordinates_at(p, outside, &mut out)?;
         Ok(out)
+    }
+}
+
+/// Harmonic coordinates from either discretisation: what a [`GridSolver`](crate::GridSolver)
+/// choice gives back.
+#[derive(Debug, Clone)]
+pub enum HarmonicField {
+    /// Solved on the uniform grid ([`CholeskySolver`](crate::CholeskySolver) or
+    /// [`MultigridSolver`](crate::MultigridSolver)).
+    Grid(harmonic::HarmonicCoordinates),
+    /// Solved on a graded mesh ([`GradedSolver`](crate::GradedSolver)).
+    Graded(graded::GradedCoordinates),
+}
+
+impl Coordinates for HarmonicField {
+    fn cage(&self) -> &Cage {
+        match self {
+            HarmonicField::Grid(c) => c.cage(),
+            HarmonicField::Graded(c) => c.cage(),
+        }
+    }
+
+    fn evaluate_inside(&self, p: DVec2, out: &mut [f64]) -> Result<(), LookupError> {
+        match self {
+            HarmonicField::Grid(c) => c.evaluate_inside(p, out),
+            HarmonicField::Graded(c) => c.evaluate_inside(p, out),
+        }
     }
 }
 

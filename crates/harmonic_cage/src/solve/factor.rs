@@ -33,6 +33,13 @@ impl Factor {
         )
     }
 
+    /// A factor in a fill-reducing order of faer's choosing (minimum degree), by supernodes
+    /// where faer finds them worth it: for a graded mesh's unknowns, which come in no geometric
+    /// order.
+    pub(crate) fn reordered(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
+        Self::with_ordering(matrix, SymmetricOrdering::Amd, SupernodalThreshold::AUTO)
+    }
+
     /// A column-by-column factor in a fill-reducing order of faer's choosing, for the multigrid
     /// solver's small coarsest level. Its solves use no dense kernels, so the solver's threads do
     /// not each set up the dense kernels' per-thread packing buffers (hundreds of MiB of address

@@ -11,6 +11,7 @@
 
 pub(crate) mod cholesky;
 pub(crate) mod factor;
+pub(crate) mod graded;
 pub(crate) mod laplacian;
 pub(crate) mod multigrid;
 pub(crate) mod prototype;
@@ -26,6 +27,7 @@ use crate::grid::{Grid, check_needed};
 use crate::progress::Progress;
 
 pub use cholesky::CholeskySolver;
+pub use graded::{GradedSolver, estimated_graded_bytes, estimated_graded_points};
 pub use multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
 pub use prototype::{PrototypeField, PrototypeSolver};
 
@@ -41,6 +43,8 @@ pub enum SolverKind {
     Cholesky,
     /// The multigrid solver ([`MultigridSolver`]).
     Multigrid,
+    /// Linear finite elements on a graded mesh ([`GradedSolver`]).
+    Graded,
 }
 
 impl SolverKind {
@@ -50,6 +54,7 @@ impl SolverKind {
             SolverKind::Prototype => "prototype",
             SolverKind::Cholesky => "cholesky",
             SolverKind::Multigrid => "multigrid",
+            SolverKind::Graded => "graded",
         }
     }
 }

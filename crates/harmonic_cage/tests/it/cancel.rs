@@ -37,6 +37,7 @@ fn a_cancelled_handle_stops_every_method_and_solver_before_it_starts() {
             (Method::Harmonic, GridSolver::Cholesky),
             (Method::Harmonic, GridSolver::Multigrid),
             (Method::Harmonic, GridSolver::Auto),
+            (Method::Harmonic, GridSolver::Graded),
             (Method::MeanValue, GridSolver::Auto),
             (Method::Green, GridSolver::Auto),
         ] {
@@ -72,6 +73,7 @@ fn cancelling_a_running_solve_stops_it() {
         (GridSolver::Multigrid, 0.1),
         (GridSolver::Auto, 0.0),
         (GridSolver::Cholesky, 0.0),
+        (GridSolver::Graded, 0.0),
     ] {
         let progress = Progress::new();
         let watcher = {

@@ -1,35 +1,44 @@
 //! The defining properties of harmonic coordinates, checked at thousands of points on four cages,
-//! including points within one cell of the boundary, on edges and on vertices, for both real
-//! solvers.
+//! including points within one cell of the boundary, on edges and on vertices, for both grid
+//! solvers and the graded mesh.
 
 use crate::common;
 
 use glam::DVec2;
 use harmonic_cage::{
-    Cage, CholeskySolver, Coordinates, Grid, MultigridSolver, Outside, Resolution, Solver,
-    reproduce,
+    Cage, CholeskySolver, Coordinates, GradedSolver, Grid, HarmonicField, MultigridSolver, Outside,
+    Resolution, Solver, reproduce,
 };
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 enum Which {
     Cholesky,
     Multigrid,
+    Graded,
 }
 
-fn solve(cage: &Cage, cells: u32) -> (harmonic_cage::HarmonicCoordinates, Grid) {
+fn solve(cage: &Cage, cells: u32) -> (HarmonicField, Grid) {
     solve_with(cage, cells, Which::Cholesky)
 }
 
-fn solve_with(cage: &Cage, cells: u32, which: Which) -> (harmonic_cage::HarmonicCoordinates, Grid) {
+fn solve_with(cage: &Cage, cells: u32, which: Which) -> (HarmonicField, Grid) {
     let grid = Grid::fit(
         cage,
         Resolution::CellsOnLongerSide(cells),
         harmonic_cage::DEFAULT_MEMORY_BUDGET,
     )
     .unwrap();
+    let grid_field = |(f, r)| (HarmonicField::Grid(f), r);
     let (field, report) = match which {
-        Which::Cholesky => CholeskySolver::with_tolerance(1e-12).solve(cage, &grid),
-        Which::Multigrid => MultigridSolver::with_tolerance(1e-12).solve(cage, &grid),
+        Which::Cholesky => CholeskySolver::with_tolerance(1e-12)
+            .solve(cage, &grid)
+            .map(grid_field),
+        Which::Multigrid => MultigridSolver::with_tolerance(1e-12)
+            .solve(cage, &grid)
+            .map(grid_field),
+        Which::Graded => GradedSolver::with_tolerance(1e-12)
+            .solve(cage, &grid)
+            .map(|(f, r)| (HarmonicField::Graded(f), r)),
     }
     .unwrap();
     assert!(report.residual <= 1e-12, "residual {}", report.residual);
@@ -115,18 +124,50 @@ fn multigrid_humanoid_cage_properties() {
 }
 
 #[test]
+fn graded_convex_cage_properties() {
+    check_properties_with("convex (graded)", &common::convex(), Which::Graded);
+}
+
+#[test]
+fn graded_star_cage_properties() {
+    check_properties_with("star (graded)", &common::star(), Which::Graded);
+}
+
+#[test]
+fn graded_u_cage_properties() {
+    check_properties_with("U (graded)", &common::u_shape(), Which::Graded);
+}
+
+#[test]
+fn graded_humanoid_cage_properties() {
+    check_properties_with("humanoid (graded)", &common::humanoid(), Which::Graded);
+}
+
+#[test]
+fn graded_character_cage_properties() {
+    check_properties_with("character (graded)", &common::character(), Which::Graded);
+}
+
+#[test]
 fn clockwise_cage_keeps_the_callers_order() {
     let ccw = common::convex();
     let cw = Cage::new(ccw.vertices().iter().rev().copied()).unwrap();
     assert!(!cw.is_counter_clockwise());
-    let (a, _) = solve(&ccw, 48);
-    let (b, _) = solve(&cw, 48);
-    let n = ccw.len();
-    for p in common::sample_points(&ccw, 200, 0.1) {
-        let wa = a.coordinates(p, Outside::Error).unwrap();
-        let wb = b.coordinates(p, Outside::Error).unwrap();
-        for i in 0..n {
-            assert!((wa[i] - wb[n - 1 - i]).abs() < 1e-9, "vertex {i} at {p}");
+    for which in [Which::Cholesky, Which::Graded] {
+        let (a, _) = solve_with(&ccw, 48, which);
+        let (b, _) = solve_with(&cw, 48, which);
+        let n = ccw.len();
+        for p in common::sample_points(&ccw, 200, 0.1) {
+            let wa = a.coordinates(p, Outside::Error).unwrap();
+            let wb = b.coordinates(p, Outside::Error).unwrap();
+            for i in 0..n {
+                // (The graded mesh is the same mesh either way round: the same weights, to
+                // the solve's round-off.)
+                assert!(
+                    (wa[i] - wb[n - 1 - i]).abs() < 1e-9,
+                    "{which:?}: vertex {i} at {p}"
+                );
+            }
         }
     }
 }
@@ -134,7 +175,13 @@ fn clockwise_cage_keeps_the_callers_order() {
 #[test]
 fn vertices_get_unit_vectors_and_edges_linear_interpolation() {
     let cage = common::humanoid();
-    let (field, _) = solve(&cage, 64);
+    for which in [Which::Cholesky, Which::Graded] {
+        let (field, _) = solve_with(&cage, 64, which);
+        check_boundary_values(&cage, &field);
+    }
+}
+
+fn check_boundary_values(cage: &Cage, field: &HarmonicField) {
     for (i, a, b) in cage.edges() {
         let w = field.coordinates(a, Outside::Error).unwrap();
         for (k, wk) in w.iter().enumerate() {
@@ -152,6 +199,38 @@ fn vertices_get_unit_vectors_and_edges_linear_interpolation() {
             "edge {i}: {w:?}"
         );
     }
+}
+
+/// The graded look-up at pairs of points 1e-7 apart, every 1e-3 along lines through the star
+/// (thousands of triangles' sides crossed): no jumps, as the triangles' linear pieces meet
+/// along their sides.
+#[test]
+fn graded_lookup_is_continuous() {
+    let cage = common::star();
+    let (field, _) = solve_with(&cage, 40, Which::Graded);
+    let step = DVec2::new(1e-7, 0.0);
+    let (mut worst, mut count) = (0.0f64, 0);
+    for y in [-2.9, -1.3, 0.01, 0.7, 1.9, 3.3] {
+        for k in 0..10_000 {
+            let p = DVec2::new(-5.0 + k as f64 * 1e-3, y);
+            if !(cage.contains(p) && cage.contains(p + step)) {
+                continue;
+            }
+            let a = field.coordinates(p, Outside::Error).unwrap();
+            let b = field.coordinates(p + step, Outside::Error).unwrap();
+            let jump = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            worst = worst.max(jump);
+            count += 1;
+        }
+    }
+    assert!(count > 10_000, "{count} pairs");
+    // A weight's gradient is at most a few per unit length here; a jump of 1e-4 over 1e-7 is a
+    // discontinuity.
+    assert!(worst < 1e-4, "weights jump by {worst:e} over 1e-7");
 }
 
 #[test]
@@ -222,7 +301,7 @@ mod random_cages {
         #![proptest_config(ProptestConfig::with_cases(24))]
 
         /// Random star-shaped cages (random radii at sorted angles): the properties hold everywhere,
-        /// for both solvers, and the two agree.
+        /// for both grid solvers and the graded mesh, and the two grid solvers agree.
         #[test]
         fn properties_hold_on_random_star_shaped_cages(
             radii in proptest::collection::vec(0.3f64..3.0, 3..14),
@@ -238,11 +317,13 @@ mod random_cages {
             let cage = Cage::new(points).unwrap();
             let (direct, grid) = solve_with(&cage, 48, Which::Cholesky);
             let (iterative, _) = solve_with(&cage, 48, Which::Multigrid);
-            let (mut w, mut v) = (vec![0.0; k], vec![0.0; k]);
+            let (graded, _) = solve_with(&cage, 48, Which::Graded);
+            let (mut w, mut v, mut g) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
             for p in common::sample_points(&cage, 200, grid.spacing) {
                 direct.coordinates_at(p, Outside::Error, &mut v).unwrap();
                 iterative.coordinates_at(p, Outside::Error, &mut w).unwrap();
-                for w in [&w, &v] {
+                graded.coordinates_at(p, Outside::Error, &mut g).unwrap();
+                for w in [&w, &v, &g] {
                     prop_assert!((w.iter().sum::<f64>() - 1.0).abs() <= 1e-12);
                     prop_assert!(w.iter().all(|x| *x >= -1e-12));
                     prop_assert!(

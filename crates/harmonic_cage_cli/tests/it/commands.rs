@@ -207,6 +207,21 @@ fn weights_solvers_agree() {
             "multigrid on {threads} threads differs by {worst}"
         );
     }
+    // The graded mesh is another discretisation: its weights are the same functions to the
+    // discretisation's error (the uniform grid's, at 128 cells, a few 1e-2 next to the corners),
+    // rows of non-negative weights summing to one.
+    let graded = solve("graded", "1");
+    assert_eq!(direct.len(), graded.len());
+    for (a, b) in direct.iter().zip(&graded) {
+        assert!((b.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{b:?}");
+        assert!(b.iter().all(|w| *w >= 0.0), "{b:?}");
+        let apart = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(apart < 0.1, "graded and direct {apart} apart");
+    }
     let bad = run(&[
         "weights", "x.json", "--at", "y.csv", "--solver", "lu", "--out", "z",
     ]);

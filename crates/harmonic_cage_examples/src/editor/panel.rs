@@ -78,6 +78,7 @@ pub(super) fn panel(
                         GridSolver::Auto,
                         GridSolver::Cholesky,
                         GridSolver::Multigrid,
+                        GridSolver::Graded,
                     ] {
                         ui.selectable_value(&mut editor.grid_solver, s, format!("{s:?}"));
                     }

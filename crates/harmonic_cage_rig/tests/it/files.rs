@@ -206,6 +206,21 @@ fn the_grid_solver_is_read_and_keys_the_baked_weights() {
     assert_eq!(report.solve.map(|s| s.solver.name()), Some("multigrid"));
     assert_eq!(binding.mesh_vertices(), 3);
     assert_eq!(chosen.bind().unwrap().mesh_vertices(), 3);
+    let graded = load(&format!(
+        "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Graded))"
+    ))
+    .unwrap();
+    assert_eq!(graded.settings.solver, GridSolver::Graded);
+    assert_ne!(graded.bake_key(), chosen.bake_key());
+    let (binding, report) = harmonic_cage::bind_with_progress(
+        &graded.cage,
+        &graded.rest_mesh(),
+        &graded.settings,
+        &harmonic_cage::Progress::new(),
+    )
+    .unwrap();
+    assert_eq!(report.solve.map(|s| s.solver.name()), Some("graded"));
+    assert_eq!(binding.mesh_vertices(), 3);
     let err = load(&format!(
         "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Lu))"
     ))

@@ -1,0 +1,292 @@
+//! The graded solver: linear finite elements on a constrained Delaunay mesh graded toward the
+//! cage's corners ([`crate::mesh`]), one sparse Cholesky factorisation for every cage vertex.
+//!
+//! # Why
+//! Every character cage has reflex corners (crotch, armpits, neck), where harmonic coordinates
+//! are not smooth. On a uniform grid the error there is first order and depends on how the grid
+//! happens to fall on the corner, so a finer grid can give a worse rig. The graded mesh puts its
+//! resolution at the corners, and its error falls steadily with the resolution setting
+//! (`docs/benchmarks.md`, *Convergence*). What makes the grid solve right carries over: boundary
+//! values exactly linear along every edge (the edges' points carry them), a Delaunay mesh's
+//! M-matrix (non-negative weights that sum to one), exact linear precision (linear functions are
+//! harmonic and linear elements hold them), and the same budget, progress and cancellation.
+
+use faer::Mat;
+use faer::sparse::{SparseColMat, Triplet};
+
+use super::factor::Factor;
+use super::{SolveReport, Solver, SolverKind, check_tolerance};
+use crate::cage::Cage;
+use crate::coordinates::graded::GradedCoordinates;
+use crate::error::{SettingsError, SolveError};
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, NONE, check_needed};
+use crate::mesh::GradedMesh;
+use crate::mesh::sizing::Sizing;
+use crate::progress::{Progress, SOLVED};
+
+/// Linear finite elements on a graded mesh, sized by the grid's cell far from the corners.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GradedSolver {
+    /// Required relative residual `||B - A X||_F / ||B||_F`.
+    pub tolerance: f64,
+    /// At most this many refinement steps after the first solve.
+    pub max_refinements: usize,
+    /// Refuse meshes whose solve would need more bytes than this.
+    pub memory_budget: u64,
+}
+
+impl Default for GradedSolver {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            max_refinements: 3,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
+        }
+    }
+}
+
+/// Bytes per mesh point and cage vertex: the right-hand sides, the solution and the field's
+/// values (8 bytes each).
+const BYTES_PER_VALUE: u128 = 24;
+
+/// Bytes per mesh point besides its values: the triangulation (about 150), the matrix and the
+/// sparse factor in a minimum-degree order (measured 150 to 250 on the example cages), the
+/// bookkeeping.
+const BYTES_PER_POINT: u128 = 450;
+
+/// Bytes a graded solve with `points` mesh points needs for a cage of `vertices` vertices.
+pub fn estimated_graded_bytes(points: usize, vertices: usize) -> u128 {
+    (points as u128).saturating_mul(BYTES_PER_VALUE * vertices as u128 + BYTES_PER_POINT)
+}
+
+/// Points a graded mesh of `cage` with largest triangles `far` will have, roughly, without
+/// making it: the cage's area over the far size squared, times the share the grading adds
+/// (measured 2.1 to 2.4 on the seed human cage and the example character at 64 to 512 cells;
+/// counted as 3), plus the boundary's points.
+pub fn estimated_graded_points(cage: &Cage, far: f64) -> usize {
+    let area = cage.signed_area().abs();
+    let perimeter: f64 = cage.edges().map(|(_, a, b)| a.distance(b)).sum();
+    let points = 3.0 * area / (far * far) + 2.0 * perimeter / far;
+    points.min(usize::MAX as f64 / 2.0) as usize
+}
+
+impl GradedSolver {
+    /// A solver with the given relative-residual tolerance.
+    pub fn with_tolerance(tolerance: f64) -> Self {
+        Self {
+            tolerance,
+            ..Self::default()
+        }
+    }
+
+    /// The mesh points the memory budget allows for a cage of `vertices` vertices.
+    fn point_limit(&self, vertices: usize) -> usize {
+        let per = BYTES_PER_VALUE * vertices as u128 + BYTES_PER_POINT;
+        (u128::from(self.memory_budget) / per).min(u32::MAX as u128 / 2) as usize
+    }
+}
+
+impl Solver for GradedSolver {
+    type Field = GradedCoordinates;
+
+    /// Sizes the mesh by `grid.spacing` (the grid's cells are the largest triangles' size; its
+    /// nodes are not used). Moves `progress` through the stages (mesh, assembly, factorisation,
+    /// solves); the factorisation is one call into faer.
+    fn solve_with_progress(
+        &self,
+        cage: &Cage,
+        grid: &Grid,
+        progress: &Progress,
+    ) -> Result<(GradedCoordinates, SolveReport), SolveError> {
+        check_tolerance(self.tolerance)?;
+        let started = web_time::Instant::now();
+        let n = cage.len();
+        let limit = self.point_limit(n);
+        let sizing = Sizing::new(cage, grid.spacing);
+        let too_many = || over_budget(grid, n, limit, self.memory_budget);
+        let mesh = GradedMesh::new(cage, &sizing, limit, progress, &too_many)?;
+        let points = mesh.vertex_count();
+        let needed = estimated_graded_bytes(points, n);
+        check_needed(
+            grid.cells_x as u64,
+            grid.cells_y as u64,
+            n,
+            needed,
+            self.memory_budget,
+        )?;
+        progress.check()?;
+        progress.set(0.3 * SOLVED);
+
+        let edges: Vec<(usize, usize, f64)> = mesh.edge_weights().collect();
+        let ids = number_unknowns(&mesh);
+        let count = ids.iter().filter(|id| **id != NONE).count();
+        if count == 0 {
+            return Err(SolveError::NoInteriorNodes {
+                spacing: grid.spacing,
+            });
+        }
+        let system = System::assemble(&mesh, &edges, &ids, count, n);
+        progress.check()?;
+        progress.set(0.4 * SOLVED);
+        let llt = Factor::reordered(&system.upper()?)?;
+        progress.check()?;
+        progress.set(0.7 * SOLVED);
+        let factor_bytes = llt.bytes();
+        let mut x = system.rhs.clone();
+        llt.solve_in_place(x.as_mut());
+        let mut rounds = 1;
+        let mut residual = system.residual_norm(&x);
+        let converged = |r: f64| r <= self.tolerance;
+        while !converged(residual) && rounds <= self.max_refinements {
+            progress.check()?;
+            let mut r = system.residual(&x);
+            llt.solve_in_place(r.as_mut());
+            x += &r;
+            rounds += 1;
+            residual = system.residual_norm(&x);
+        }
+        if !converged(residual) {
+            return Err(SolveError::NotConverged {
+                residual,
+                tolerance: self.tolerance,
+                rounds,
+            });
+        }
+        drop((llt, system));
+        progress.set(0.85 * SOLVED);
+        let field = GradedCoordinates::new(cage.clone(), mesh, &ids, &x)?;
+        let report = SolveReport {
+            solver: SolverKind::Graded,
+            cells: (grid.cells_x, grid.cells_y),
+            interior: count,
+            rounds,
+            residual,
+            seconds: started.elapsed().as_secs_f64(),
+            factor_bytes,
+        };
+        progress.set(SOLVED);
+        Ok((field, report))
+    }
+}
+
+/// Per mesh vertex, its unknown's number ([`NONE`] on the boundary), in the mesh's order: the
+/// factorisation orders them its own way.
+fn number_unknowns(mesh: &GradedMesh) -> Vec<u32> {
+    let mut next = 0;
+    (0..mesh.vertex_count())
+        .map(|v| match mesh.on_boundary(v) {
+            Some(_) => NONE,
+            None => {
+                next += 1;
+                next - 1
+            }
+        })
+        .collect()
+}
+
+fn over_budget(grid: &Grid, vertices: usize, limit: usize, budget: u64) -> SolveError {
+    let needed = estimated_graded_bytes(limit + 1, vertices);
+    SolveError::Settings(SettingsError::OverMemoryBudget {
+        cells_x: grid.cells_x as u64,
+        cells_y: grid.cells_y as u64,
+        vertices,
+        needed_bytes: needed,
+        needed_human: crate::error::human_bytes(needed),
+        budget_bytes: budget,
+    })
+}
+
+/// The stiffness matrix on the unknowns and the right-hand sides the boundary values make.
+struct System {
+    /// Per unknown: its diagonal.
+    diag: Vec<f64>,
+    /// Couplings between two unknowns `(p, q, w)`, each once: row `p` gets `-w x_q`.
+    couplings: Vec<(u32, u32, f64)>,
+    /// One column per cage vertex.
+    rhs: Mat<f64>,
+}
+
+impl System {
+    fn assemble(
+        mesh: &GradedMesh,
+        edges: &[(usize, usize, f64)],
+        ids: &[u32],
+        count: usize,
+        n: usize,
+    ) -> Self {
+        let mut diag = vec![0.0; count];
+        let mut couplings = Vec::new();
+        let mut rhs = Mat::<f64>::zeros(count, n);
+        for &(a, b, w) in edges {
+            let (ia, ib) = (ids[a], ids[b]);
+            if ia != NONE {
+                diag[ia as usize] += w;
+            }
+            if ib != NONE {
+                diag[ib as usize] += w;
+            }
+            match (ia != NONE, ib != NONE) {
+                (true, true) => couplings.push((ia, ib, w)),
+                (true, false) => add_boundary(&mut rhs, ia as usize, mesh.on_boundary(b), w, n),
+                (false, true) => add_boundary(&mut rhs, ib as usize, mesh.on_boundary(a), w, n),
+                (false, false) => {}
+            }
+        }
+        Self {
+            diag,
+            couplings,
+            rhs,
+        }
+    }
+
+    /// The matrix's upper triangle in faer's format.
+    fn upper(&self) -> Result<SparseColMat<usize, f64>, SolveError> {
+        let mut triplets: Vec<Triplet<usize, usize, f64>> = self
+            .diag
+            .iter()
+            .enumerate()
+            .map(|(p, d)| Triplet::new(p, p, *d))
+            .collect();
+        triplets.extend(self.couplings.iter().map(|&(p, q, w)| {
+            let (p, q) = (p.min(q) as usize, p.max(q) as usize);
+            Triplet::new(p, q, -w)
+        }));
+        let count = self.diag.len();
+        SparseColMat::try_new_from_triplets(count, count, &triplets)
+            .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
+    }
+
+    /// `B - A X`.
+    fn residual(&self, x: &Mat<f64>) -> Mat<f64> {
+        let mut r = self.rhs.clone();
+        for c in 0..x.ncols() {
+            let (xc, rc) = (x.col(c), r.col_mut(c));
+            let rc = rc.try_as_col_major_mut().expect("a column of a Mat");
+            let xc = xc.try_as_col_major().expect("a column of a Mat");
+            let (xs, rs) = (xc.as_slice(), rc.as_slice_mut());
+            for (p, d) in self.diag.iter().enumerate() {
+                rs[p] -= d * xs[p];
+            }
+            for &(p, q, w) in &self.couplings {
+                rs[p as usize] += w * xs[q as usize];
+                rs[q as usize] += w * xs[p as usize];
+            }
+        }
+        r
+    }
+
+    /// `||B - A X||_F / ||B||_F`.
+    fn residual_norm(&self, x: &Mat<f64>) -> f64 {
+        let b = self.rhs.norm_l2();
+        let r = self.residual(x).norm_l2();
+        if b == 0.0 { r } else { r / b }
+    }
+}
+
+/// Adds the contribution of a boundary neighbour at `(edge, t)` through weight `w` to row `row`.
+fn add_boundary(rhs: &mut Mat<f64>, row: usize, at: Option<(usize, f64)>, w: f64, n: usize) {
+    if let Some((edge, t)) = at {
+        rhs[(row, edge)] += w * (1.0 - t);
+        rhs[(row, (edge + 1) % n)] += w * t;
+    }
+}
