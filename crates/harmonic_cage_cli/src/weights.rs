@@ -25,7 +25,7 @@ pub enum MethodArg {
 /// Which grid solver computes harmonic coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum SolverArg {
-    /// Cholesky for small grids, multigrid for large ones.
+    /// On the uniform grid: Cholesky for small grids, multigrid for large ones.
     Auto,
     /// Sparse Cholesky: fastest up to about 512 x 512, about 7x the weights' memory.
     Cholesky,
@@ -88,7 +88,7 @@ pub struct WeightsArgs {
     /// Relative residual of the solve (harmonic).
     #[arg(long)]
     pub tolerance: Option<f64>,
-    /// Grid solver (harmonic; default: the rig file's, else auto).
+    /// Solver (harmonic; default: the rig file's, else graded).
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
     /// Threads for the multigrid solver (the Cholesky solver runs on one).

@@ -85,8 +85,9 @@ pub struct SolverSpec {
     pub cells: u32,
     /// Relative residual of the solve (harmonic only).
     pub tolerance: f64,
-    /// Which grid solver: `Auto` (the default: Cholesky for small grids, multigrid for large),
-    /// `Cholesky` or `Multigrid` (harmonic only).
+    /// Which discretisation and solver (harmonic only): `Graded` (the default: a mesh graded
+    /// toward the cage's corners), or on the uniform grid `Auto` (Cholesky for small grids,
+    /// multigrid for large), `Cholesky` or `Multigrid`.
     #[serde(default)]
     pub grid_solver: GridSolver,
 }
@@ -97,7 +98,7 @@ impl Default for SolverSpec {
             method: Method::Harmonic,
             cells: 128,
             tolerance: 1e-10,
-            grid_solver: GridSolver::Auto,
+            grid_solver: GridSolver::Graded,
         }
     }
 }

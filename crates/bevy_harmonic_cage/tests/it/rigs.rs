@@ -172,13 +172,13 @@ fn reloading_a_cage_with_more_vertices_keeps_the_mesh_quiet_until_the_new_solve(
     let (failed, problems) = (seen::<RigFailed>(&app), seen::<CageProblem>(&app));
     assert!(failed.is_empty(), "no RigFailed: {failed:?}");
     assert!(problems.is_empty(), "no problems: {problems:?}");
-    // The binding reports which grid solver ran (a 128-cell grid: Cholesky, by `Auto`).
+    // The binding reports which solver ran (the default: the graded mesh).
     let report = app.world().get::<RigBinding>(rig).unwrap();
     assert_eq!(
         (report.solver, report.method),
-        (Some(SolverKind::Cholesky), Method::Harmonic)
+        (Some(SolverKind::Graded), Method::Harmonic)
     );
-    assert_eq!(report.solver.unwrap().to_string(), "cholesky");
+    assert_eq!(report.solver.unwrap().to_string(), "graded");
     // The new binding poses the new rest cage: the mesh is back at its rest positions.
     for (p, q) in mesh_positions(&mut app, rig).iter().zip(&before) {
         assert!(p.distance(*q) < 1e-5, "{p} vs {q}");

@@ -203,7 +203,7 @@ fn a_burst_of_edits_ends_bound_to_the_last_with_at_most_two_solves_run() {
     let first = binding(&app, rig).unwrap();
     for edit in 0..10 {
         let top = 7.0 - 0.1 * edit as f32;
-        reload(&mut app, &dir, &u_file(600, top));
+        reload(&mut app, &dir, &u_file_on(600, top, "Multigrid"));
         // Each edit lands (is loaded and counted) before the next is written.
         assert!(run_until(&mut app, |app| {
             app.world()
@@ -246,7 +246,7 @@ fn a_burst_of_edits_ends_bound_to_the_last_with_at_most_two_solves_run() {
 fn unloading_a_file_frees_its_solve_and_cancels_a_running_one() {
     let dir = asset_dir("unload");
     std::fs::write(dir.join("u.cage.ron"), u_file(16, 8.0)).unwrap();
-    std::fs::write(dir.join("slow.cage.ron"), u_file(800, 8.0)).unwrap();
+    std::fs::write(dir.join("slow.cage.ron"), u_file_on(800, 8.0, "Multigrid")).unwrap();
     let mut app = app(&dir);
     for round in 0..3 {
         let server = app.world().resource::<AssetServer>().clone();

@@ -39,15 +39,18 @@ pub enum Method {
 /// Which discretisation and solver compute harmonic coordinates. The resolution setting sizes
 /// all of them: the grid's cells, or the graded mesh's largest triangles.
 ///
-/// The uniform grid's solvers (`Auto`, `Cholesky`, `Multigrid`) solve the same discrete system
-/// to the same tolerance and differ in speed and memory. `Graded` solves on a mesh graded toward
-/// the cage's corners, where the grid's error is largest (`docs/benchmarks.md`, *Convergence*).
+/// `Graded`, the default, solves on a mesh graded toward the cage's corners, where the uniform
+/// grid's error is largest: measured on the seed human cage and the example character
+/// (`docs/benchmarks.md`, *Convergence near the corners*), its largest error at the default
+/// 128 cells is under a sixtieth of the grid's (below 1e-3), and below the grid's at 1024 cells,
+/// for a solve of about 40 ms against the grid's 5 ms. The uniform grid's solvers (`Auto`,
+/// `Cholesky`, `Multigrid`) solve one discrete system to the same tolerance and differ in speed
+/// and memory; they are the choice for a very fast bind where the corners matter less.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 pub enum GridSolver {
     /// On the uniform grid: Cholesky below [`MULTIGRID_FROM_NODES`] grid nodes, multigrid from
-    /// there on. The default.
-    #[default]
+    /// there on.
     Auto,
     /// [`CholeskySolver`]: fastest on small and medium grids, exact to round-off, but its factor
     /// takes about seven times the weights' memory.
@@ -56,7 +59,8 @@ pub enum GridSolver {
     Multigrid,
     /// [`GradedSolver`]: linear finite elements on a mesh graded toward the corners, the grid's
     /// cell size far from them. Accurate where characters bend, and its error falls steadily
-    /// with the resolution.
+    /// with the resolution. The default.
+    #[default]
     Graded,
 }
 
@@ -177,7 +181,7 @@ impl Default for BindSettings {
             tolerance: 1e-10,
             memory_budget: DEFAULT_MEMORY_BUDGET,
             outside: Outside::Error,
-            solver: GridSolver::Auto,
+            solver: GridSolver::Graded,
         }
     }
 }

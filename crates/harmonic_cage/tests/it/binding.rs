@@ -221,8 +221,12 @@ fn progress_moves_forward_to_one_while_another_thread_watches() {
         &seen[..seen.len().min(10)]
     );
     // Binding in chunks gives the same rows as binding at once.
-    let grid = Grid::fit(&cage, settings.resolution, u64::MAX).unwrap();
-    let (coords, _) = CholeskySolver::default().solve(&cage, &grid).unwrap();
+    let grid = settings.grid(&cage).unwrap();
+    let solvers = harmonic_cage::GridSolvers::new(settings.tolerance, settings.memory_budget, 1);
+    let (coords, _, _) = settings
+        .solver
+        .solve(&solvers, &cage, &grid, &harmonic_cage::Progress::new())
+        .unwrap();
     assert_eq!(
         binding,
         Binding::new(&coords, &rest, Outside::Clamp).unwrap()

@@ -14,8 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::alloc::measure_peak;
 
+mod convergence;
 mod frame;
 
+use convergence::{convergence_table, rebind_table};
 use frame::{containment_table, deform_table, truncation_table, validation_table};
 
 /// The prototype's three benchmark cases, embedded so the bench runs from any directory.
@@ -361,6 +363,8 @@ pub fn run(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
             out.row(&Row::new("human", tolerance, &report, error, peak).threads(threads))?;
         }
     }
+    convergence_table(format, quick)?;
+    rebind_table(format)?;
     deform_table(format)?;
     truncation_table(format)?;
     containment_table(format)?;

@@ -106,7 +106,7 @@ fn validate_reports_the_solve_estimate_and_reads_baked_weights_as_the_game_does(
     );
     assert_eq!(status, Some(0), "{said}");
     assert!(
-        said.contains("solve: 64 x 64 cells, Cholesky, about "),
+        said.contains("solve: 64 x 64 cells, Graded, about "),
         "{said}"
     );
 

@@ -70,7 +70,7 @@ impl Default for Editor {
             compare: true,
             dragging: false,
             method: Method::Harmonic,
-            grid_solver: GridSolver::Auto,
+            grid_solver: GridSolver::default(),
             cells: 128,
             tolerance: 1e-10,
             clip: "pose".into(),

@@ -184,7 +184,7 @@ mod no_panic {
 fn the_grid_solver_is_read_and_keys_the_baked_weights() {
     use harmonic_cage::GridSolver;
     let auto = load(&format!("({SQUARE}, {MESH})")).unwrap();
-    assert_eq!(auto.settings.solver, GridSolver::Auto);
+    assert_eq!(auto.settings.solver, GridSolver::Graded);
     let chosen = load(&format!(
         "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Multigrid))"
     ))

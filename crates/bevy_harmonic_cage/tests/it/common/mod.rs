@@ -132,6 +132,12 @@ pub fn run_until(app: &mut App, mut done: impl FnMut(&mut App) -> bool) -> bool 
 
 /// A U-shaped cage with a small strip mesh in its left leg, and one clip.
 pub fn u_file(cells: u32, right_leg_top: f32) -> String {
+    u_file_on(cells, right_leg_top, "Graded")
+}
+
+/// [`u_file`] solved by `grid_solver` (`Multigrid`: a long solve at a few hundred cells that
+/// stops within a V-cycle of a cancel, for the tests of cancelled solves).
+pub fn u_file_on(cells: u32, right_leg_top: f32, grid_solver: &str) -> String {
     format!(
         r#"(
     cage: [(0.0, 0.0), (2.4, 0.0), (2.4, {right_leg_top}), (1.4, {right_leg_top}), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)],
@@ -139,7 +145,7 @@ pub fn u_file(cells: u32, right_leg_top: f32) -> String {
         positions: [(0.2, 0.2), (0.8, 0.2), (0.2, 4.0), (0.8, 4.0), (0.2, 7.5), (0.8, 7.5)],
         triangles: [(0, 1, 3), (0, 3, 2), (2, 3, 5), (2, 5, 4)],
     ),
-    solver: (method: Harmonic, cells: {cells}, tolerance: 1e-10),
+    solver: (method: Harmonic, cells: {cells}, tolerance: 1e-10, grid_solver: {grid_solver}),
     clips: {{
         "sway": (looping: true, keys: [
             (time: 0.0, pose: [(0.0, 0.0), (2.4, 0.0), (2.4, {right_leg_top}), (1.4, {right_leg_top}), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)]),
