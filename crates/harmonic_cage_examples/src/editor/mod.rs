@@ -1,4 +1,5 @@
-//! The rigging editor (Tab): drag or nudge cage vertices, overlays (cage, grid labels, the selected
+//! The rigging editor (Tab): drag or nudge cage vertices (of the pose, or of the rest cage with
+//! a live re-bind), overlays (cage, grid labels, the selected
 //! vertex's weight as a heat map, wireframe, containment problems), the solver panel with a
 //! progress bar and the solve's figures, the same character bound with mean value coordinates side
 //! by side, and saving the pose as a keyframe back into the cage file.
@@ -9,6 +10,7 @@
 //! keyframe writer:
 //!
 //! - `pose`: dragging and nudging vertices, the demo pose, the twin taking the player's pose;
+//! - `rest`: handing a dragged rest cage to the cage asset, so the character re-binds live;
 //! - `overlays`: the heat map, the grid labels and the debug drawing's toggles;
 //! - `panel`: the egui window (overlays, solver, figures, keyframes);
 //! - `keyframes`: saving a pose into the cage file ([`write_keyframe`]).
@@ -20,6 +22,7 @@ mod keyframes;
 mod overlays;
 mod panel;
 mod pose;
+mod rest;
 
 use bevy::asset::RenderAssetUsages;
 use bevy::input::InputSystems;
@@ -33,6 +36,7 @@ use harmonic_cage::{GridSolver, Method, Resolution};
 use crate::{Mode, Player};
 
 pub use keyframes::write_keyframe;
+pub use rest::{LIVE_CELLS, RestEdit, apply_rest_edit};
 
 /// Editor state: the selection, the overlays, the solver panel's fields. Whether it is open is
 /// [`Mode::Edit`].
@@ -48,6 +52,8 @@ pub struct Editor {
     pub show_problems: bool,
     /// Show the mean value twin beside the character.
     pub compare: bool,
+    /// Drags move the rest cage (and the pose with it), and the character re-binds live.
+    pub edit_rest: bool,
     dragging: bool,
     method: Method,
     grid_solver: GridSolver,
@@ -68,6 +74,7 @@ impl Default for Editor {
             show_wireframe: false,
             show_problems: true,
             compare: true,
+            edit_rest: false,
             dragging: false,
             method: Method::Harmonic,
             grid_solver: GridSolver::default(),
@@ -87,7 +94,7 @@ pub struct EditorPlugin {
 
 /// The mean value twin of the player, posed like it.
 #[derive(Component)]
-struct Twin;
+pub struct Twin;
 
 /// A heat-map mesh drawn over a rig (its child).
 #[derive(Component)]
@@ -114,6 +121,7 @@ impl Plugin for EditorPlugin {
         let editing = in_state(Mode::Edit);
         app.insert_resource(editor)
             .insert_resource(DemoPose(self.demo))
+            .init_resource::<RestEdit>()
             // Before the state transition, so Tab takes effect in the frame it is pressed.
             .add_systems(PreUpdate, toggle.after(InputSystems))
             .add_systems(
@@ -123,6 +131,7 @@ impl Plugin for EditorPlugin {
                     prepare.run_if(editing.clone()),
                     pose::demo_pose,
                     pose::edit_pose.run_if(editing.clone()),
+                    apply_rest_edit.run_if(editing.clone()),
                     pose::follow_player,
                 )
                     .chain(),

@@ -56,6 +56,10 @@ pub(super) fn panel(
             ui.checkbox(&mut editor.show_wireframe, "mesh wireframe");
             ui.checkbox(&mut editor.show_problems, "containment problems");
             ui.checkbox(&mut editor.compare, "mean value twin beside (same pose)");
+            ui.checkbox(
+                &mut editor.edit_rest,
+                "drag the rest cage (E): re-binds as you drag",
+            );
             let count = problems.map_or(0, |p| p.bind.len() + p.pose.len());
             ui.label(if count == 0 {
                 "Mesh inside its cage: no problems.".to_string()

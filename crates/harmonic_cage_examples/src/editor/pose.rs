@@ -1,5 +1,6 @@
-//! Posing the player by hand: the mouse drags the vertex nearest the cursor, `[` `]` select a
-//! vertex, the arrows nudge it (in screen directions), R resets the pose; also the screenshot's
+//! Posing the player by hand: the mouse drags the vertex nearest the cursor (with E, the rest
+//! cage's vertex too: see `rest`), `[` `]` select a vertex, the arrows nudge it (in screen
+//! directions), R resets the pose; also the screenshot's
 //! prepared pose and the mean value twin copying whatever pose the player has. Kept apart from
 //! the overlays and the panel, which only read the pose these systems write.
 
@@ -7,6 +8,7 @@ use bevy::prelude::*;
 use bevy_egui::input::EguiWantsInput;
 use bevy_harmonic_cage::prelude::*;
 
+use super::rest::RestEdit;
 use super::{DemoPose, Editor, Twin};
 use crate::Player;
 
@@ -42,6 +44,7 @@ pub(super) fn edit_pose(
     cameras: Query<(&Camera, &GlobalTransform)>,
     mut players: Query<(&CageRig, &mut CagePose, &GlobalTransform), With<Player>>,
     assets: Res<Assets<CageAsset>>,
+    mut rest: ResMut<RestEdit>,
 ) {
     let Ok((rig, mut pose, transform)) = players.single_mut() else {
         return;
@@ -61,6 +64,9 @@ pub(super) fn edit_pose(
     if !egui_input.wants_any_keyboard_input() {
         if keys.just_pressed(KeyCode::BracketRight) {
             editor.selected = (editor.selected + 1) % n;
+        }
+        if keys.just_pressed(KeyCode::KeyE) {
+            editor.edit_rest = !editor.edit_rest;
         }
         if keys.just_pressed(KeyCode::BracketLeft) {
             editor.selected = (editor.selected + n - 1) % n;
@@ -116,9 +122,23 @@ pub(super) fn edit_pose(
     if !mouse.pressed(MouseButton::Left) {
         editor.dragging = false;
     }
+    rest.dragging = editor.dragging && editor.edit_rest;
     if editor.dragging {
         let v = editor.selected.min(n - 1);
-        pose.0[v] = to_local(cursor);
+        let to = to_local(cursor);
+        if editor.edit_rest && to != pose.0[v] {
+            // The rest vertex moves as the posed one does: the pose keeps its offsets from the
+            // rest.
+            let delta = to - pose.0[v];
+            let asset_rest = || {
+                assets
+                    .get(&rig.asset)
+                    .map(|a| a.rest_pose())
+                    .unwrap_or_default()
+            };
+            rest.moved(asset_rest, v, delta);
+        }
+        pose.0[v] = to;
     }
 }
 

@@ -1,4 +1,5 @@
 //! The integration tests of `harmonic_cage_examples`, one module per area, in one test binary (one link instead of one per file).
 
 mod keyframes;
+mod live_rest;
 mod screenshots;
