@@ -35,6 +35,37 @@ pub(crate) struct GradedMesh {
     inside: Vec<bool>,
 }
 
+/// Per face (by index, the outer face's too): whether it is inside the cage. The cage's edges are
+/// constraints and close one region, so the faces reached from the outer face without crossing a
+/// constraint are the outside ones (a walk over the faces, not a point-in-polygon test each).
+fn inside_faces(cdt: &Cdt) -> Vec<bool> {
+    let mut inside = vec![true; cdt.num_all_faces()];
+    inside[cdt.outer_face().fix().index()] = false;
+    let crossable = |e: &spade::handles::DirectedEdgeHandle<'_, _, _, _, _>| {
+        !cdt.is_constraint_edge(e.as_undirected().fix())
+    };
+    let mut stack = Vec::new();
+    for edge in cdt.convex_hull().filter(crossable) {
+        for face in [edge.face(), edge.rev().face()] {
+            if let Some(face) = face.as_inner()
+                && std::mem::replace(&mut inside[face.fix().index()], false)
+            {
+                stack.push(face);
+            }
+        }
+    }
+    while let Some(face) = stack.pop() {
+        for edge in face.adjacent_edges().into_iter().filter(crossable) {
+            if let Some(next) = edge.rev().face().as_inner()
+                && std::mem::replace(&mut inside[next.fix().index()], false)
+            {
+                stack.push(next);
+            }
+        }
+    }
+    inside
+}
+
 /// Where a point fell in the mesh.
 pub(crate) enum Found {
     /// In (or on the sides of) an inside triangle: its vertices and barycentric coordinates.
@@ -95,12 +126,7 @@ impl GradedMesh {
                 positions.len()
             )));
         }
-        // (Face indices count the outer face, index 0, too.)
-        let mut inside = vec![false; cdt.num_all_faces()];
-        for face in cdt.inner_faces() {
-            let [a, b, c] = face.positions().map(|p| DVec2::new(p.x, p.y));
-            inside[face.fix().index()] = cage.parity_inside((a + b + c) / 3.0);
-        }
+        let inside = inside_faces(&cdt);
         Ok(Self {
             cdt,
             boundary,

@@ -135,10 +135,14 @@ pub(crate) fn interior_points(
             } else {
                 centre
             };
-            if !odd
-                || (cage.parity_inside(point)
-                    && cage.closest_boundary_point(point).distance >= KEEP * side)
-            {
+            // (The moved point is half a side from the centre: clear of the boundary for sure
+            // when the centre is clear by that much more.)
+            let clear = |p: DVec2| {
+                clearance >= (KEEP + 0.5) * side
+                    || (cage.parity_inside(p)
+                        && cage.closest_boundary_point(p).distance >= KEEP * side)
+            };
+            if !odd || clear(point) {
                 points.push(point + nudge(centre, side));
             }
             if points.len() > limit {

@@ -23,11 +23,15 @@ use crate::cage::Cage;
 /// the corner by at most this ratio per ring.
 const RING: f64 = 0.5;
 
-/// The reach `R` of every corner's grading, as a fraction of the cage's diagonal. Measured on
-/// the seed human cage and the example character (`harmonic-cage bench`, *Graded meshes*):
-/// smaller reaches leave the corner's error above the rest, larger ones add triangles where the
-/// error is already small.
+/// The reach `R` of a convex corner's grading, as a fraction of the cage's diagonal, and of a
+/// reflex corner's (whose singularity is the stronger: the error within the reach is about
+/// `H^2 R^(l - 2)`, and `l < 1` there). Measured at 128 cells against a converged reference on
+/// the seed human cage and the example character (`docs/design.md`, *The graded mesh*): 0.05
+/// left the error near the corners at about 2e-3; 0.1 everywhere gave 8.0e-4 and 1.1e-3 (the
+/// character's largest next to its 247-degree shoulders); 0.12 at the reflex corners 6.2e-4 and
+/// 9.7e-4, for 17 % more points.
 const REACH: f64 = 0.1;
+const REFLEX_REACH: f64 = 0.12;
 
 /// Every graded corner is graded at least this strongly (the exponent of a straight angle).
 /// Theory asks for `1 - l / 2` only, which is small at convex corners (0.32 at 132 degrees),
@@ -74,7 +78,6 @@ impl Corner {
 impl Sizing {
     /// Sizes for `cage` whose largest triangles, far from every corner, have sides `far`.
     pub fn new(cage: &Cage, far: f64) -> Self {
-        let reach = REACH * cage.diagonal();
         let floor = FLOOR * cage.diagonal();
         let corners = interior_angles(cage)
             .into_iter()
@@ -83,6 +86,7 @@ impl Sizing {
                 let l = std::f64::consts::PI / angle;
                 (l < 2.0).then(|| {
                     let exponent = (1.0 - l / 2.0).max(LEAST_EXPONENT);
+                    let reach = if l < 1.0 { REFLEX_REACH } else { REACH } * cage.diagonal();
                     // Where `far (r / reach)^exponent = RING r`: inside it, sizes follow `RING r`.
                     let meet = (far / (RING * reach.powf(exponent))).powf(1.0 / (1.0 - exponent));
                     Corner {
