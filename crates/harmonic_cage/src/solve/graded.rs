@@ -12,7 +12,7 @@
 //! harmonic and linear elements hold them), and the same budget, progress and cancellation.
 
 use faer::Mat;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
 use super::factor::Factor;
 use super::{SolveReport, Solver, SolverKind, check_tolerance};
@@ -239,46 +239,74 @@ impl System {
         }
     }
 
-    /// The matrix's upper triangle in faer's format.
+    /// The matrix's upper triangle in faer's format, built column by column (each coupling in
+    /// the column of its larger index, rows ascending, the diagonal last) rather than from
+    /// triplets, which faer would sort.
     fn upper(&self) -> Result<SparseColMat<usize, f64>, SolveError> {
-        let mut triplets: Vec<Triplet<usize, usize, f64>> = self
-            .diag
-            .iter()
-            .enumerate()
-            .map(|(p, d)| Triplet::new(p, p, *d))
-            .collect();
-        triplets.extend(self.couplings.iter().map(|&(p, q, w)| {
-            let (p, q) = (p.min(q) as usize, p.max(q) as usize);
-            Triplet::new(p, q, -w)
-        }));
         let count = self.diag.len();
-        SparseColMat::try_new_from_triplets(count, count, &triplets)
-            .map_err(|e| SolveError::Factorisation(format!("{e:?}")))
+        let mut col_ptr = vec![0usize; count + 1];
+        for &(p, q, _) in &self.couplings {
+            col_ptr[p.max(q) as usize + 1] += 1;
+        }
+        for c in 0..count {
+            // One more per column: the diagonal.
+            col_ptr[c + 1] += col_ptr[c] + 1;
+        }
+        let mut fill: Vec<usize> = col_ptr[..count].to_vec();
+        let mut entries = vec![(0usize, 0.0); col_ptr[count]];
+        for &(p, q, w) in &self.couplings {
+            let (row, col) = (p.min(q) as usize, p.max(q) as usize);
+            entries[fill[col]] = (row, -w);
+            fill[col] += 1;
+        }
+        for (c, d) in self.diag.iter().enumerate() {
+            let column = &mut entries[col_ptr[c]..col_ptr[c + 1]];
+            let last = column.len() - 1;
+            column[last] = (c, *d);
+            column[..last].sort_unstable_by_key(|(row, _)| *row);
+        }
+        let (rows, values): (Vec<usize>, Vec<f64>) = entries.into_iter().unzip();
+        let symbolic = SymbolicSparseColMat::new_checked(count, count, col_ptr, None, rows);
+        Ok(SparseColMat::new(symbolic, values))
+    }
+
+    /// `B - A X`, column `c` into `out`.
+    fn residual_column(&self, x: &Mat<f64>, c: usize, out: &mut [f64]) {
+        let column = |m: faer::ColRef<'_, f64>| -> Vec<f64> { m.iter().copied().collect() };
+        let xs = column(x.col(c));
+        out.copy_from_slice(&column(self.rhs.col(c)));
+        for (p, d) in self.diag.iter().enumerate() {
+            out[p] -= d * xs[p];
+        }
+        for &(p, q, w) in &self.couplings {
+            out[p as usize] += w * xs[q as usize];
+            out[q as usize] += w * xs[p as usize];
+        }
     }
 
     /// `B - A X`.
     fn residual(&self, x: &Mat<f64>) -> Mat<f64> {
-        let mut r = self.rhs.clone();
+        let mut r = Mat::<f64>::zeros(self.rhs.nrows(), self.rhs.ncols());
+        let mut column = vec![0.0; self.rhs.nrows()];
         for c in 0..x.ncols() {
-            let (xc, rc) = (x.col(c), r.col_mut(c));
-            let rc = rc.try_as_col_major_mut().expect("a column of a Mat");
-            let xc = xc.try_as_col_major().expect("a column of a Mat");
-            let (xs, rs) = (xc.as_slice(), rc.as_slice_mut());
-            for (p, d) in self.diag.iter().enumerate() {
-                rs[p] -= d * xs[p];
-            }
-            for &(p, q, w) in &self.couplings {
-                rs[p as usize] += w * xs[q as usize];
-                rs[q as usize] += w * xs[p as usize];
+            self.residual_column(x, c, &mut column);
+            for (p, v) in column.iter().enumerate() {
+                r[(p, c)] = *v;
             }
         }
         r
     }
 
-    /// `||B - A X||_F / ||B||_F`.
+    /// `||B - A X||_F / ||B||_F`, a column at a time (no residual matrix).
     fn residual_norm(&self, x: &Mat<f64>) -> f64 {
         let b = self.rhs.norm_l2();
-        let r = self.residual(x).norm_l2();
+        let mut column = vec![0.0; self.rhs.nrows()];
+        let mut sum = 0.0;
+        for c in 0..x.ncols() {
+            self.residual_column(x, c, &mut column);
+            sum += column.iter().map(|v| v * v).sum::<f64>();
+        }
+        let r = sum.sqrt();
         if b == 0.0 { r } else { r / b }
     }
 }
