@@ -14,7 +14,8 @@ use crate::error::SolveError;
 /// chunk of mesh vertices) and, in the multigrid solver, before every V-cycle of every block:
 /// after [`Progress::cancel`] it returns [`SolveError::Cancelled`] within one such step (a few
 /// milliseconds of work on the grids a game uses; the direct solver's factorisation is one call
-/// and is not interrupted).
+/// and is not interrupted, nor are the graded solver's triangulation and factorisation, so a
+/// graded solve at 256 cells stops within about 10 ms, at 1024 cells within a second).
 #[derive(Debug, Clone, Default)]
 pub struct Progress(Arc<Shared>);
 
