@@ -48,7 +48,10 @@ pub(super) fn panel(
             ui.separator();
             ui.strong("Overlays");
             ui.checkbox(&mut editor.show_cage, "cage");
-            ui.checkbox(&mut editor.show_labels, "grid labels (interior / boundary)");
+            ui.checkbox(
+                &mut editor.show_labels,
+                "grid labels (interior / boundary; the uniform grid solvers)",
+            );
             ui.checkbox(
                 &mut editor.show_heat,
                 "weight of the selected vertex (heat map)",
