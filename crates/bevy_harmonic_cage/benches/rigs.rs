@@ -89,6 +89,8 @@ fn cage_file() -> CageFile {
                 keys,
             },
         )]),
+        groups: BTreeMap::new(),
+        sockets: BTreeMap::new(),
     }
 }
 

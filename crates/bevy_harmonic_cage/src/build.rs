@@ -112,5 +112,7 @@ fn file(cage: &[Vec2], solver: SolverSpec) -> CageFile {
         solver,
         outside: Default::default(),
         clips: BTreeMap::new(),
+        groups: BTreeMap::new(),
+        sockets: BTreeMap::new(),
     }
 }

@@ -29,8 +29,35 @@ pub struct CageFile {
     #[serde(default)]
     pub outside: Outside,
     /// Named animation clips.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "unique_names")]
     pub clips: BTreeMap<String, ClipSpec>,
+    /// Named groups of cage vertices (`"hand_r": [8, 9, 10]`): what game code, the editor and
+    /// handles move by name rather than by index.
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub groups: BTreeMap<String, Vec<u32>>,
+    /// Named points in rest space (`"grip_r": (at: (40.0, 10.0), direction: (1.0, 0.0))`): where
+    /// a held object or an effect attaches, followed through every pose.
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub sockets: BTreeMap<String, SocketSpec>,
+}
+
+/// A named point in rest space.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SocketSpec {
+    /// Where it is in the rest pose (inside the rest cage).
+    pub at: (f32, f32),
+    /// Which way it points in the rest pose (`+x` when absent): a held object's axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<(f32, f32)>,
 }
 
 /// An explicit triangle mesh.
@@ -66,7 +93,7 @@ pub struct SpriteSpec {
     /// The part of the image this sprite is, in pixels: `(x, y, width, height)` from the image's
     /// top-left corner, so that one sheet holds many parts. The whole image when absent. `size`
     /// is the size of this part in world units, and the mesh's UVs point into the sheet.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rect: Option<(u32, u32, u32, u32)>,
 }
 
@@ -142,6 +169,35 @@ impl CageFile {
             .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
         ron::ser::to_string_pretty(self, config).expect("a cage file always serialises")
     }
+}
+
+/// A map by name that refuses a name given twice (serde's own keeps the last silently).
+fn unique_names<'de, D, V>(deserializer: D) -> Result<BTreeMap<String, V>, D::Error>
+where
+    D: Deserializer<'de>,
+    V: Deserialize<'de>,
+{
+    struct Names<V>(std::marker::PhantomData<V>);
+    impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Names<V> {
+        type Value = BTreeMap<String, V>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a map from names to entries")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut names = BTreeMap::new();
+            while let Some((name, value)) = map.next_entry::<String, V>()? {
+                if names.contains_key(&name) {
+                    return Err(serde::de::Error::custom(format!("`{name}` is named twice")));
+                }
+                names.insert(name, value);
+            }
+            Ok(names)
+        }
+    }
+    deserializer.deserialize_map(Names(std::marker::PhantomData))
 }
 
 /// A count read as any number and then checked: RON reads `1.5` where an integer is expected as

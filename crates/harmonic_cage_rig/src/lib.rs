@@ -4,8 +4,8 @@
 //! read files the same way and report the same errors.
 //!
 //! A file holds a rest cage, the mesh it deforms (explicit triangles, or a sprite image tessellated
-//! inside the cage), solver settings, the policy for mesh vertices outside the cage, and named clips
-//! of keyframed cage poses:
+//! inside the cage), solver settings, the policy for mesh vertices outside the cage, named clips
+//! of keyframed cage poses, and named parts (groups of cage vertices, sockets in rest space):
 //!
 //! ```ron
 //! (
@@ -17,7 +17,7 @@
 //!     ),
 //!     // or, instead of `mesh`, a sprite tessellated inside the cage:
 //!     // sprite: (image: "hero.png", size: (2.0, 3.0), spacing: 0.05),
-//!     solver: (method: Harmonic, cells: 128, tolerance: 1e-10), // grid_solver: Auto by default
+//!     solver: (method: Harmonic, cells: 128, tolerance: 1e-10), // grid_solver: Graded by default
 //!     outside: Error,
 //!     clips: {
 //!         "wave": (looping: true, keys: [
@@ -25,11 +25,16 @@
 //!             (time: 1.0, pose: [(-1.0, -1.0), (1.0, -1.0), (1.3, 1.2), (-1.0, 1.0)]),
 //!         ]),
 //!     },
+//!     groups: { "top": [2, 3] },
+//!     sockets: { "tip": (at: (0.9, 0.9), direction: (1.0, 1.0)) },
 //! )
 //! ```
 //!
 //! [`parse`] reads the text into a [`CageFile`]; [`Rig::from_file`] validates it into a [`Rig`]
-//! (or [`Rig::load`] does both from disk). Every failure is a [`CageFileError`] naming the file,
+//! (or [`Rig::load`] does both from disk); its [`Parts`] hold the groups and sockets by name,
+//! checked against the rest cage (indices in range and none twice, sockets inside it, no name
+//! twice: a name given twice in any map of the file is an error, not the last one kept). Every
+//! failure is a [`CageFileError`] naming the file,
 //! the line and column where RON reports one, and the vertex, edge, triangle, clip or key at fault.
 //! Baked weights live next to the file ([`baked_path`]) and are used only when their key matches
 //! ([`Rig::read_baked`]). [`Rig::clip_problems`] checks every clip key and, exactly rather than at
@@ -75,15 +80,17 @@ mod file;
 mod findings;
 mod image;
 mod limits;
+mod parts;
 mod rig;
 mod sprite;
 
 pub use check::MAX_CELLS;
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
-pub use file::{CageFile, ClipSpec, KeySpec, MeshSpec, SolverSpec, SpriteSpec};
+pub use file::{CageFile, ClipSpec, KeySpec, MeshSpec, SocketSpec, SolverSpec, SpriteSpec};
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
 pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
+pub use parts::{Parts, Socket};
 pub use rig::{CageFileError, Rig, baked_path, parse, parse_bytes, sibling};
 pub use sprite::{AlphaMask, SpriteError, SpriteMesh, tessellate};

@@ -15,6 +15,7 @@ use crate::clip::Clip;
 use crate::file::CageFile;
 use crate::image::ImageError;
 use crate::limits::Limits;
+use crate::parts::{Parts, parts};
 use crate::sprite::{AlphaMask, SpriteError, tessellate};
 
 /// Why a cage file was refused. Every variant names the file.
@@ -115,6 +116,16 @@ pub enum CageFileError {
         /// The estimate and the budget.
         source: SettingsError,
     },
+    /// A group or socket is malformed (an index past the cage, a socket outside it, ...).
+    #[error("{file}: {part}: {problem}")]
+    Part {
+        /// The cage file.
+        file: String,
+        /// The part, as the file names it (`group `hand_r``).
+        part: String,
+        /// What is wrong.
+        problem: String,
+    },
     /// A clip is malformed.
     #[error("{file}: clip `{clip}`: {problem}")]
     Clip {
@@ -144,6 +155,8 @@ pub struct Rig {
     pub settings: BindSettings,
     /// Clips by name.
     pub clips: BTreeMap<String, Clip>,
+    /// Groups of cage vertices and sockets, by name.
+    pub parts: Parts,
     /// Rest-mesh edges that leave the cage (reported, not refused).
     pub warnings: Vec<Problem>,
     /// The file as parsed (for tools that write it back).
@@ -271,6 +284,7 @@ impl CageFileError {
             | CageFileError::Encoding { file, .. }
             | CageFileError::Setting { file, .. }
             | CageFileError::Solver { file, .. }
+            | CageFileError::Part { file, .. }
             | CageFileError::Clip { file, .. } => file,
         }
     }
@@ -501,6 +515,11 @@ impl Rig {
                 file: name(),
                 source,
             })?;
+        let parts = parts(&parsed, &cage).map_err(|(part, problem)| CageFileError::Part {
+            file: name(),
+            part,
+            problem,
+        })?;
         Ok(Self {
             name: name(),
             cage,
@@ -509,6 +528,7 @@ impl Rig {
             uvs,
             settings,
             clips,
+            parts,
             warnings,
             file: parsed,
         })

@@ -402,5 +402,37 @@ fn rig_file() -> CageFile {
             ("walk".to_string(), walk),
             ("jump".to_string(), jump),
         ]),
+        groups: groups(),
+        sockets: BTreeMap::from([
+            ("grip_l".to_string(), socket((-68.0, -3.0), (-1.0, -1.0))),
+            ("grip_r".to_string(), socket((68.0, -3.0), (1.0, -1.0))),
+            ("head_top".to_string(), socket((0.0, 125.0), (0.0, 1.0))),
+        ]),
+    }
+}
+
+/// The character's named vertex groups (indices into `CAGE`): what the editor and game code
+/// move by name.
+fn groups() -> BTreeMap<String, Vec<u32>> {
+    [
+        ("head", vec![0, 1, 21]),
+        ("arm_l", vec![3, 4, 5]),
+        ("hand_l", vec![4, 5]),
+        ("arm_r", vec![17, 18, 19]),
+        ("hand_r", vec![17, 18]),
+        ("leg_l", vec![8, 9, 10]),
+        ("foot_l", vec![9, 10]),
+        ("leg_r", vec![12, 13, 14]),
+        ("foot_r", vec![12, 13]),
+    ]
+    .into_iter()
+    .map(|(name, vertices)| (name.to_string(), vertices))
+    .collect()
+}
+
+fn socket(at: (f32, f32), direction: (f32, f32)) -> harmonic_cage_rig::SocketSpec {
+    harmonic_cage_rig::SocketSpec {
+        at,
+        direction: Some(direction),
     }
 }

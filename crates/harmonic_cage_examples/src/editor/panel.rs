@@ -6,12 +6,40 @@
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use bevy_harmonic_cage::RigProblems;
+use bevy_harmonic_cage::harmonic_cage_rig::Parts;
 use bevy_harmonic_cage::prelude::*;
 use harmonic_cage::{Binding, GridSolver, Method, Resolution};
 
 use super::keyframes::save_keyframe;
 use super::{Editor, Twin};
 use crate::Player;
+
+/// The file's groups (a click selects the group's first vertex) and its sockets, by name.
+fn parts_list(ui: &mut egui::Ui, editor: &mut Editor, parts: &Parts, pose: &[Vec2]) {
+    if parts.groups.is_empty() && parts.sockets.is_empty() {
+        return;
+    }
+    ui.separator();
+    ui.strong("Groups and sockets");
+    ui.horizontal_wrapped(|ui| {
+        for (name, vertices) in &parts.groups {
+            let selected = vertices.contains(&editor.selected);
+            let text = format!("{name} {vertices:?}");
+            if ui.selectable_label(selected, text).clicked()
+                && let Some(&first) = vertices.first()
+                && first < pose.len()
+            {
+                editor.selected = first;
+            }
+        }
+    });
+    for (name, socket) in &parts.sockets {
+        ui.label(format!(
+            "socket {name}: at ({:.1}, {:.1}), pointing ({:.2}, {:.2})",
+            socket.at.x, socket.at.y, socket.direction.x, socket.direction.y
+        ));
+    }
+}
 
 /// The window, while the editor is open.
 pub(super) fn panel(
@@ -69,6 +97,9 @@ pub(super) fn panel(
             } else {
                 format!("{count} containment problems (red)")
             });
+            if let Some(asset) = assets.get(&rig.asset) {
+                parts_list(ui, editor, &asset.parts, &pose.0);
+            }
             ui.separator();
             ui.strong("Solver");
             egui::ComboBox::from_label("method")

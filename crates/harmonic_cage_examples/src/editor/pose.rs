@@ -12,22 +12,30 @@ use super::rest::RestEdit;
 use super::{DemoPose, Editor, Twin};
 use crate::Player;
 
-/// The screenshot's prepared pose: the left leg kicked out to the side.
+/// The screenshot's prepared pose: the left leg (the file's group `leg_l`) kicked out to the
+/// side.
 pub(super) fn demo_pose(
     mut demo: ResMut<DemoPose>,
-    mut players: Query<(&mut CagePose, &RigStatus), With<Player>>,
+    mut players: Query<(&CageRig, &mut CagePose, &RigStatus), With<Player>>,
+    assets: Res<Assets<CageAsset>>,
 ) {
     if !demo.0 {
         return;
     }
-    let Ok((mut pose, status)) = players.single_mut() else {
+    let Ok((rig, mut pose, status)) = players.single_mut() else {
         return;
     };
-    if !status.is_bound() || pose.0.len() != 22 {
+    let Some(leg) = assets
+        .get(&rig.asset)
+        .and_then(|a| a.parts.groups.get("leg_l"))
+    else {
+        return;
+    };
+    if !status.is_bound() || leg.iter().any(|&v| v >= pose.0.len()) {
         return;
     }
     let hip = Vec2::new(-14.0, -14.0);
-    for v in [8, 9, 10] {
+    for &v in leg {
         pose.0[v] = hip + Vec2::from_angle(-0.55).rotate(pose.0[v] - hip);
     }
     demo.0 = false;

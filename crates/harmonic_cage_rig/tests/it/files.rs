@@ -172,6 +172,8 @@ mod no_panic {
                 solver: Default::default(),
                 outside: harmonic_cage::Outside::Clamp,
                 clips: Default::default(),
+                groups: Default::default(),
+                sockets: Default::default(),
             };
             if let Ok(rig) = Rig::from_file("p", file, None, &Limits::default()) {
                 let _ = rig.clip_problems();

@@ -4,4 +4,5 @@ mod clips;
 mod common;
 mod files;
 mod hostile;
+mod parts;
 mod sprite;

@@ -1,0 +1,104 @@
+//! A rig's named parts: groups of cage vertices and sockets (named points in rest space), checked
+//! against the rest cage when the file is read, so that code, the editor and handles name them
+//! rather than hard-code vertex indices.
+
+use std::collections::BTreeMap;
+
+use glam::Vec2;
+use harmonic_cage::{BOUNDARY_TOLERANCE, Cage, Location};
+
+use crate::file::CageFile;
+
+/// A named point in rest space, and its direction there (unit length).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Socket {
+    /// Where it is in the rest pose.
+    pub at: Vec2,
+    /// Which way it points in the rest pose.
+    pub direction: Vec2,
+}
+
+/// The groups and sockets of a rig, by name.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Parts {
+    /// Cage vertex indices by group name, in the file's order.
+    pub groups: BTreeMap<String, Vec<usize>>,
+    /// Sockets by name.
+    pub sockets: BTreeMap<String, Socket>,
+}
+
+/// Longest name a group or socket may have, in bytes.
+pub const MAX_NAME_LENGTH: usize = 64;
+
+/// The file's parts, checked against `cage`: names non-empty and at most [`MAX_NAME_LENGTH`]
+/// bytes, groups non-empty with every index a cage vertex and none twice, sockets finite, inside
+/// the rest cage (or on it) and with a non-zero direction. The first problem as
+/// `(part, problem)`, `part` as the file names it (`group `hand_r``, `socket `grip``).
+pub(crate) fn parts(file: &CageFile, cage: &Cage) -> Result<Parts, (String, String)> {
+    let named = |kind: &str, name: &str| -> Result<String, (String, String)> {
+        let part = format!("{kind} `{name}`");
+        if name.is_empty() || name.len() > MAX_NAME_LENGTH {
+            return Err((part, format!("a name needs 1 to {MAX_NAME_LENGTH} bytes")));
+        }
+        Ok(part)
+    };
+    let mut groups = BTreeMap::new();
+    for (name, vertices) in &file.groups {
+        let part = named("group", name)?;
+        if vertices.is_empty() {
+            return Err((part, "names no vertices".into()));
+        }
+        let mut seen = vec![false; cage.len()];
+        let mut indices = Vec::with_capacity(vertices.len());
+        for &v in vertices {
+            let v = v as usize;
+            match seen.get_mut(v) {
+                None => {
+                    return Err((
+                        part,
+                        format!(
+                            "vertex {v} is not a cage vertex (the cage has {})",
+                            cage.len()
+                        ),
+                    ));
+                }
+                Some(true) => return Err((part, format!("names vertex {v} twice"))),
+                Some(s) => *s = true,
+            }
+            indices.push(v);
+        }
+        groups.insert(name.clone(), indices);
+    }
+    let mut sockets = BTreeMap::new();
+    for (name, spec) in &file.sockets {
+        let part = named("socket", name)?;
+        let at = Vec2::new(spec.at.0, spec.at.1);
+        let direction = spec.direction.map_or(Vec2::X, |(x, y)| Vec2::new(x, y));
+        if !at.is_finite() || !direction.is_finite() || direction.length() == 0.0 {
+            return Err((
+                part,
+                format!(
+                    "`at` and `direction` must be finite, the direction not zero (got {at} and {direction})"
+                ),
+            ));
+        }
+        let tolerance = BOUNDARY_TOLERANCE * cage.diagonal();
+        if let Location::Outside(closest) = cage.locate(at.as_dvec2(), tolerance) {
+            return Err((
+                part,
+                format!(
+                    "({}, {}) is outside the rest cage by {:.3e}",
+                    at.x, at.y, closest.distance
+                ),
+            ));
+        }
+        sockets.insert(
+            name.clone(),
+            Socket {
+                at,
+                direction: direction.normalize(),
+            },
+        );
+    }
+    Ok(Parts { groups, sockets })
+}

@@ -1,0 +1,143 @@
+//! Named parts: groups of cage vertices and sockets are read by name, checked against the rest
+//! cage (an index past it, a vertex twice, a socket outside, a name given twice are errors that
+//! name the part), and written back the same.
+
+use crate::common::load;
+use glam::{DVec2, Vec2};
+use harmonic_cage::{BOUNDARY_TOLERANCE, Location};
+use harmonic_cage_rig::{CageFileError, Limits, Rig, parse};
+use proptest::prelude::*;
+
+/// A U-shaped cage (the legs 1 wide, a gap of 0.4) and a mesh inside its left leg.
+const U: &str = "cage: [(0.0, 0.0), (2.4, 0.0), (2.4, 8.0), (1.4, 8.0), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)]";
+const MESH: &str =
+    "mesh: (positions: [(0.2, 0.2), (0.8, 0.2), (0.5, 7.0)], triangles: [(0, 1, 2)])";
+
+fn with(parts: &str) -> Result<Rig, CageFileError> {
+    load(&format!("({U}, {MESH}, {parts})"))
+}
+
+#[test]
+fn the_characters_groups_and_sockets_are_read_by_name() {
+    // The sprite needs its image decoded, which the plugin does; the parts do not depend on the
+    // mesh, so the file's sprite is swapped for a small explicit mesh.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/character.cage.ron"
+    );
+    let file = parse("character", &std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(file.groups["leg_l"], [8, 9, 10]);
+    let mut explicit = file.clone();
+    explicit.sprite = None;
+    explicit.mesh = Some(harmonic_cage_rig::MeshSpec {
+        positions: vec![(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)],
+        triangles: vec![(0, 1, 2)],
+        uvs: None,
+    });
+    let rig = Rig::from_file("character", explicit, None, &Limits::default()).unwrap();
+    assert_eq!(rig.parts.groups.len(), 9);
+    assert_eq!(rig.parts.groups["hand_r"], [17, 18]);
+    let grip = rig.parts.sockets["grip_r"];
+    assert_eq!(grip.at, Vec2::new(68.0, -3.0));
+    assert!((grip.direction - Vec2::new(1.0, -1.0).normalize()).length() < 1e-6);
+    assert_eq!(rig.parts.sockets["head_top"].direction, Vec2::Y);
+}
+
+#[test]
+fn malformed_parts_are_refused_naming_the_part() {
+    let cases = [
+        (
+            "groups: { \"leg\": [6, 7, 8] }",
+            "t.cage.ron: group `leg`: vertex 8 is not a cage vertex (the cage has 8)",
+        ),
+        (
+            "groups: { \"leg\": [6, 7, 6] }",
+            "t.cage.ron: group `leg`: names vertex 6 twice",
+        ),
+        (
+            "groups: { \"leg\": [] }",
+            "t.cage.ron: group `leg`: names no vertices",
+        ),
+        (
+            "groups: { \"\": [1] }",
+            "t.cage.ron: group ``: a name needs 1 to 64 bytes",
+        ),
+        (
+            "sockets: { \"gap\": (at: (1.2, 5.0)) }",
+            "t.cage.ron: socket `gap`: (1.2, 5) is outside the rest cage by 2.000e-1",
+        ),
+        (
+            "sockets: { \"flat\": (at: (0.5, 5.0), direction: (0.0, 0.0)) }",
+            "t.cage.ron: socket `flat`: `at` and `direction` must be finite, the direction not zero",
+        ),
+    ];
+    for (parts, said) in cases {
+        let err = with(parts).unwrap_err();
+        assert!(
+            matches!(err, CageFileError::Part { .. }) && err.to_string().starts_with(said),
+            "{parts}: {err}"
+        );
+    }
+    let long = "x".repeat(65);
+    let err = with(&format!("groups: {{ \"{long}\": [1] }}")).unwrap_err();
+    assert!(
+        err.to_string().contains("a name needs 1 to 64 bytes"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_name_given_twice_is_a_syntax_error_at_its_line() {
+    for (field, entry) in [
+        ("groups", "\"leg\": [1]"),
+        ("sockets", "\"grip\": (at: (0.5, 0.5))"),
+        (
+            "clips",
+            "\"sway\": (keys: [(time: 0.0, pose: [(0.0, 0.0), (2.4, 0.0), (2.4, 8.0), (1.4, 8.0), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)])])",
+        ),
+    ] {
+        let text = format!("({U},\n{MESH},\n{field}: {{\n{entry},\n{entry},\n}})");
+        match load(&text).unwrap_err() {
+            CageFileError::Syntax { line, message, .. } => {
+                assert!(message.contains("is named twice"), "{field}: {message}");
+                assert!((4..=6).contains(&line), "{field}: line {line}");
+            }
+            other => panic!("{field}: {other}"),
+        }
+    }
+}
+
+#[test]
+fn parts_survive_a_write_and_a_read() {
+    let rig = with(
+        "groups: { \"left\": [5, 6, 7], \"right\": [1, 2] }, sockets: { \"tip\": (at: (0.5, 7.5), direction: (0.0, 2.0)), \"base\": (at: (1.2, 0.5)) }",
+    )
+    .unwrap();
+    let again = parse("again", &rig.file.to_ron()).unwrap();
+    assert_eq!(again, rig.file);
+    assert_eq!(rig.parts.groups["left"], [5, 6, 7]);
+    assert_eq!(rig.parts.sockets["tip"].direction, Vec2::Y);
+    assert_eq!(rig.parts.sockets["base"].direction, Vec2::X);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// A socket anywhere around the U, the gap between its legs included: accepted exactly when
+    /// the core puts the point inside the rest cage or on it.
+    #[test]
+    fn a_socket_is_accepted_exactly_when_it_is_in_the_rest_cage(x in -0.5f32..2.9, y in -0.5f32..8.5) {
+        let result = with(&format!("sockets: {{ \"s\": (at: ({x:?}, {y:?})) }}"));
+        let cage = harmonic_cage::Cage::new(
+            [[0.0, 0.0], [2.4, 0.0], [2.4, 8.0], [1.4, 8.0], [1.4, 1.0], [1.0, 1.0], [1.0, 8.0], [0.0, 8.0]]
+                .map(DVec2::from),
+        )
+        .unwrap();
+        let p = Vec2::new(x, y).as_dvec2();
+        let outside = matches!(
+            cage.locate(p, BOUNDARY_TOLERANCE * cage.diagonal()),
+            Location::Outside(_)
+        );
+        prop_assert_eq!(result.is_err(), outside, "({}, {}): {:?}", x, y, result.err().map(|e| e.to_string()));
+    }
+}
