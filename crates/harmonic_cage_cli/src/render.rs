@@ -27,7 +27,8 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0.0)]
     pub time: f32,
     /// Overlays, any of: `labels` (grid cells on the rest cage), `weights:I` (vertex I's weight
-    /// as a heat map), `mesh` (wireframe). Repeat the flag for several.
+    /// as a heat map), `mesh` (wireframe), `parts` (the file's vertex groups, green, and its
+    /// sockets, where the pose takes them, with their direction). Repeat the flag for several.
     #[arg(long)]
     pub overlay: Vec<String>,
     /// The PNG to write.
@@ -44,6 +45,7 @@ struct Overlays {
     labels: bool,
     weights: Option<usize>,
     mesh: bool,
+    parts: bool,
 }
 
 fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
@@ -52,9 +54,10 @@ fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
         match item.as_str() {
             "labels" => o.labels = true,
             "mesh" => o.mesh = true,
+            "parts" => o.parts = true,
             other => {
                 let index = other.strip_prefix("weights:").ok_or_else(|| {
-                    format!("unknown overlay `{other}`: use labels, weights:I or mesh")
+                    format!("unknown overlay `{other}`: use labels, weights:I, mesh or parts")
                 })?;
                 let i: usize = index
                     .parse()
@@ -223,6 +226,10 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         }
     }
     draw_cage(&mut pixmap, &view, &pose, overlays.weights);
+    if overlays.parts {
+        draw_parts(&mut pixmap, &view, &rig, &pose)
+            .map_err(|e| format!("{}: {e}", args.rig.display()))?;
+    }
     pixmap
         .save_png(&args.out)
         .map_err(|e| format!("{}: {e}", args.out.display()))?;
@@ -366,4 +373,59 @@ fn draw_cage(pixmap: &mut Pixmap, view: &View, pose: &[Vec2], selected: Option<u
             );
         }
     }
+}
+
+/// The colour of group vertices in the `parts` overlay.
+pub const GROUP_COLOUR: (u8, u8, u8) = (40, 160, 60);
+/// The colour of sockets in the `parts` overlay.
+pub const SOCKET_COLOUR: (u8, u8, u8) = (30, 90, 220);
+
+/// The `parts` overlay: every group's vertices on the posed cage, and every socket where the
+/// pose takes it (its point and a point a little along its direction bound like the mesh, then
+/// deformed), with a tick along its posed direction.
+fn draw_parts(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> Result<(), String> {
+    let dot = |pixmap: &mut Pixmap, p: Vec2, r: f32, (cr, cg, cb): (u8, u8, u8)| {
+        let (x, y) = view.px(p.as_dvec2());
+        if let Some(circle) = PathBuilder::from_circle(x, y, r) {
+            pixmap.fill_path(
+                &circle,
+                &rgb(cr, cg, cb),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
+        }
+    };
+    for vertices in rig.parts.groups.values() {
+        for &v in vertices {
+            dot(pixmap, pose[v], 5.0, GROUP_COLOUR);
+        }
+    }
+    if rig.parts.sockets.is_empty() {
+        return Ok(());
+    }
+    let step = 1e-3 * rig.cage.diagonal() as f32;
+    let points: Vec<glam::DVec2> = rig
+        .parts
+        .sockets
+        .values()
+        .flat_map(|s| [s.at, s.at + s.direction * step].map(|p| p.as_dvec2()))
+        .collect();
+    let bound = harmonic_cage::bind(&rig.cage, &points, &rig.settings)
+        .map_err(|e| format!("sockets: {e}"))?;
+    let posed = bound.deform(pose).map_err(|e| format!("sockets: {e}"))?;
+    let (cr, cg, cb) = SOCKET_COLOUR;
+    let mut paint = rgb(cr, cg, cb);
+    paint.anti_alias = true;
+    let stroke = Stroke {
+        width: 2.5,
+        ..Stroke::default()
+    };
+    for pair in posed.chunks_exact(2) {
+        let direction = (pair[1] - pair[0]).normalize_or_zero();
+        let tick = pair[0] + direction * (18.0 / view.scale as f32);
+        line(pixmap, view, pair[0], tick, &paint, &stroke);
+        dot(pixmap, pair[0], 5.0, SOCKET_COLOUR);
+    }
+    Ok(())
 }

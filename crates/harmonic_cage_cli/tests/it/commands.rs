@@ -1,4 +1,4 @@
-//! End to end: `weights`, `bake`, `validate` and `render`, run as a user runs them.
+//! End to end: `weights`, `bake` and `validate`, run as a user runs them (`render` in `render.rs`).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -7,7 +7,7 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn run(args: &[&str]) -> Output {
+pub(crate) fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_harmonic-cage"))
         .args(args)
         .current_dir(root())
@@ -16,7 +16,7 @@ fn run(args: &[&str]) -> Output {
 }
 
 /// A scratch folder for one test, removed when the test ends (it reads as a [`Path`]).
-struct Scratch(tempfile::TempDir);
+pub(crate) struct Scratch(tempfile::TempDir);
 
 impl std::ops::Deref for Scratch {
     type Target = Path;
@@ -26,7 +26,7 @@ impl std::ops::Deref for Scratch {
     }
 }
 
-fn scratch(name: &str) -> Scratch {
+pub(crate) fn scratch(name: &str) -> Scratch {
     let prefix = format!("harmonic-cage-cli-{name}-");
     Scratch(tempfile::Builder::new().prefix(&prefix).tempdir().unwrap())
 }
@@ -35,7 +35,7 @@ fn stdout(out: &Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-fn stderr(out: &Output) -> String {
+pub(crate) fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -510,101 +510,4 @@ fn bake_writes_weights_the_rig_accepts() {
     let binding = loaded.read_baked(&baked).expect("the key matches");
     let solved = loaded.bind().unwrap();
     assert_eq!(binding.weights(), solved.weights());
-}
-
-/// Decodes an RGBA PNG written by `render`.
-fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buffer).unwrap();
-    assert_eq!(info.color_type, png::ColorType::Rgba);
-    (info.width, info.height, buffer)
-}
-
-#[test]
-fn render_draws_the_mesh_where_the_mesh_is() {
-    let dir = scratch("render");
-    let png = dir.join("flag.png");
-    let out = run(&[
-        "render",
-        "assets/flag.cage.ron",
-        "--size",
-        "400",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let (w, h, pixels) = read_png(&png);
-    let at = |x: u32, y: u32| {
-        let k = 4 * (y * w + x) as usize;
-        [pixels[k], pixels[k + 1], pixels[k + 2]]
-    };
-    // The flag (no texture) is drawn in its flat mesh colour; the view frames the cage with a 5 %
-    // margin, so the image centre is on the mesh and the corners are background.
-    assert_eq!(at(w / 2, h / 2), [157, 180, 216], "centre");
-    assert_eq!(at(1, 1), [244, 241, 234], "corner");
-    let mesh = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .filter(|&(x, y)| at(x, y) == [157, 180, 216])
-        .count();
-    let share = mesh as f64 / (w * h) as f64;
-    assert!(
-        (0.4..0.9).contains(&share),
-        "mesh covers {share} of the image"
-    );
-}
-
-#[test]
-fn render_overlays_and_a_posed_textured_character() {
-    let dir = scratch("render2");
-    let png = dir.join("character.png");
-    let out = run(&[
-        "render",
-        "assets/character.cage.ron",
-        "--clip",
-        "jump",
-        "--time",
-        "0.3",
-        "--overlay",
-        "weights:4",
-        "--overlay",
-        "labels",
-        "--overlay",
-        "mesh",
-        "--size",
-        "300",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let (w, h, _) = read_png(&png);
-    assert!(w > 100 && h > 100);
-    let bad = run(&[
-        "render",
-        "assets/character.cage.ron",
-        "--overlay",
-        "weights:99",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(
-        stderr(&bad).contains("the cage has 22 vertices"),
-        "{}",
-        stderr(&bad)
-    );
-    let bad = run(&[
-        "render",
-        "assets/character.cage.ron",
-        "--clip",
-        "dance",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert!(
-        stderr(&bad).contains("no clip `dance` (clips: idle, jump, walk)"),
-        "{}",
-        stderr(&bad)
-    );
 }

@@ -1,0 +1,139 @@
+//! End to end: `render`, the mesh where it is, the overlays, and its errors.
+
+use std::path::Path;
+
+use crate::commands::{run, scratch, stderr};
+
+/// Decodes an RGBA PNG written by `render`.
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buffer).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    (info.width, info.height, buffer)
+}
+
+#[test]
+fn render_draws_the_mesh_where_the_mesh_is() {
+    let dir = scratch("render");
+    let png = dir.join("flag.png");
+    let out = run(&[
+        "render",
+        "assets/flag.cage.ron",
+        "--size",
+        "400",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (w, h, pixels) = read_png(&png);
+    let at = |x: u32, y: u32| {
+        let k = 4 * (y * w + x) as usize;
+        [pixels[k], pixels[k + 1], pixels[k + 2]]
+    };
+    // The flag (no texture) is drawn in its flat mesh colour; the view frames the cage with a 5 %
+    // margin, so the image centre is on the mesh and the corners are background.
+    assert_eq!(at(w / 2, h / 2), [157, 180, 216], "centre");
+    assert_eq!(at(1, 1), [244, 241, 234], "corner");
+    let mesh = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| at(x, y) == [157, 180, 216])
+        .count();
+    let share = mesh as f64 / (w * h) as f64;
+    assert!(
+        (0.4..0.9).contains(&share),
+        "mesh covers {share} of the image"
+    );
+}
+
+#[test]
+fn render_overlays_and_a_posed_textured_character() {
+    let dir = scratch("render2");
+    let png = dir.join("character.png");
+    let out = run(&[
+        "render",
+        "assets/character.cage.ron",
+        "--clip",
+        "jump",
+        "--time",
+        "0.3",
+        "--overlay",
+        "weights:4",
+        "--overlay",
+        "labels",
+        "--overlay",
+        "mesh",
+        "--size",
+        "300",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (w, h, _) = read_png(&png);
+    assert!(w > 100 && h > 100);
+    // `parts`: the groups' vertices (green) and the sockets (blue) drawn where the pose takes
+    // them; none of either colour without the overlay.
+    let count = |png: &Path, (r, g, b): (u8, u8, u8)| {
+        let (_, _, pixels) = read_png(png);
+        pixels
+            .chunks_exact(4)
+            .filter(|p| p[0] == r && p[1] == g && p[2] == b)
+            .count()
+    };
+    let parts = dir.join("parts.png");
+    for (overlay, with) in [(Some("parts"), true), (None, false)] {
+        let mut args = vec!["render", "assets/character.cage.ron", "--clip", "jump"];
+        args.extend([
+            "--time",
+            "0.3",
+            "--size",
+            "300",
+            "--out",
+            parts.to_str().unwrap(),
+        ]);
+        if let Some(o) = overlay {
+            args.extend(["--overlay", o]);
+        }
+        let out = run(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let (sockets, groups) = (count(&parts, (30, 90, 220)), count(&parts, (40, 160, 60)));
+        assert_eq!(
+            (sockets > 20, groups > 100),
+            (with, with),
+            "{sockets} {groups}"
+        );
+        assert_eq!(
+            (sockets == 0, groups == 0),
+            (!with, !with),
+            "{sockets} {groups}"
+        );
+    }
+    let bad = run(&[
+        "render",
+        "assets/character.cage.ron",
+        "--overlay",
+        "weights:99",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("the cage has 22 vertices"),
+        "{}",
+        stderr(&bad)
+    );
+    let bad = run(&[
+        "render",
+        "assets/character.cage.ron",
+        "--clip",
+        "dance",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&bad).contains("no clip `dance` (clips: idle, jump, walk)"),
+        "{}",
+        stderr(&bad)
+    );
+}
