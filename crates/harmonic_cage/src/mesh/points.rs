@@ -56,10 +56,11 @@ pub(crate) fn edge_points(a: DVec2, b: DVec2, sizing: &Sizing, limit: usize) -> 
 }
 
 /// A leaf is split while its side is more than this many times the smallest size anywhere in
-/// it, so leaves end between 0.85 and 1.7 times that size. Splitting down to the size itself
-/// (1.0) makes leaves up to twice finer than asked for, four times the points for the same
-/// error; measured on the seed human cage and the example character (`harmonic-cage bench`,
-/// *Convergence*), 1.7 gives the least error for the points.
+/// it, so leaves end between 0.85 and 1.7 times that size (the size is a lower bound over the
+/// leaf, so splitting down to it makes most leaves finer than asked for). It trades points for
+/// error: at 128 cells on the seed human cage, 1.4 gave 19 900 unknowns and a largest error of
+/// 5.8e-4, 1.7 14 000 and 8.0e-4, 2.0 10 400 and 1.0e-3 (`docs/design.md`, *The graded
+/// mesh*); 1.7 keeps both example cages under 1e-3 in about 50 ms.
 const SPLIT: f64 = 1.7;
 
 /// The interior points: one per quadtree leaf that is inside the cage and at least [`KEEP`] of
