@@ -2,7 +2,8 @@
 # Renders the examples in a real window under Xvfb with Mesa's software Vulkan (no GPU needed) and
 # writes their screenshots as PNG files into DIR:
 #   minimal.png    the minimal example (the flag)
-#   game.png       the character example, the game
+#   game.png       the character example, the game (idle, the sword in the hand)
+#   walk.png       the game with the player walking right (the walk clip)
 #   editor.png     the character example, the editor open on a prepared pose, overlays on
 #   crowd.png      16 characters on screen; the frame time is printed
 #   scripts/screenshots.sh DIR
@@ -35,5 +36,6 @@ shoot() { # NAME EXAMPLE FRAMES [VAR=VALUE...]
 
 shoot minimal minimal 60
 shoot game character 90
+shoot walk character 75 HARMONIC_CAGE_WALK=1
 shoot editor character 90 HARMONIC_CAGE_EDITOR=demo
 shoot crowd character 150 HARMONIC_CAGE_CHARACTERS=16

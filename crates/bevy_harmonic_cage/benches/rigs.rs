@@ -1,5 +1,7 @@
-//! Headless benchmark: 100 animated rigs of about 2 000 vertices each, the time per frame the
-//! plugin adds, printed as a table.
+//! Headless benchmark: 100 rigs of about 2 000 vertices each, each driven by its file's animation
+//! graph (Bevy's `AnimationPlayer` playing the file's clip) with a sword-like child on a socket,
+//! the time per frame the plugin adds (Bevy's animation of the poses and the socket transforms'
+//! propagation included), printed as a table.
 //!
 //! ```sh
 //! cargo bench -p bevy_harmonic_cage --bench rigs
@@ -20,6 +22,7 @@ use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
+use bevy_harmonic_cage::harmonic_cage_rig::SocketSpec;
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{CageFile, ClipSpec, KeySpec, MeshSpec, SolverSpec};
 
@@ -90,7 +93,13 @@ fn cage_file() -> CageFile {
             },
         )]),
         groups: BTreeMap::new(),
-        sockets: BTreeMap::new(),
+        sockets: BTreeMap::from([(
+            "tip".to_string(),
+            SocketSpec {
+                at: (0.5, 0.1),
+                direction: Some((1.0, 0.5)),
+            },
+        )]),
     }
 }
 
@@ -108,6 +117,8 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
         }),
         AssetPlugin::default(),
         bevy::mesh::MeshPlugin,
+        bevy::animation::AnimationPlugin,
+        bevy::transform::TransformPlugin,
         HarmonicCagePlugins,
     ));
     // Clips advance a 60 Hz frame per update, as in a game, whatever this machine's frame time.
@@ -116,26 +127,43 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
     )));
     let rig = bevy_harmonic_cage::Rig::from_file("bench", cage_file(), None, &Default::default())
         .expect("valid bench cage");
-    let asset = bevy_harmonic_cage::CageAsset::from_rig(rig);
-    let handle = app
-        .world_mut()
-        .resource_mut::<Assets<CageAsset>>()
-        .add(asset);
+    let mut asset = bevy_harmonic_cage::CageAsset::from_rig(rig);
+    let world = app.world_mut();
+    world.resource_scope(|world, mut clips: Mut<Assets<AnimationClip>>| {
+        let mut graphs = world.resource_mut::<Assets<AnimationGraph>>();
+        asset.add_animation(&mut clips, &mut graphs);
+    });
+    let (graph, pulse) = (
+        asset.animation_graph.clone().expect("added"),
+        asset.clip_nodes["pulse"],
+    );
+    let handle = world.resource_mut::<Assets<CageAsset>>().add(asset);
     if std::env::var_os("STAGES").is_some() {
         add_stage_timers(&mut app);
     }
     for k in 0..rigs {
-        let mut player = ClipPlayer::new("pulse");
-        player.time = k as f32 * 0.01; // every rig at its own phase
+        let mut player = AnimationPlayer::default();
+        // Every rig at its own phase.
+        player.play(pulse).repeat().seek_to(k as f32 * 0.01);
+        let rig = app
+            .world_mut()
+            .spawn((
+                CageRig::new(handle.clone()),
+                player,
+                AnimationGraphHandle(graph.clone()),
+            ))
+            .id();
+        // A socket with something under it, as a held object.
         app.world_mut()
-            .spawn((CageRig::new(handle.clone()), player));
+            .spawn((CageSocket::new("tip"), ChildOf(rig)))
+            .with_child(Transform::from_xyz(0.3, 0.0, 0.0));
     }
     app
 }
 
 /// With `STAGES` set: when each of the plugin's stages starts and ends this frame, and the sums
-/// over the frames so far (animate, label, solve, deform, validate; the empty `Pose` set counts
-/// with animate).
+/// over the frames so far (animate, label, solve, deform, validate; Bevy's animation, the empty
+/// `Pose` set and `Constrain` count with animate, `Sockets` with deform).
 #[derive(Resource, Default)]
 struct Stages {
     at: [Option<Instant>; 6],
@@ -163,10 +191,10 @@ fn add_stage_timers(app: &mut App) {
         PostUpdate,
         (
             mark::<0>.before(S::Animate),
-            mark::<1>.after(S::Pose).before(S::Label),
+            mark::<1>.after(S::Constrain).before(S::Label),
             mark::<2>.after(S::Label).before(S::Solve),
             mark::<3>.after(S::Solve).before(S::Deform),
-            mark::<4>.after(S::Deform).before(S::Validate),
+            mark::<4>.after(S::Sockets).before(S::Validate),
             mark::<5>.after(S::Validate),
         ),
     );
@@ -268,7 +296,8 @@ fn main() {
         return;
     }
     println!(
-        "## {RIGS} animated rigs of {} vertices each, headless (MinimalPlugins), {cores} cores\n",
+        "## {RIGS} rigs of {} vertices each, each driven by an animation graph with one socket, \
+         headless (MinimalPlugins), {cores} cores\n",
         (SIDE + 1) * (SIDE + 1)
     );
     println!(

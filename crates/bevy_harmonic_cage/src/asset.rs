@@ -4,10 +4,14 @@
 //! system (decoded once: the sprite's alpha and the texture sub-asset), picks up baked weights
 //! saved next to it, and takes [`CageLoaderSettings`] from `load_builder().with_settings(..)` or a `.meta` file.
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
+use bevy::animation::AnimationClip;
+use bevy::animation::graph::{AnimationGraph, AnimationNodeIndex};
+
 use bevy::asset::io::Reader;
-use bevy::asset::{Asset, AssetLoader, AssetPath, Handle, LoadContext};
+use bevy::asset::{Asset, AssetLoader, AssetPath, Assets, Handle, LoadContext};
 use bevy::image::Image;
 use bevy::log::warn;
 use bevy::reflect::TypePath;
@@ -41,6 +45,16 @@ pub struct CageAsset {
     /// Whether baked weights next to the file are used ([`CageLoaderSettings::use_baked`]), and
     /// so looked for when they appear later.
     pub use_baked: bool,
+    /// Each clip as a Bevy [`AnimationClip`] over the rig's pose ([`CagePoseCurve`](crate::CagePoseCurve)),
+    /// by name: the labelled sub-assets `FILE#Clip/NAME`. Empty for an asset made in code until
+    /// [`CageAsset::add_animation`].
+    pub animation_clips: BTreeMap<String, Handle<AnimationClip>>,
+    /// Every clip under the root of one [`AnimationGraph`], the sub-asset `FILE#Graph`: give it
+    /// to a rig's `AnimationGraphHandle` and play [`CageAsset::clip_nodes`] with its
+    /// `AnimationPlayer`. `None` for an asset made in code until [`CageAsset::add_animation`].
+    pub animation_graph: Option<Handle<AnimationGraph>>,
+    /// The node of each clip in [`CageAsset::animation_graph`], by name.
+    pub clip_nodes: BTreeMap<String, AnimationNodeIndex>,
 }
 
 impl std::ops::Deref for CageAsset {
@@ -68,7 +82,41 @@ impl CageAsset {
             baked: None,
             baked_refused: None,
             use_baked: true,
+            animation_clips: BTreeMap::new(),
+            animation_graph: None,
+            clip_nodes: BTreeMap::new(),
         }
+    }
+
+    /// Gives an asset made in code its clips as Bevy animation, as the loader gives a file's:
+    /// one [`AnimationClip`] per clip and a graph holding them all.
+    pub fn add_animation(
+        &mut self,
+        clips: &mut Assets<AnimationClip>,
+        graphs: &mut Assets<AnimationGraph>,
+    ) {
+        let graph = self.make_animation(|_, clip| clips.add(clip));
+        self.animation_graph = Some(graphs.add(graph));
+    }
+
+    /// The clips, each handed to `add_clip` with its label, and the graph of them all (for the
+    /// caller to add and set as [`CageAsset::animation_graph`]).
+    fn make_animation(
+        &mut self,
+        mut add_clip: impl FnMut(String, AnimationClip) -> Handle<AnimationClip>,
+    ) -> AnimationGraph {
+        self.animation_clips = self
+            .rig
+            .clips
+            .iter()
+            .map(|(name, clip)| {
+                let animation = crate::CagePoseCurve::new(clip.clone()).into_animation_clip();
+                (name.clone(), add_clip(format!("Clip/{name}"), animation))
+            })
+            .collect();
+        let (graph, nodes) = AnimationGraph::from_clips(self.animation_clips.values().cloned());
+        self.clip_nodes = self.animation_clips.keys().cloned().zip(nodes).collect();
+        graph
     }
 
     /// The lines a binding of this asset reports ([`crate::RigWarning`]): each finding and a
@@ -232,6 +280,8 @@ impl AssetLoader for CageAssetLoader {
         asset.texture = texture;
         asset.image_path = image_path;
         asset.use_baked = settings.use_baked;
+        let graph = asset.make_animation(|label, clip| load_context.add_labeled_asset(label, clip));
+        asset.animation_graph = Some(load_context.add_labeled_asset("Graph".to_string(), graph));
         let name = load_context
             .path()
             .path()

@@ -1,20 +1,32 @@
-//! Clip playback: a component that plays a cage file's named clips, with looping, speed and
-//! crossfades. The pose is a pure function of the clips' times, so pausing, seeking and replaying
-//! give the same poses.
+//! [`ClipPlayer`]: a convenience over Bevy's animation for a rig that plays one clip at a time
+//! of its own file, with speed, looping, crossfades, pausing and seeking (an editor's timeline).
+//! It keeps the clips' times itself and each frame sets the rig's `AnimationPlayer` to them (the
+//! clips' nodes in the file's `#Graph`, paused at those times, weighted by the crossfade); Bevy's
+//! animation systems then write the pose. So the pose is a pure function of the player's state:
+//! pausing, seeking and replaying give the same poses.
 //!
-//! Playback runs in [`CageSystems::Animate`], first of the plugin's sets in `PostUpdate`, so that
-//! game code can order itself after it (in [`CageSystems::Pose`], to adjust a clip's pose) and
-//! the pose is deformed the frame it is played.
+//! A game that blends, layers or transitions clips, or wants the clips' events, drives the
+//! `AnimationPlayer` itself, with the file's graph and `AnimationTransitions` (the example game
+//! does). (Events do not fire under a `ClipPlayer`: its clips are held paused at its times.)
+//!
+//! The player runs in [`CageSystems::Animate`], before Bevy's `AnimationSystems`; what they write
+//! is there for [`CageSystems::Pose`] to adjust.
 
 use bevy::prelude::*;
 
+use bevy::animation::graph::{AnimationGraphHandle, AnimationNodeIndex};
+use bevy::platform::collections::HashSet;
+
 use crate::asset::CageAsset;
-use crate::components::{CagePose, CageRig};
+use crate::components::CageRig;
+use crate::messages::RigWarning;
 use crate::rig::CageSystems;
 
-/// Plays clips of the rig's cage file into its [`CagePose`].
+/// Plays clips of the rig's cage file into its [`CagePose`](crate::CagePose), through the rig's
+/// `AnimationPlayer` (added with it) and the file's graph (set by the player).
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Component)]
+#[require(AnimationPlayer)]
 pub struct ClipPlayer {
     /// The clip playing.
     pub clip: String,
@@ -59,8 +71,29 @@ impl ClipPlayer {
         self.fade_elapsed = 0.0;
     }
 
-    /// The pose for the player's current state: a pure function of clips and times. `None` if the
-    /// clip does not exist.
+    /// What the rig's `AnimationPlayer` plays for this state: each clip's node in the file's
+    /// graph, its time and its weight (the crossfade's `f` for the new clip, `1 - f` for the old).
+    /// `None` if the clip is not in the file.
+    fn nodes(&self, asset: &CageAsset) -> Option<Vec<(AnimationNodeIndex, f32, f32)>> {
+        let node = *asset.clip_nodes.get(&self.clip)?;
+        let mut nodes = vec![(node, self.time, 1.0)];
+        if let Some((from, time)) = &self.fading_from
+            && let Some(&old) = asset.clip_nodes.get(from)
+            && self.fade_duration > 0.0
+            && old != node
+        {
+            let f = (self.fade_elapsed / self.fade_duration).clamp(0.0, 1.0);
+            if f < 1.0 {
+                nodes[0].2 = f;
+                nodes.push((old, *time, 1.0 - f));
+            }
+        }
+        Some(nodes)
+    }
+
+    /// The pose for the player's current state, computed here rather than by Bevy (an editor
+    /// showing a frame): a pure function of clips and times, the same Bevy's animation writes.
+    /// `None` if the clip does not exist.
     pub fn pose(&self, asset: &CageAsset) -> Option<Vec<Vec2>> {
         let mut pose = Vec::new();
         asset.clips.get(&self.clip)?.sample(self.time, &mut pose);
@@ -79,8 +112,8 @@ impl ClipPlayer {
     }
 }
 
-/// Registers [`ClipPlayer`] and advances players in `PostUpdate`, in [`CageSystems::Animate`]
-/// (which [`CageRigPlugin`](crate::CageRigPlugin) orders before the other stages).
+/// Registers [`ClipPlayer`] and drives players in `PostUpdate`, in [`CageSystems::Animate`]
+/// (which [`CageRigPlugin`](crate::CageRigPlugin) orders before Bevy's `AnimationSystems`).
 pub struct CageClipPlugin;
 
 impl Plugin for CageClipPlugin {
@@ -88,17 +121,53 @@ impl Plugin for CageClipPlugin {
         app.register_type::<ClipPlayer>()
             .add_systems(PostUpdate, play_clips.in_set(CageSystems::Animate));
     }
+
+    fn finish(&self, app: &mut App) {
+        // Without Bevy's animation nothing plays the clips: said once, not silently.
+        if !app.is_plugin_added::<bevy::animation::AnimationPlugin>() {
+            warn!(
+                "bevy_harmonic_cage: Bevy's AnimationPlugin is not in the app, so cage clips \
+                 (ClipPlayer, the files' AnimationClips) do not play; add it (it is in \
+                 DefaultPlugins)"
+            );
+        }
+    }
 }
 
 fn play_clips(
+    mut commands: Commands,
     time: Res<Time>,
     assets: Res<Assets<CageAsset>>,
-    mut players: Query<(Entity, &CageRig, &mut ClipPlayer, &mut CagePose)>,
+    mut players: Query<(
+        Entity,
+        &CageRig,
+        &mut ClipPlayer,
+        &mut AnimationPlayer,
+        Option<&AnimationGraphHandle>,
+    )>,
     // Paused players changed before their cage file loaded: their pose is still to be written.
-    mut unshown: Local<bevy::platform::collections::HashSet<Entity>>,
+    mut unshown: Local<HashSet<Entity>>,
+    // What rigs were told (no animation graph, no such clip): each once.
+    mut told: Local<HashSet<(Entity, String)>>,
+    mut warnings: MessageWriter<RigWarning>,
+    // Graphs Bevy has prepared for playing: it prepares a graph in `AnimationSystems` of the frame
+    // after the graph's asset message, which this system reads in that frame too.
+    mut graph_events: MessageReader<AssetEvent<AnimationGraph>>,
+    mut prepared: Local<HashSet<AssetId<AnimationGraph>>>,
 ) {
+    for event in graph_events.read() {
+        match event {
+            AssetEvent::Added { id } | AssetEvent::Modified { id } => {
+                prepared.insert(*id);
+            }
+            AssetEvent::Removed { id } | AssetEvent::Unused { id } => {
+                prepared.remove(id);
+            }
+            _ => {}
+        }
+    }
     let dt = time.delta_secs();
-    for (entity, rig, mut player, mut pose) in &mut players {
+    for (entity, rig, mut player, mut animation, graph) in &mut players {
         if player.playing {
             let step = dt * player.speed;
             player.time += step;
@@ -115,18 +184,60 @@ fn play_clips(
         if player.is_changed() {
             unshown.insert(entity);
         }
-        if !(player.playing || unshown.contains(&entity)) {
-            continue;
+        let asset = assets.get(&rig.asset);
+        let nodes = asset.and_then(|asset| player.nodes(asset));
+        let show = player.playing || unshown.contains(&entity);
+        let wanted =
+            |node: &AnimationNodeIndex| show && nodes.iter().flatten().any(|(n, _, _)| n == node);
+        // Clips no longer wanted stop (checked first: a still player is not marked changed).
+        let stale: Vec<_> = animation
+            .playing_animations()
+            .map(|(node, _)| *node)
+            .filter(|node| !wanted(node))
+            .collect();
+        for node in stale {
+            animation.stop(node);
         }
-        let Some(asset) = assets.get(&rig.asset) else {
+        let Some(asset) = asset else {
             continue;
         };
-        unshown.remove(&entity);
-        if let Some(new) = player.pose(asset)
-            && new.len() == asset.cage.len()
-        {
-            // Writing only on change keeps `Changed<CagePose>` meaningful for the deform stage.
-            pose.set_if_neq(CagePose(new));
+        let mut tell = |message: String| {
+            if told.insert((entity, message.clone())) {
+                warn!("cage rig {entity}: {message}");
+                warnings.write(RigWarning { entity, message });
+            }
+        };
+        let Some(handle) = &asset.animation_graph else {
+            tell(format!(
+                "{}: a ClipPlayer needs the asset's animation graph, which an asset made in \
+                 code has only after `CageAsset::add_animation`",
+                asset.name
+            ));
+            continue;
+        };
+        if nodes.is_none() {
+            tell(format!(
+                "{}: the ClipPlayer plays clip `{}`, which the file does not have",
+                asset.name, player.clip
+            ));
+        }
+        if !show {
+            continue;
+        }
+        // A paused player's pose is shown once Bevy can play the graph this frame.
+        if prepared.contains(&handle.id()) {
+            unshown.remove(&entity);
+        }
+        if graph.map(|g| &g.0) != Some(handle) {
+            commands
+                .entity(entity)
+                .insert(AnimationGraphHandle(handle.clone()));
+        }
+        for (node, t, weight) in nodes.into_iter().flatten() {
+            let active = animation.play(node);
+            if !active.is_paused() || active.seek_time() != t || active.weight() != weight {
+                active.pause().set_weight(weight).seek_to(t);
+            }
         }
     }
 }

@@ -2,17 +2,27 @@
 
 use std::sync::Arc;
 
+use bevy::animation::{AnimatedBy, AnimationTargetId};
+use bevy::ecs::lifecycle::HookContext;
+use bevy::ecs::world::DeferredWorld;
 use bevy::prelude::*;
 use harmonic_cage::{Binding, Clearance, DeformError, Method, PoseCheck, Problem, SolverKind};
+use harmonic_cage_rig::Socket;
 
+use crate::animation::cage_pose_target;
 use crate::asset::CageAsset;
 use crate::error::CageRigError;
 
 /// Makes an entity a rig: a mesh deformed by the cage of a `.cage.ron` asset. The plugin gives the
 /// entity its own mesh (a `Mesh2d` no other rig shares), a [`CagePose`] and a [`RigStatus`].
+///
+/// A rig is also the target of its file's clips ([`cage_pose_target`]), animated by an
+/// `AnimationPlayer` on the rig itself (`AnimatedBy` naming the rig, unless the game set another
+/// player): put an `AnimationPlayer` and the file's `AnimationGraphHandle` on it and play.
 #[derive(Component, Reflect, Debug, Clone)]
 #[reflect(Component)]
-#[require(RigStatus, RigState, CagePose)]
+#[require(RigStatus, RigState, CagePose, AnimationTargetId = cage_pose_target())]
+#[component(on_add = animated_by_itself)]
 pub struct CageRig {
     /// The cage file.
     pub asset: Handle<CageAsset>,
@@ -23,6 +33,14 @@ impl CageRig {
     pub fn new(asset: Handle<CageAsset>) -> Self {
         Self { asset }
     }
+}
+
+/// A new rig's clips are played by the rig's own `AnimationPlayer`, unless the game named another.
+fn animated_by_itself(mut world: DeferredWorld, context: HookContext) {
+    world
+        .commands()
+        .entity(context.entity)
+        .insert_if_new(AnimatedBy(context.entity));
 }
 
 /// The current cage pose, one point per cage vertex. Game code, clips and the editor write it; the
@@ -105,11 +123,113 @@ pub struct RigBinding {
     pub bind_seconds: f64,
 }
 
+/// A socket of the rig's file on a child entity of the rig: the plugin writes the entity's
+/// `Transform` (relative to the rig) each frame the pose changes, from the deformation: the socket
+/// point's deformed position, the rotation of the deformation's local frame there (at rest, the
+/// socket's direction), and, if `scale` is set, its stretch along and across that direction. It
+/// is written after [`CageSystems::Deform`](crate::CageSystems::Deform) and before Bevy's
+/// transform propagation, so a sprite parented to it is drawn at the socket the same frame.
+/// The `Transform`'s `z` is the game's.
+#[derive(Component, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Component)]
+#[require(Transform)]
+pub struct CageSocket {
+    /// The socket's name in the file (`sockets: { "grip_r": ... }`).
+    pub name: String,
+    /// Whether the deformation's stretch is written into the `Transform`'s scale (off: the scale
+    /// is the game's).
+    pub scale: bool,
+}
+
+impl CageSocket {
+    /// The socket `name`, its scale left to the game.
+    pub fn new(name: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            scale: false,
+        }
+    }
+
+    /// Writes the deformation's stretch into the scale too.
+    pub fn with_scale(mut self) -> Self {
+        self.scale = true;
+        self
+    }
+}
+
+/// A handle on a group of the rig's file, on a child entity of the rig: its `Transform`
+/// (relative to the rig) places the group rigidly, its translation where the group's rest
+/// centroid goes and its rotation turning the group about it. The group's vertices then go
+/// `weight` of the way from the animated pose to that placement. Applied in
+/// [`CageSystems::Constrain`](crate::CageSystems::Constrain), after animation and game code and
+/// before deformation, the same frame.
+///
+/// A handle spawned without a `Transform` of its own (the identity) starts at its group's rest
+/// centroid, so it holds the group at rest until moved.
+#[derive(Component, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Component)]
+#[require(Transform)]
+pub struct CageHandle {
+    /// The group's name in the file (`groups: { "hand_r": [17, 18] }`).
+    pub group: String,
+    /// How far the group goes from the animated pose to the handle's placement: 0 leaves it
+    /// to animation, 1 (the default) puts it where the handle is. Clamped to `0..=1`.
+    pub weight: f32,
+    /// Whether the plugin has placed a handle spawned at the identity at its group's rest.
+    #[reflect(ignore)]
+    pub(crate) placed: bool,
+}
+
+impl CageHandle {
+    /// A handle on `group`, at full weight.
+    pub fn group(group: impl Into<String>) -> Self {
+        Self {
+            group: group.into(),
+            weight: 1.0,
+            placed: false,
+        }
+    }
+
+    /// The same handle at `weight`.
+    pub fn with_weight(mut self, weight: f32) -> Self {
+        self.weight = weight;
+        self
+    }
+}
+
+/// The sockets a rig's binding was made with: their names and definitions (in name order) and
+/// the binding of their frame points, three rows per socket.
+#[derive(Debug)]
+pub(crate) struct BoundSockets {
+    /// Names, sorted.
+    pub names: Vec<String>,
+    /// The sockets, in the same order.
+    pub sockets: Vec<Socket>,
+    /// The frame points' weights.
+    pub binding: Binding,
+}
+
+impl BoundSockets {
+    /// The index of socket `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.binary_search_by(|n| n.as_str().cmp(name)).ok()
+    }
+}
+
 /// The plugin's own state on a rig entity.
 #[derive(Component, Default)]
 pub(crate) struct RigState {
     /// The binding in use (the last good one during a re-solve).
     pub binding: Option<Arc<Binding>>,
+    /// The sockets bound with it.
+    pub sockets: Option<Arc<BoundSockets>>,
+    /// The sockets' frame points as last deformed, three per socket (empty when there is no
+    /// deformed pose).
+    pub socket_points: Vec<Vec2>,
+    /// The pose handles started from the last time they were applied (see `rig::handles`).
+    pub handle_base: Vec<Vec2>,
+    /// The pose the handles last wrote: a pose that still equals it was not written anew.
+    pub handled: Vec<Vec2>,
     /// Per-frame containment checks for the bound mesh (made for its binding, so that poses
     /// that cannot have problems are skipped).
     pub pose_check: Option<Arc<PoseCheck>>,
@@ -144,6 +264,8 @@ impl RigState {
     /// Drops the binding and what was made for it (the rig's file was swapped for another).
     pub fn forget_binding(&mut self) {
         self.binding = None;
+        self.sockets = None;
+        self.socket_points.clear();
         self.pose_check = None;
         self.clearance = Clearance::default();
         self.bound = None;
@@ -172,5 +294,7 @@ pub(crate) fn register(app: &mut App) {
     app.register_type::<CageRig>()
         .register_type::<CagePose>()
         .register_type::<RigStatus>()
-        .register_type::<RigBinding>();
+        .register_type::<RigBinding>()
+        .register_type::<CageSocket>()
+        .register_type::<CageHandle>();
 }

@@ -10,45 +10,95 @@
 //! use bevy_harmonic_cage::prelude::*;
 //!
 //! fn setup(mut commands: Commands, server: Res<AssetServer>) {
-//!     // The rig gets its own Mesh2d, a CagePose (the rest cage) and a RigStatus.
-//!     commands.spawn((CageRig::new(server.load("flag.cage.ron")), ClipPlayer::new("wave")));
+//!     // The rig gets its own Mesh2d, a CagePose (the rest cage) and a RigStatus. Its file's
+//!     // clips are Bevy animation: the graph `FILE#Graph` holds one node per clip.
+//!     let rig = commands
+//!         .spawn((
+//!             CageRig::new(server.load("hero.cage.ron")),
+//!             AnimationPlayer::default(),
+//!             AnimationGraphHandle(server.load("hero.cage.ron#Graph")),
+//!             AnimationTransitions::new(),
+//!         ))
+//!         .id();
+//!     // A sword in the hand: the plugin places the socket entity every frame.
+//!     commands.spawn((CageSocket::new("grip_r"), ChildOf(rig)));
+//!     // The left hand pulled toward a place of the game's choosing, half way.
+//!     commands.spawn((CageHandle::group("hand_l").with_weight(0.5), ChildOf(rig)));
+//! }
+//!
+//! // Once the file has loaded, `CageAsset::clip_nodes` names each clip's node:
+//! fn walk(
+//!     cages: Res<Assets<CageAsset>>,
+//!     mut rigs: Query<(&CageRig, &mut AnimationPlayer, &mut AnimationTransitions)>,
+//! ) {
+//!     for (rig, mut player, mut transitions) in &mut rigs {
+//!         if let Some(&node) = cages.get(&rig.asset).and_then(|c| c.clip_nodes.get("walk"))
+//!             && transitions.get_main_animation() != Some(node)
+//!         {
+//!             let fade = std::time::Duration::from_millis(150);
+//!             transitions.play(&mut player, node, fade).repeat();
+//!         }
+//!     }
 //! }
 //!
 //! App::new()
-//!     .add_plugins((MinimalPlugins, AssetPlugin::default(), bevy::mesh::MeshPlugin))
+//!     .add_plugins(DefaultPlugins)
 //!     .add_plugins(HarmonicCagePlugins)
 //!     .add_systems(Startup, setup)
+//!     .add_systems(Update, walk)
 //!     .run();
 //! ```
 //!
+//! (For one clip at a time with its own timeline, [`ClipPlayer::new("walk")`](ClipPlayer) on the
+//! rig does the same through the same graph. A headless app adds `MinimalPlugins`, `AssetPlugin`,
+//! Bevy's `MeshPlugin`, `AnimationPlugin` and `TransformPlugin` instead of `DefaultPlugins`.)
+//!
 //! ## What happens each frame
-//! In `PostUpdate`, six [`CageSystems`] sets run in a chain, all before Bevy announces the frame's
-//! changed assets, so a pose is drawn and culled the frame it is set:
+//! In `PostUpdate`, eight [`CageSystems`] sets run in a chain around Bevy's animation, all before
+//! Bevy propagates transforms and announces the frame's changed assets, so a pose is drawn, culled
+//! and carries what hangs on its sockets the frame it is set:
 //!
 //! ```text
 //! PostUpdate:
-//!   CageSystems::Animate    clip playback writes the poses of playing rigs
+//!   CageSystems::Animate    ClipPlayers set their rigs' AnimationPlayers
 //!         |
+//!   AnimationSystems        (Bevy) AnimationPlayer + AnimationGraph write CagePose:
+//!         |                 blends, additive layers, transitions; clip events fire
 //!   CageSystems::Pose       (empty) game code adjusting poses after animation
+//!         |
+//!   CageSystems::Constrain  CageHandles move their groups (blended by weight)
 //!         |
 //!   CageSystems::Label      new rigs and new cage versions: own mesh, rest pose
 //!         |
 //!   CageSystems::Solve      start, poll and apply the background solves
 //!         |
-//!   CageSystems::Deform     write the meshes whose pose or binding changed
+//!   CageSystems::Deform     write the meshes (and socket points) whose pose or binding changed
 //!         |
-//!   CageSystems::Validate   check the changed poses, send CageProblem messages
+//!   CageSystems::Sockets    write CageSocket children's Transforms from the deformation
 //!         |
-//!   AssetEventSystems, VisibilitySystems::CalculateBounds   (Bevy: mesh changes, 2D bounds)
+//!   CageSystems::Validate   check the final poses, send CageProblem messages
+//!         |
+//!   TransformSystems::Propagate, AssetEventSystems, VisibilitySystems::CalculateBounds   (Bevy)
 //! ```
 //!
-//! Game code that adjusts a pose after animation (constraints, look-at, procedural offsets) goes
-//! `in_set(CageSystems::Pose)`: it sees the frame's clip pose, and what it writes is deformed the
-//! same frame. (Code writing the pose of a rig no clip plays may as well run in `Update`.) Solves
-//! run on Bevy's async compute pool and never stall a frame; a rig keeps its last good shape
-//! while a hot-reloaded cage re-solves, and stale results are dropped. Deformation writes the
-//! rig's own mesh only when its [`CagePose`] or binding changed; it is a pure function of the rest
-//! mesh, the weights and the pose.
+//! Game code that adjusts a pose after animation (procedural offsets, look-at, moving a handle)
+//! goes `in_set(CageSystems::Pose)`: it sees the frame's animated pose, and what it writes is
+//! constrained, deformed and checked the same frame. (Code writing the pose of a rig nothing
+//! animates may as well run in `Update`.) Solves run on Bevy's async compute pool and never stall
+//! a frame; a rig keeps its last good shape while a hot-reloaded cage re-solves, and stale results
+//! are dropped. Deformation writes the rig's own mesh only when its [`CagePose`] or binding
+//! changed; it is a pure function of the rest mesh, the weights and the pose, and so is what a
+//! handle makes of the animated pose.
+//!
+//! ## Named parts
+//! A file's `groups` (named lists of cage vertices) and `sockets` (named points inside the rest
+//! cage, with a direction) are checked when it loads. A [`CageHandle`] child of the rig moves a
+//! group rigidly to its `Transform` (translation where the group's rest centroid goes, rotation
+//! about it), `weight` of the way from the animated pose. A [`CageSocket`] child gets a
+//! `Transform` from the deformation: the socket's deformed point, and the rotation (optionally the
+//! stretch) of the deformation's local frame there. A socket is bound with the mesh, by the same
+//! solve (three points: the socket and two beside it, for the frame), and baked files hold its
+//! weights too.
 //!
 //! ## A rig's life
 //! A rig is bound to the current version of its file. [`RigStatus`] says where it stands:
@@ -63,7 +113,10 @@
 //! ## Assets
 //! A `.cage.ron` file is a [`CageAsset`]. The image it names is decoded once, through the asset
 //! server: the sprite's alpha for the tessellation, and the texture as the sub-asset
-//! `FILE#texture` (`RigTexture`, feature `material`, draws a rig with it). [`CageLoaderSettings`]
+//! `FILE#texture` (`RigTexture`, feature `material`, draws a rig with it). Each clip is the
+//! sub-asset `FILE#Clip/NAME`, an `AnimationClip` over the rig's pose ([`CagePoseCurve`]), and
+//! `FILE#Graph` is an `AnimationGraph` with every clip under its root
+//! ([`CageAsset::clip_nodes`] names the nodes). [`CageLoaderSettings`]
 //! override the file's solver settings, the use of baked weights and the read [`Limits`]
 //! (`load_builder().with_settings(..)` or a `.meta` file). Rigs can also be made in code:
 //! [`CageAsset::from_mesh`] (any Bevy triangle mesh) and [`CageAsset::from_image`].
@@ -93,6 +146,7 @@
 
 #![warn(missing_docs)]
 
+mod animation;
 mod asset;
 mod build;
 mod clip;
@@ -110,16 +164,17 @@ mod watch;
 use bevy::app::{PluginGroup, PluginGroupBuilder};
 use bevy::prelude::*;
 
+pub use animation::{CagePoseCurve, cage_pose_target};
 pub use asset::{CageAsset, CageAssetLoader, CageLoaderSettings};
 pub use clip::{CageClipPlugin, ClipPlayer};
-pub use components::{CagePose, CageRig, RigBinding, RigStatus};
+pub use components::{CageHandle, CagePose, CageRig, CageSocket, RigBinding, RigStatus};
 #[cfg(feature = "debug")]
 pub use debug::{CageDebug, CageDebugPlugin, CageGizmos, RigProblems};
 pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
-    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Rig, SolverSpec,
-    SpriteSpec,
+    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Parts, Rig, Socket,
+    SocketFrame, SocketSpec, SolverSpec, SpriteSpec,
 };
 #[cfg(feature = "material")]
 pub use material::{CageMaterialPlugin, RigTexture};
@@ -139,11 +194,26 @@ impl Plugin for CageAssetPlugin {
         if !app.world().contains_resource::<Assets<Image>>() {
             app.init_asset::<Image>();
         }
+        // Likewise the clips' sub-assets, `AnimationClip`s and an `AnimationGraph` (Bevy's
+        // `AnimationPlugin`, which plays them, sets these up again when it is added later).
+        if !app
+            .world()
+            .contains_resource::<Assets<bevy::animation::AnimationClip>>()
+        {
+            app.init_asset::<bevy::animation::AnimationClip>();
+        }
+        if !app
+            .world()
+            .contains_resource::<Assets<bevy::animation::graph::AnimationGraph>>()
+        {
+            app.init_asset::<bevy::animation::graph::AnimationGraph>();
+        }
     }
 }
 
 /// Everything: assets, rigs, clips (and, with the `material` feature, `RigTexture`'s
-/// materials). Needs `AssetPlugin` and Bevy's `MeshPlugin` (both in `DefaultPlugins`).
+/// materials). Needs `AssetPlugin`, Bevy's `MeshPlugin`, and its `AnimationPlugin` to play clips
+/// and `TransformPlugin` to place what hangs on sockets (all in `DefaultPlugins`).
 pub struct HarmonicCagePlugins;
 
 impl PluginGroup for HarmonicCagePlugins {
@@ -163,8 +233,8 @@ pub mod prelude {
     #[cfg(feature = "material")]
     pub use crate::RigTexture;
     pub use crate::{
-        CageAsset, CagePose, CageProblem, CageRig, CageRigError, CageSettings, CageSystems,
-        ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady, RigStatus, RigWarning,
-        SolveStats,
+        CageAsset, CageHandle, CagePose, CageProblem, CageRig, CageRigError, CageSettings,
+        CageSocket, CageSystems, ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady,
+        RigStatus, RigWarning, SolveStats,
     };
 }

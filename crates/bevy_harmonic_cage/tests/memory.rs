@@ -91,6 +91,8 @@ fn ten_rounds_of_loading_and_unloading_a_big_rig_hold_no_more_than_two() {
             ..default()
         },
         bevy::mesh::MeshPlugin,
+        bevy::animation::AnimationPlugin,
+        bevy::transform::TransformPlugin,
         HarmonicCagePlugins,
     ));
     let run_until = |app: &mut App, done: &dyn Fn(&App) -> bool| {

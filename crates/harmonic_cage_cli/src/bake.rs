@@ -22,7 +22,7 @@ pub fn run(rig_path: &Path, out: Option<PathBuf>, memory_budget: u64) -> Result<
     let started = Instant::now();
     let (binding, _) = std::thread::scope(|scope| {
         let solve = scope
-            .spawn(|| bind_with_progress(&rig.cage, &rig.rest_mesh(), &rig.settings, &progress));
+            .spawn(|| bind_with_progress(&rig.cage, &rig.bound_points(), &rig.settings, &progress));
         report_progress(&progress, || solve.is_finished());
         solve.join().expect("the solve thread does not panic")
     })
@@ -32,9 +32,13 @@ pub fn run(rig_path: &Path, out: Option<PathBuf>, memory_budget: u64) -> Result<
     std::fs::write(&out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
     writeln!(
         std::io::stdout(),
-        "{}: {} mesh vertices x {} cage vertices, {:?} in {:.2} s -> {} ({} bytes)",
+        "{}: {} mesh vertices{} x {} cage vertices, {:?} in {:.2} s -> {} ({} bytes)",
         rig_path.display(),
-        binding.mesh_vertices(),
+        rig.positions.len(),
+        match rig.parts.sockets.len() {
+            0 => String::new(),
+            n => format!(" and {n} sockets"),
+        },
         binding.cage_vertices(),
         rig.settings.method,
         started.elapsed().as_secs_f64(),

@@ -1,9 +1,12 @@
-//! The example game: a level, the player character (walk, jump, cross-faded clips), a flag that
-//! waves in the wind (a second kind of rig), an optional crowd of characters for measuring, and
-//! the on-screen help.
+//! The example game: a level, the player character (idle, walk and jump through the file's
+//! `AnimationGraph`, cross-faded by `AnimationTransitions`, with a sword on the `grip_r` socket of
+//! its hand), a flag that waves in the wind (a second kind of rig, on a `ClipPlayer`), an
+//! optional crowd of characters for measuring, and the on-screen help.
 //!
 //! The game knows nothing of the editor: it steers the player only in [`Mode::Play`] and its help
 //! text follows the [`Mode`], both of the crate root.
+
+use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
@@ -24,6 +27,9 @@ impl Plugin for GamePlugin {
         crate::add_mode(app);
         app.insert_resource(ClearColor(Color::srgb(0.62, 0.80, 0.93)))
             .insert_resource(Crowd(self.characters.saturating_sub(1)))
+            .insert_resource(WalkRight(
+                std::env::var_os("HARMONIC_CAGE_WALK").is_some_and(|v| v == "1"),
+            ))
             .add_systems(
                 Startup,
                 (spawn_level, spawn_player, spawn_flag, spawn_crowd),
@@ -51,6 +57,10 @@ struct Motion {
 
 #[derive(Resource)]
 struct Crowd(usize);
+
+/// The player walks right as if the key were held (`HARMONIC_CAGE_WALK=1`, for a screenshot).
+#[derive(Resource)]
+struct WalkRight(bool);
 
 fn spawn_level(
     mut commands: Commands,
@@ -93,16 +103,79 @@ fn spawn_level(
     );
 }
 
-fn spawn_player(mut commands: Commands, server: Res<AssetServer>) {
-    commands.spawn((
-        Name::new("player"),
-        Player,
-        Motion::default(),
-        RigTexture::default(),
-        CageRig::new(server.load(CHARACTER)),
-        ClipPlayer::new("idle"),
-        Transform::from_xyz(-300.0, GROUND + FEET, 1.0),
-    ));
+/// The player's rig, animated through its file's graph (`character.cage.ron#Graph`), with the
+/// sword on the socket of its right hand.
+fn spawn_player(
+    mut commands: Commands,
+    server: Res<AssetServer>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+) {
+    let graph: Handle<AnimationGraph> = server.load(format!("{CHARACTER}#Graph"));
+    let player = commands
+        .spawn((
+            Name::new("player"),
+            Player,
+            Motion::default(),
+            RigTexture::default(),
+            CageRig::new(server.load(CHARACTER)),
+            AnimationPlayer::default(),
+            AnimationGraphHandle(graph),
+            AnimationTransitions::new(),
+            Transform::from_xyz(-300.0, GROUND + FEET, 1.0),
+        ))
+        .id();
+    let sword = spawn_sword(&mut commands, &mut meshes, &mut materials);
+    commands.entity(player).add_child(sword);
+}
+
+/// Length of the sword's blade past the guard, in the character file's units.
+pub const BLADE: f32 = 88.0;
+/// The sword's blade colour (the screenshot check looks for it).
+pub const BLADE_COLOUR: Color = Color::srgb(0.80, 0.84, 0.90);
+
+/// A sword on the `grip_r` socket: the socket's `Transform` is the hand's (its x axis the
+/// socket's direction, turned as the hand turns), so the sword is drawn along +x from the grip.
+pub fn spawn_sword(
+    commands: &mut Commands,
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<ColorMaterial>,
+) -> Entity {
+    let mut part = |size: Vec2, x: f32, z: f32, color: Color| {
+        (
+            Mesh2d(meshes.add(Rectangle::new(size.x, size.y))),
+            MeshMaterial2d(materials.add(color)),
+            Transform::from_xyz(x, 0.0, z),
+        )
+    };
+    let (hilt, guard, blade) = (
+        part(
+            Vec2::new(22.0, 6.0),
+            -3.0,
+            0.0,
+            Color::srgb(0.40, 0.24, 0.12),
+        ),
+        part(
+            Vec2::new(5.0, 24.0),
+            9.0,
+            0.01,
+            Color::srgb(0.75, 0.62, 0.22),
+        ),
+        part(Vec2::new(BLADE, 8.0), 11.5 + BLADE / 2.0, 0.0, BLADE_COLOUR),
+    );
+    commands
+        .spawn((
+            Name::new("sword"),
+            CageSocket::new("grip_r"),
+            Transform::from_xyz(0.0, 0.0, 0.2),
+            Visibility::default(),
+        ))
+        .with_children(|sword| {
+            sword.spawn(hilt);
+            sword.spawn(guard);
+            sword.spawn(blade);
+        })
+        .id()
 }
 
 fn spawn_flag(
@@ -141,24 +214,51 @@ fn spawn_crowd(mut commands: Commands, server: Res<AssetServer>, crowd: Res<Crow
     }
 }
 
-/// Left/right (A/D) walk, Space jumps; the clip follows the motion with crossfades. Runs in
-/// [`Mode::Play`] only: in [`Mode::Edit`] the editor owns the pose instead.
+/// Left/right (A/D) walk, Space jumps; the clip follows the motion, cross-faded through the
+/// file's graph by `AnimationTransitions`. Runs in [`Mode::Play`] only: in [`Mode::Edit`] the
+/// editor owns the pose instead.
 fn control_player(
     keys: Res<ButtonInput<KeyCode>>,
+    walk_right: Res<WalkRight>,
     time: Res<Time>,
-    mut players: Query<(&mut Motion, &mut Transform, &mut ClipPlayer), With<Player>>,
+    cages: Res<Assets<CageAsset>>,
+    mut players: Query<
+        (
+            &CageRig,
+            &mut Motion,
+            &mut Transform,
+            &mut AnimationPlayer,
+            &mut AnimationTransitions,
+        ),
+        With<Player>,
+    >,
 ) {
     let dt = time.delta_secs();
-    for (mut player, mut transform, mut clip) in &mut players {
+    for (rig, mut player, mut transform, mut animation, mut transitions) in &mut players {
+        let Some(cage) = cages.get(&rig.asset) else {
+            continue;
+        };
+        // Crossfades to `clip` unless it plays already (`restart`: from its start regardless).
+        let mut play = |clip: &str, fade: f32, restart: bool| {
+            let Some(&node) = cage.clip_nodes.get(clip) else {
+                return;
+            };
+            if restart || transitions.get_main_animation() != Some(node) {
+                let fade = Duration::from_secs_f32(fade);
+                let active = transitions.play(&mut animation, node, fade).set_weight(1.0);
+                if clip != "jump" {
+                    active.repeat();
+                }
+            }
+        };
         let left = keys.any_pressed([KeyCode::ArrowLeft, KeyCode::KeyA]);
-        let right = keys.any_pressed([KeyCode::ArrowRight, KeyCode::KeyD]);
+        let right = keys.any_pressed([KeyCode::ArrowRight, KeyCode::KeyD]) || walk_right.0;
         let direction = right as i32 as f32 - left as i32 as f32;
         player.velocity.x = direction * WALK_SPEED;
         if keys.just_pressed(KeyCode::Space) && !player.airborne {
             player.velocity.y = JUMP_SPEED;
             player.airborne = true;
-            clip.crossfade("jump", 0.06);
-            clip.time = 0.0;
+            play("jump", 0.06, true);
         }
         if player.airborne {
             player.velocity.y -= GRAVITY * dt;
@@ -175,10 +275,7 @@ fn control_player(
             transform.scale.x = direction.signum();
         }
         if !player.airborne {
-            let wanted = if direction != 0.0 { "walk" } else { "idle" };
-            if clip.clip != wanted {
-                clip.crossfade(wanted, 0.15);
-            }
+            play(if direction != 0.0 { "walk" } else { "idle" }, 0.15, false);
         }
     }
 }

@@ -5,8 +5,12 @@
 //! - `HARMONIC_CAGE_FRAMES=N`: exit after N frames. Time then advances 1/60 s per frame, so the
 //!   animation (and a screenshot) is the same on every machine, however slow its renderer.
 //! - `HARMONIC_CAGE_SCREENSHOT=path.png`: save a screenshot of the primary window first.
+//! - `HARMONIC_CAGE_WALK=1`: the player walks right as if the key were held (a second clip for
+//!   the screenshots).
 //!
-//! At exit the mode prints the mean wall-clock frame time of the frames after the first 30.
+//! At exit the mode prints the mean wall-clock frame time of the frames after the first 30, and
+//! at the screenshot's frame where the sword is on screen (`sword at (x, y) along (dx, dy)`, in
+//! window pixels from the top left), for the screenshot check.
 //!
 //! The game and the editor do not import each other: what both need lives here, in the crate
 //! root. [`Mode`] says which of them owns the player (the game reads it to stop steering, the
@@ -99,6 +103,8 @@ fn capture_and_exit(
     mut commands: Commands,
     mut capture: ResMut<Capture>,
     mut exit: MessageWriter<AppExit>,
+    named: Query<(&Name, &GlobalTransform)>,
+    windows: Query<&Window>,
 ) {
     capture.seen += 1;
     let now = std::time::Instant::now();
@@ -109,6 +115,20 @@ fn capture_and_exit(
         capture.frame_times.push((now - last).as_secs_f64());
     }
     if capture.seen == capture.frames {
+        // Where the screenshot shows the sword: the camera is at the origin, one pixel a unit.
+        let size = windows.iter().next().map_or(Vec2::ZERO, |w| w.size());
+        for (name, at) in &named {
+            if name.as_str() == "sword" {
+                let (p, along) = (at.translation().truncate(), at.right().truncate());
+                println!(
+                    "sword at ({:.1}, {:.1}) along ({:.4}, {:.4})",
+                    p.x + size.x / 2.0,
+                    size.y / 2.0 - p.y,
+                    along.x,
+                    -along.y
+                );
+            }
+        }
         if let Some(path) = capture.path.clone() {
             commands
                 .spawn(Screenshot::primary_window())

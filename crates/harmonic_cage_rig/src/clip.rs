@@ -21,6 +21,12 @@ impl Clip {
     /// The pose at time `t`: linear interpolation between the keys around `t`, wrapped for looping
     /// clips and held at the ends otherwise. A pure function of `t`.
     pub fn sample(&self, t: f32, out: &mut Vec<Vec2>) {
+        out.clear();
+        self.sample_onto(t, out);
+    }
+
+    /// [`Clip::sample`], appended to `out` (an animation evaluator's stack of poses).
+    pub fn sample_onto(&self, t: f32, out: &mut Vec<Vec2>) {
         let Some(first) = self.keys.first() else {
             return;
         };
@@ -31,7 +37,6 @@ impl Clip {
             t.clamp(first.0, duration)
         };
         let next = self.keys.partition_point(|k| k.0 <= t);
-        out.clear();
         if next == 0 || next >= self.keys.len() {
             let key = &self.keys[next.min(self.keys.len() - 1)];
             out.extend_from_slice(&key.1);

@@ -32,12 +32,15 @@
 //!
 //! [`parse`] reads the text into a [`CageFile`]; [`Rig::from_file`] validates it into a [`Rig`]
 //! (or [`Rig::load`] does both from disk); its [`Parts`] hold the groups and sockets by name,
-//! checked against the rest cage (indices in range and none twice, sockets inside it, no name
-//! twice: a name given twice in any map of the file is an error, not the last one kept). Every
+//! checked against the rest cage (indices in range and none twice, sockets inside it and off its
+//! boundary, no name twice: a name given twice in any map of the file is an error, not the last
+//! one kept). A rig binds its mesh and its sockets together ([`Rig::bound_points`]: the mesh's
+//! vertices, then three [`Socket::frame_points`] per socket, whose deformation gives the socket's
+//! [`SocketFrame`]); [`Rig::bind`] gives the mesh's rows, [`Rig::bind_all`] all of them. Every
 //! failure is a [`CageFileError`] naming the file,
 //! the line and column where RON reports one, and the vertex, edge, triangle, clip or key at fault.
-//! Baked weights live next to the file ([`baked_path`]) and are used only when their key matches
-//! ([`Rig::read_baked`]). [`Rig::clip_problems`] checks every clip key and, exactly rather than at
+//! Baked weights (a row per bound point) live next to the file ([`baked_path`]) and are used only
+//! when their key matches ([`Rig::read_baked`]; [`Rig::split_binding`] parts mesh and sockets). [`Rig::clip_problems`] checks every clip key and, exactly rather than at
 //! samples, every stretch between keys (the first time the interpolated cage stops being simple);
 //! [`Rig::clip_problems_with_binding`] checks the deformed mesh's triangles too.
 //!
@@ -91,6 +94,6 @@ pub use file::{CageFile, ClipSpec, KeySpec, MeshSpec, SocketSpec, SolverSpec, Sp
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
 pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
-pub use parts::{Parts, Socket};
+pub use parts::{Parts, SOCKET_REACH, Socket, SocketFrame};
 pub use rig::{CageFileError, Rig, baked_path, parse, parse_bytes, sibling};
 pub use sprite::{AlphaMask, SpriteError, SpriteMesh, tessellate};

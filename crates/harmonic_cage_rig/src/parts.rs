@@ -10,12 +10,63 @@ use harmonic_cage::{BOUNDARY_TOLERANCE, Cage, Location};
 use crate::file::CageFile;
 
 /// A named point in rest space, and its direction there (unit length).
+///
+/// A socket is bound like a mesh vertex, with two more points beside it ([`Socket::frame_points`]):
+/// one `reach` along its direction and one `reach` across it. Deformed, the three give the
+/// socket's place and the deformation's local frame there ([`Socket::frame`]): what a sword in a
+/// hand turns and stretches with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Socket {
     /// Where it is in the rest pose.
     pub at: Vec2,
     /// Which way it points in the rest pose.
     pub direction: Vec2,
+    /// How far the frame points lie from the socket: [`SOCKET_REACH`] of the cage's diagonal, or
+    /// half the socket's distance to the cage's boundary where that is less (so all three points
+    /// are inside the cage).
+    pub reach: f32,
+}
+
+/// The frame points' distance from their socket, as a fraction of the cage's diagonal: small
+/// enough that the deformation is close to linear over it (the frame is its local derivative),
+/// large enough that single-precision weights still resolve the difference.
+pub const SOCKET_REACH: f64 = 1e-3;
+
+/// Where a socket is in a pose, and the deformation's local frame there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SocketFrame {
+    /// The deformed socket point.
+    pub position: Vec2,
+    /// The angle of the deformed direction, counter-clockwise from +x, in radians (at rest: the
+    /// angle of the socket's direction).
+    pub rotation: f32,
+    /// How much the deformation stretches lengths along the deformed direction (x) and across it
+    /// (y): 1 at rest.
+    pub scale: Vec2,
+}
+
+impl Socket {
+    /// The three rest points bound for this socket: the socket, `reach` along its direction, and
+    /// `reach` a quarter turn counter-clockwise from it.
+    pub fn frame_points(&self) -> [Vec2; 3] {
+        [
+            self.at,
+            self.at + self.direction * self.reach,
+            self.at + self.direction.perp() * self.reach,
+        ]
+    }
+
+    /// The socket's frame from its three frame points as deformed (in [`Socket::frame_points`]'
+    /// order).
+    pub fn frame(&self, deformed: [Vec2; 3]) -> SocketFrame {
+        let along = (deformed[1] - deformed[0]) / self.reach;
+        let across = (deformed[2] - deformed[0]) / self.reach;
+        SocketFrame {
+            position: deformed[0],
+            rotation: along.y.atan2(along.x),
+            scale: Vec2::new(along.length(), across.length()),
+        }
+    }
 }
 
 /// The groups and sockets of a rig, by name.
@@ -32,7 +83,7 @@ pub const MAX_NAME_LENGTH: usize = 64;
 
 /// The file's parts, checked against `cage`: names non-empty and at most [`MAX_NAME_LENGTH`]
 /// bytes, groups non-empty with every index a cage vertex and none twice, sockets finite, inside
-/// the rest cage (or on it) and with a non-zero direction. The first problem as
+/// the rest cage (not on its boundary) and with a non-zero direction. The first problem as
 /// `(part, problem)`, `part` as the file names it (`group `hand_r``, `socket `grip``).
 pub(crate) fn parts(file: &CageFile, cage: &Cage) -> Result<Parts, (String, String)> {
     let named = |kind: &str, name: &str| -> Result<String, (String, String)> {
@@ -83,20 +134,34 @@ pub(crate) fn parts(file: &CageFile, cage: &Cage) -> Result<Parts, (String, Stri
             ));
         }
         let tolerance = BOUNDARY_TOLERANCE * cage.diagonal();
-        if let Location::Outside(closest) = cage.locate(at.as_dvec2(), tolerance) {
-            return Err((
-                part,
-                format!(
-                    "({}, {}) is outside the rest cage by {:.3e}",
-                    at.x, at.y, closest.distance
-                ),
-            ));
-        }
+        let room = match cage.locate(at.as_dvec2(), tolerance) {
+            Location::Inside => cage.closest_boundary_point(at.as_dvec2()).distance,
+            Location::OnBoundary(_) => {
+                return Err((
+                    part,
+                    format!(
+                        "({}, {}) is on the rest cage's boundary: a socket needs room inside \
+                         the cage for its frame",
+                        at.x, at.y
+                    ),
+                ));
+            }
+            Location::Outside(closest) => {
+                return Err((
+                    part,
+                    format!(
+                        "({}, {}) is outside the rest cage by {:.3e}",
+                        at.x, at.y, closest.distance
+                    ),
+                ));
+            }
+        };
         sockets.insert(
             name.clone(),
             Socket {
                 at,
                 direction: direction.normalize(),
+                reach: (SOCKET_REACH * cage.diagonal()).min(0.5 * room) as f32,
             },
         );
     }

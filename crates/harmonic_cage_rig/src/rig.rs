@@ -544,13 +544,37 @@ impl Rig {
         self.positions.iter().map(|p| p.as_dvec2()).collect()
     }
 
-    /// Solves (or evaluates) the binding the file asks for.
-    pub fn bind(&self) -> Result<Binding, RigError> {
-        bind(&self.cage, &self.rest_mesh(), &self.settings)
+    /// Every point the rig binds, in double precision: the rest mesh's vertices, then the three
+    /// [`Socket::frame_points`](crate::Socket::frame_points) of each socket in name order. One
+    /// solve serves them all, and a baked file holds a row for each.
+    pub fn bound_points(&self) -> Vec<DVec2> {
+        let mut points = self.rest_mesh();
+        for socket in self.parts.sockets.values() {
+            points.extend(socket.frame_points().iter().map(|p| p.as_dvec2()));
+        }
+        points
     }
 
-    /// The key of what the weights depend on: cage, rest mesh, method, resolution, tolerance and
-    /// outside policy (not the memory budget, which only refuses).
+    /// Solves (or evaluates) the binding the file asks for: the mesh's rows only (see
+    /// [`Rig::bind_all`] for the sockets' too).
+    pub fn bind(&self) -> Result<Binding, RigError> {
+        Ok(self.split_binding(self.bind_all()?).0)
+    }
+
+    /// Solves the binding of every [bound point](Rig::bound_points): what a baked file holds.
+    pub fn bind_all(&self) -> Result<Binding, RigError> {
+        bind(&self.cage, &self.bound_points(), &self.settings)
+    }
+
+    /// A binding of every bound point split into the mesh's rows and the sockets' (three per
+    /// socket, in name order; [`Socket::frame`](crate::Socket::frame) reads them).
+    pub fn split_binding(&self, mut all: Binding) -> (Binding, Binding) {
+        let sockets = all.split_off(self.positions.len().min(all.mesh_vertices()));
+        (all, sockets)
+    }
+
+    /// The key of what the weights depend on: cage, bound points (rest mesh and sockets), method,
+    /// resolution, tolerance and outside policy (not the memory budget, which only refuses).
     pub fn bake_key(&self) -> u64 {
         let s = &self.settings;
         let mut settings = format!(
@@ -562,16 +586,17 @@ impl Rig {
         if s.solver != GridSolver::Auto {
             settings.push_str(&format!("|{:?}", s.solver));
         }
-        bake_key(&self.cage, &self.rest_mesh(), &settings)
+        bake_key(&self.cage, &self.bound_points(), &settings)
     }
 
-    /// Reads baked weights made for this rig; any mismatch is an error, never wrong weights.
+    /// Reads baked weights made for this rig (a row for every [bound point](Rig::bound_points));
+    /// any mismatch is an error, never wrong weights.
     pub fn read_baked(&self, bytes: &[u8]) -> Result<Binding, BakeError> {
         read_baked(
             bytes,
             self.bake_key(),
             self.cage.len(),
-            self.positions.len(),
+            self.positions.len() + 3 * self.parts.sockets.len(),
         )
     }
 }

@@ -1,6 +1,7 @@
 //! The deform stage ([`CageSystems::Deform`](super::CageSystems::Deform)): writes each rig's mesh
 //! positions from its binding and its [`CagePose`], only when the pose or the binding changed, so
-//! a still rig costs nothing and its mesh is not announced as modified. A deformation is a pure
+//! a still rig costs nothing and its mesh is not announced as modified. The sockets' frame points
+//! are deformed with the mesh, for the socket stage. A deformation is a pure
 //! function of the rest mesh, the weights and the pose. Rigs share nothing, so they are deformed
 //! in parallel, each into its own buffer; the copy into the meshes is sequential (the mesh assets
 //! are one resource) and allocates nothing per frame.
@@ -33,9 +34,20 @@ pub(super) fn deform_rigs(
             // its way (and will mark the rig dirty). The mesh keeps its last good shape
             // meanwhile, and the validate stage has no positions of this pose to check.
             state.posed.clear();
+            state.socket_points.clear();
             return;
         }
         state.dirty = false;
+        // The sockets' frame points follow the same pose (a few rows: no buffer worth sharing).
+        let mut points = std::mem::take(&mut state.socket_points);
+        points.clear();
+        if let Some(sockets) = &state.sockets {
+            points.resize(sockets.binding.mesh_vertices(), Vec2::ZERO);
+            if sockets.binding.deform_into(&pose.0, &mut points).is_err() {
+                points.clear();
+            }
+        }
+        state.socket_points = points;
         let mut posed = std::mem::take(&mut state.posed);
         posed.resize(binding.mesh_vertices(), Vec2::ZERO);
         state.deformed = match binding.deform_into(&pose.0, &mut posed) {

@@ -2,67 +2,85 @@
 //! plugin that wires one stage module to each set.
 //!
 //! Each stage is a module of its own, so that what one stage keeps from frame to frame is visible
-//! where it is used: [`label`] (new rigs and new asset versions), [`solve`] (the background
-//! solves), [`deform`] (writing meshes) and [`validate`] (the per-frame checks). The modules
+//! where it is used: [`handles`] (groups moved by handles), [`label`] (new rigs and new asset
+//! versions), [`solve`] (the background solves), [`deform`] (writing meshes), [`sockets`]
+//! (socket transforms) and [`validate`] (the per-frame checks). The modules
 //! depend on each other in one direction only: the solve stage reads the versions the label
 //! stage counts and builds meshes the way it does; nothing else is shared between them but the
 //! components on the rig entity.
 
 mod deform;
+mod handles;
 mod label;
+mod sockets;
 mod solve;
 mod validate;
 
 pub use solve::SolveStats;
 
+use bevy::app::AnimationSystems;
 use bevy::asset::AssetEventSystems;
 use bevy::camera::visibility::VisibilitySystems;
 use bevy::prelude::*;
+use bevy::transform::TransformSystems;
 
-/// The plugin's stages, in `PostUpdate`, in this order, all before Bevy announces the frame's
-/// changed assets (`AssetEventSystems`) and so before it computes 2D bounds
-/// (`VisibilitySystems::CalculateBounds`): the renderer and culling see a deformed mesh the frame
-/// its pose is set. (A hot-reloaded cage file is noticed the frame after Bevy replaces it, when
-/// its message has been sent; the rig keeps its last good binding meanwhile.)
+/// The plugin's stages, in `PostUpdate`, in this order, around Bevy's `AnimationSystems` and all
+/// before Bevy propagates transforms (`TransformSystems::Propagate`) and announces the frame's
+/// changed assets (`AssetEventSystems`, and so before it computes 2D bounds,
+/// `VisibilitySystems::CalculateBounds`): the renderer and culling see a deformed mesh, and what
+/// hangs on a socket, the frame its pose is set. (A hot-reloaded cage file is noticed the frame
+/// after Bevy replaces it, when its message has been sent; the rig keeps its last good binding
+/// meanwhile.)
 ///
 /// ```text
-/// Animate -> Pose -> Label -> Solve -> Deform -> Validate -> (AssetEventSystems, CalculateBounds)
+/// Animate -> (AnimationSystems) -> Pose -> Constrain -> Label -> Solve -> Deform -> Sockets
+///     -> Validate -> (TransformSystems::Propagate, AssetEventSystems, CalculateBounds)
 /// ```
 ///
-/// 1. [`CageSystems::Animate`]: clip playback ([`ClipPlayer`](crate::ClipPlayer)) writes the
-///    [`CagePose`](crate::CagePose) of the rigs it plays.
+/// 1. [`CageSystems::Animate`]: [`ClipPlayer`](crate::ClipPlayer)s set their rigs'
+///    `AnimationPlayer`s; then Bevy's `AnimationSystems` write the [`CagePose`](crate::CagePose)
+///    of every rig whose player plays a cage clip (blends, layers, transitions).
 /// 2. [`CageSystems::Pose`]: empty; for game code that adjusts the pose after animation
-///    (constraints, procedural offsets, look-at): put such systems `in_set(CageSystems::Pose)`
-///    and they see this frame's clip pose, and their result is deformed the same frame.
-/// 3. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
+///    (procedural offsets, look-at, moving handles): put such systems `in_set(CageSystems::Pose)`
+///    and they see this frame's animated pose, and their result is deformed the same frame.
+/// 3. [`CageSystems::Constrain`]: [`CageHandle`](crate::CageHandle)s move their groups, from the
+///    pose animation and game code left.
+/// 4. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
 ///    own mesh and a rest [`CagePose`](crate::CagePose), and reports a pose of the wrong length.
-/// 4. [`CageSystems::Solve`]: starts what must be (re)solved in the background (one solve per
+/// 5. [`CageSystems::Solve`]: starts what must be (re)solved in the background (one solve per
 ///    cage asset version, shared by every rig of that asset), reports its progress, and polls
 ///    the running solves; a finished one replaces the rigs' binding if it is for the asset's
 ///    current version (stale results are dropped).
-/// 5. [`CageSystems::Deform`]: writes the rig's mesh positions, only when its pose or its binding
-///    changed.
-/// 6. [`CageSystems::Validate`]: checks posed rigs and sends [`CageProblem`](crate::CageProblem)
-///    messages (skipping, with a proof, the poses a rig's last clean check vouches for); then
-///    triggers the frame's [`RigReady`](crate::RigReady), [`RigFailed`](crate::RigFailed) and
-///    [`RigWarning`](crate::RigWarning) messages as entity events on their rigs, for observers.
+/// 6. [`CageSystems::Deform`]: writes the rig's mesh positions (and its sockets' frame points),
+///    only when its pose or its binding changed.
+/// 7. [`CageSystems::Sockets`]: writes the `Transform` of each [`CageSocket`](crate::CageSocket)
+///    child from the deformation.
+/// 8. [`CageSystems::Validate`]: checks the final poses and sends
+///    [`CageProblem`](crate::CageProblem) messages (skipping, with a proof, the poses a rig's
+///    last clean check vouches for); then triggers the frame's [`RigReady`](crate::RigReady),
+///    [`RigFailed`](crate::RigFailed) and [`RigWarning`](crate::RigWarning) messages as entity
+///    events on their rigs, for observers.
 ///
-/// Game code that writes [`CagePose`](crate::CagePose) of a rig no clip plays may also run before `PostUpdate`
-/// (in `Update`, say); a rig whose clip plays gets its pose overwritten in `Animate`, so adjust
-/// it in `Pose`. Code that reads the deformed mesh or this frame's problems runs after
-/// `Deform` or `Validate`.
+/// Game code that writes [`CagePose`](crate::CagePose) of a rig nothing animates may also run
+/// before `PostUpdate` (in `Update`, say); a rig whose clip plays gets its pose overwritten by
+/// animation, so adjust it in `Pose`. Code that reads the deformed mesh, a socket's place or this
+/// frame's problems runs after `Deform`, `Sockets` or `Validate`.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum CageSystems {
-    /// Clip playback writes poses.
+    /// Clip players set their rigs' animation players (before Bevy's animation).
     Animate,
     /// Game code adjusts poses after animation (the plugin adds nothing here).
     Pose,
+    /// Handles move their groups.
+    Constrain,
     /// Prepare rigs: their meshes and rest poses.
     Label,
     /// Start, poll and apply background solves.
     Solve,
-    /// Deform meshes.
+    /// Deform meshes and socket points.
     Deform,
+    /// Write socket transforms.
+    Sockets,
     /// Containment checks.
     Validate,
 }
@@ -93,7 +111,7 @@ impl Default for CageSettings {
 }
 
 /// Registers the rig components, messages and settings, orders the [`CageSystems`] sets (all
-/// six, the clip plugin's `Animate` included) and adds the stages' systems.
+/// eight, the clip plugin's `Animate` included) and adds the stages' systems.
 pub struct CageRigPlugin;
 
 impl Plugin for CageRigPlugin {
@@ -103,18 +121,25 @@ impl Plugin for CageRigPlugin {
             (
                 CageSystems::Animate,
                 CageSystems::Pose,
+                CageSystems::Constrain,
                 CageSystems::Label,
                 CageSystems::Solve,
                 CageSystems::Deform,
+                CageSystems::Sockets,
                 CageSystems::Validate,
             )
                 .chain()
+                // Sockets are children whose transforms must be propagated the frame they move.
+                .before(TransformSystems::Propagate)
                 // Bevy announces changed assets in `AssetEventSystems`, and the renderer and the
                 // 2D bounds learn of changed meshes from those messages: deforming before it gets
                 // a pose on screen (and into culling) the frame it is set.
                 .before(AssetEventSystems)
                 .before(VisibilitySystems::CalculateBounds),
         )
+        // Bevy's animation writes poses between the clip players and the game's adjustments.
+        .configure_sets(PostUpdate, CageSystems::Animate.before(AnimationSystems))
+        .configure_sets(PostUpdate, CageSystems::Pose.after(AnimationSystems))
         .register_type::<CageSettings>()
         .init_resource::<CageSettings>()
         .init_resource::<label::CageVersions>()
@@ -139,7 +164,11 @@ impl Plugin for CageRigPlugin {
                 )
                     .chain()
                     .in_set(CageSystems::Solve),
+                (handles::place_new_handles, handles::apply_handles)
+                    .chain()
+                    .in_set(CageSystems::Constrain),
                 deform::deform_rigs.in_set(CageSystems::Deform),
+                sockets::place_sockets.in_set(CageSystems::Sockets),
                 (
                     validate::validate_rigs
                         .run_if(|settings: Res<CageSettings>| settings.validate_poses),

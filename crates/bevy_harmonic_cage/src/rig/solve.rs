@@ -23,7 +23,7 @@ use harmonic_cage::{
 
 use super::label::{CageVersions, build_mesh};
 use crate::asset::CageAsset;
-use crate::components::{CageRig, RigBinding, RigState, RigStatus};
+use crate::components::{BoundSockets, CageRig, RigBinding, RigState, RigStatus};
 use crate::error::CageRigError;
 use crate::messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
 
@@ -32,15 +32,31 @@ use crate::messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning
 #[derive(Clone)]
 struct Solved {
     version: u64,
-    result: Result<(Arc<Binding>, Arc<PoseCheck>, RigBinding), Arc<CageRigError>>,
+    result: Result<Bound, Arc<CageRigError>>,
 }
 
-/// A background solve of one asset version, with the progress it reports. Its result is the
-/// binding, what the solve did (none for baked weights), and the per-frame check made for that
-/// binding (which reads every weight, so it is made off the main thread too).
+/// A finished binding as rigs take it.
+#[derive(Clone)]
+struct Bound {
+    /// The mesh's weights.
+    binding: Arc<Binding>,
+    /// The sockets' frame points' weights.
+    sockets: Arc<BoundSockets>,
+    /// The per-frame check made for the mesh's binding.
+    check: Arc<PoseCheck>,
+    /// What made it.
+    info: RigBinding,
+}
+
+/// What a background solve gives: the mesh's binding, the sockets', what the solve did (none for
+/// baked weights), and the per-frame check made for the mesh's binding (which reads every
+/// weight, so it is made off the main thread too).
+type SolveOutput = (Binding, BoundSockets, Option<BindReport>, PoseCheck);
+
+/// A background solve of one asset version, with the progress it reports.
 struct Running {
     version: u64,
-    task: Task<Result<(Binding, Option<BindReport>, PoseCheck), CageRigError>>,
+    task: Task<Result<SolveOutput, CageRigError>>,
     progress: Progress,
 }
 
@@ -82,26 +98,39 @@ pub struct SolveStats {
 }
 
 /// A background solve of `asset` (or, for baked weights that match the file, a task that only
-/// hands them over).
+/// hands them over). The mesh and the sockets' frame points are bound together (one solve) and
+/// split after.
 fn spawn_solve(asset: &CageAsset, version: u64) -> Running {
     let (cage, settings) = (asset.cage.clone(), asset.settings);
-    let (rest, triangles) = (asset.rest_mesh(), asset.triangles.clone());
+    let (points, triangles) = (asset.bound_points(), asset.triangles.clone());
+    let mesh_vertices = asset.positions.len();
+    let (names, sockets) = asset
+        .parts
+        .sockets
+        .iter()
+        .map(|(name, socket)| (name.clone(), *socket))
+        .unzip();
     let (baked, file) = (asset.baked.clone(), asset.name.clone());
     let progress = Progress::new();
     let shared = progress.clone();
     let task = AsyncComputeTaskPool::get().spawn(async move {
-        let (binding, report) = match baked {
+        let (mut binding, report) = match baked {
             Some(binding) => (Arc::unwrap_or_clone(binding), None),
-            None => bind_with_progress(&cage, &rest, &settings, &shared)
+            None => bind_with_progress(&cage, &points, &settings, &shared)
                 .map(|(binding, report)| (binding, Some(report)))
                 .map_err(|source| CageRigError::Bind {
                     file: file.clone(),
                     source,
                 })?,
         };
-        let check = PoseCheck::for_binding(&rest, &triangles, &binding)
+        let sockets = BoundSockets {
+            names,
+            sockets,
+            binding: binding.split_off(mesh_vertices.min(binding.mesh_vertices())),
+        };
+        let check = PoseCheck::for_binding(&points[..mesh_vertices], &triangles, &binding)
             .map_err(|source| CageRigError::BindingMismatch { file, source })?;
-        Ok((binding, report, check))
+        Ok((binding, sockets, report, check))
     });
     Running {
         version,
@@ -201,23 +230,30 @@ pub(super) fn collect_solves(
         let Some(asset) = assets.get(id).filter(|_| version == versions.get(id)) else {
             continue; // stale: a newer version is on its way
         };
-        let result = result.map_err(Arc::new).map(|(binding, report, check)| {
-            let binding = Arc::new(binding);
-            let solve = report.as_ref().and_then(|r| r.solve.as_ref());
-            let info = RigBinding {
-                binding: Some(binding.clone()),
-                method: asset.settings.method,
-                baked: report.is_none(),
-                solver: solve.map(|s| s.solver),
-                fallback: report.as_ref().and_then(|r| r.fallback.clone()),
-                cells: solve.map_or((0, 0), |s| s.cells),
-                interior: solve.map_or(0, |s| s.interior),
-                residual: solve.map_or(0.0, |s| s.residual),
-                solve_seconds: solve.map_or(0.0, |s| s.seconds),
-                bind_seconds: report.map_or(0.0, |r| r.seconds),
-            };
-            (binding, Arc::new(check), info)
-        });
+        let result = result
+            .map_err(Arc::new)
+            .map(|(binding, sockets, report, check)| {
+                let binding = Arc::new(binding);
+                let solve = report.as_ref().and_then(|r| r.solve.as_ref());
+                let info = RigBinding {
+                    binding: Some(binding.clone()),
+                    method: asset.settings.method,
+                    baked: report.is_none(),
+                    solver: solve.map(|s| s.solver),
+                    fallback: report.as_ref().and_then(|r| r.fallback.clone()),
+                    cells: solve.map_or((0, 0), |s| s.cells),
+                    interior: solve.map_or(0, |s| s.interior),
+                    residual: solve.map_or(0.0, |s| s.residual),
+                    solve_seconds: solve.map_or(0.0, |s| s.seconds),
+                    bind_seconds: report.map_or(0.0, |r| r.seconds),
+                };
+                Bound {
+                    binding,
+                    sockets: Arc::new(sockets),
+                    check: Arc::new(check),
+                    info,
+                }
+            });
         solves.done.insert(id, Solved { version, result });
     }
     let (running, kept) = (
@@ -252,8 +288,8 @@ pub(super) fn apply_solves(
         }
         state.bound = Some((id, solved.version));
         match &solved.result {
-            Ok((binding, check, info)) => {
-                commands.entity(entity).insert(info.clone());
+            Ok(bound) => {
+                commands.entity(entity).insert(bound.info.clone());
                 for problem in &asset.warnings {
                     problems.write(CageProblem {
                         entity,
@@ -269,9 +305,10 @@ pub(super) fn apply_solves(
                 if let Some(handle) = &state.mesh {
                     meshes.insert(handle.id(), build_mesh(asset)).ok();
                 }
-                state.pose_check = Some(check.clone());
+                state.pose_check = Some(bound.check.clone());
                 state.clearance = Clearance::default();
-                state.binding = Some(binding.clone());
+                state.binding = Some(bound.binding.clone());
+                state.sockets = Some(bound.sockets.clone());
                 state.dirty = true;
                 state.revalidate = true;
                 *status = match &state.refused {

@@ -13,7 +13,7 @@ use common::*;
 
 /// The U cage with two clips: "sway" (looping, one second: the left leg's top moves left and
 /// back) and "lean" (not looping, two seconds: the right leg's top moves right and stays).
-fn clips_file() -> String {
+pub(crate) fn clips_file() -> String {
     let cage = |left: f32, right: f32| {
         format!(
             "[(0.0, 0.0), (2.4, 0.0), ({}, 8.0), ({}, 8.0), (1.4, 1.0), (1.0, 1.0), ({}, 8.0), ({}, 8.0)]",

@@ -1,12 +1,15 @@
 //! The integration tests of `bevy_harmonic_cage`, one module per area, in one test binary (one link instead of one per file).
 
+mod animation;
 mod broken_files;
 mod clips;
 mod common;
 mod files;
+mod handles;
 mod images;
 mod loading;
 mod reflection;
 mod rigs;
 mod runtime;
+mod sockets;
 mod sprites_and_baked;

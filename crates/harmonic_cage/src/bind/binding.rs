@@ -208,6 +208,39 @@ impl Binding {
         (0..self.cage_vertices).map(|i| self.weight(v, i)).collect()
     }
 
+    /// Splits the binding in two at row `at`, as `Vec::split_off` does: `self` keeps the points
+    /// before it, the returned binding holds the rest (each with Green coordinates' edge terms
+    /// for its own rows). One bind of a mesh together with a few extra points (a rig's sockets)
+    /// solves once for both, and the two deform separately: the mesh into its vertex buffer, the
+    /// points into wherever they are needed.
+    ///
+    /// # Panics
+    /// If `at` is past the last row.
+    pub fn split_off(&mut self, at: usize) -> Binding {
+        assert!(at <= self.mesh_vertices, "split past the binding's rows");
+        let n = self.cage_vertices;
+        let split = |blocks: &mut Blocks, rows: usize| {
+            let mut all = blocks.to_rows(rows, n);
+            let tail = all.split_off(at * n);
+            *blocks = Blocks::from_rows(&all, n);
+            Blocks::from_rows(&tail, n)
+        };
+        let rows = self.mesh_vertices;
+        let weights = split(&mut self.weights, rows);
+        let green = self.green.as_mut().map(|green| GreenTerms {
+            psi: split(&mut green.psi, rows),
+            rest_lengths: green.rest_lengths.clone(),
+            counter_clockwise: green.counter_clockwise,
+        });
+        self.mesh_vertices = at;
+        Binding {
+            cage_vertices: n,
+            mesh_vertices: rows - at,
+            weights,
+            green,
+        }
+    }
+
     /// The deformation as a linear map of the pose, for bounds on how far a change of pose can
     /// move the mesh (see [`LinearMap`]).
     pub(crate) fn linear_map(&self) -> LinearMap {

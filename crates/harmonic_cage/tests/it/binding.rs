@@ -267,3 +267,56 @@ fn the_weight_table_round_trips_and_deforms_as_its_sums() {
         assert_eq!(*p, even + odd, "vertex {v}");
     }
 }
+
+#[test]
+fn a_split_binding_deforms_each_part_as_a_binding_of_that_part_alone() {
+    // Harmonic, mean value and Green bindings of the seed model, split at every row count from
+    // 0 to all (across the eight-row blocks): each part's rows and deformation are exactly those
+    // of a binding made of its points alone.
+    let (cage, _, model) = humanoid_binding();
+    let mut pose = rest_pose(&cage);
+    for (i, p) in pose.iter_mut().enumerate() {
+        *p += Vec2::new(0.3 * (i as f32).sin(), 0.2 * (i as f32 * 0.7).cos());
+    }
+    for method in [
+        harmonic_cage::Method::Harmonic,
+        harmonic_cage::Method::MeanValue,
+        harmonic_cage::Method::Green,
+    ] {
+        let settings = harmonic_cage::BindSettings {
+            method,
+            resolution: Resolution::CellsOnLongerSide(64),
+            ..Default::default()
+        };
+        let whole = harmonic_cage::bind(&cage, &model, &settings).unwrap();
+        for at in 0..=model.len() {
+            let mut head = whole.clone();
+            let tail = head.split_off(at);
+            assert_eq!(
+                (head.mesh_vertices(), tail.mesh_vertices()),
+                (at, model.len() - at)
+            );
+            let alone_head = harmonic_cage::bind(&cage, &model[..at], &settings).unwrap();
+            let alone_tail = harmonic_cage::bind(&cage, &model[at..], &settings).unwrap();
+            assert_eq!(
+                head.weights(),
+                alone_head.weights(),
+                "{method:?} split at {at}"
+            );
+            assert_eq!(
+                tail.weights(),
+                alone_tail.weights(),
+                "{method:?} split at {at}"
+            );
+            assert_eq!(head.is_green(), method == harmonic_cage::Method::Green);
+            assert_eq!(
+                head.deform(&pose).unwrap(),
+                alone_head.deform(&pose).unwrap()
+            );
+            assert_eq!(
+                tail.deform(&pose).unwrap(),
+                alone_tail.deform(&pose).unwrap()
+            );
+        }
+    }
+}

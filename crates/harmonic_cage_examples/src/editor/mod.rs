@@ -24,6 +24,7 @@ mod panel;
 mod pose;
 mod rest;
 
+use bevy::animation::AnimatedBy;
 use bevy::asset::RenderAssetUsages;
 use bevy::input::InputSystems;
 use bevy::mesh::PrimitiveTopology;
@@ -172,20 +173,24 @@ fn toggle(
     }
 }
 
-/// Opening pauses the player's clip (the editor owns the pose), closing resumes it; the twin
-/// shows while the editor is open and comparing.
+/// Opening detaches the player from its animation (the editor owns the pose: Bevy's animation
+/// would write the clip's pose over it every frame, paused or not), closing gives it back; the
+/// twin shows while the editor is open and comparing.
 fn follow_mode(
+    mut commands: Commands,
     mode: Res<State<Mode>>,
     editor: Res<Editor>,
-    mut players: Query<&mut ClipPlayer, With<Player>>,
+    players: Query<(Entity, Has<AnimatedBy>), With<Player>>,
     mut twins: Query<&mut Visibility, With<Twin>>,
 ) {
     let open = is_open(&mode);
-    let Ok(mut clip) = players.single_mut() else {
+    let Ok((player, animated)) = players.single() else {
         return;
     };
-    if clip.playing == open {
-        clip.playing = !open;
+    if open && animated {
+        commands.entity(player).remove::<AnimatedBy>();
+    } else if !open && !animated {
+        commands.entity(player).insert(AnimatedBy(player));
     }
     for mut visibility in &mut twins {
         *visibility = if open && editor.compare {

@@ -140,3 +140,71 @@ fn sixteen_characters_are_on_screen() {
     // Far more shirt than one character has.
     assert!(crowd.everywhere(SHIRT, 30) > 3 * game.everywhere(SHIRT, 30));
 }
+
+/// Where the game printed the sword at the screenshot's frame (`sword at (x, y) along (dx, dy)`,
+/// window pixels from the top left): the socket entity's place, which the headless tests check
+/// against the core's deformation.
+fn sword(name: &str) -> (f32, f32, f32, f32) {
+    let dir = std::env::var("HARMONIC_CAGE_SCREENSHOTS").expect("the screenshots' folder");
+    let text = std::fs::read_to_string(PathBuf::from(dir).join(format!("{name}.txt"))).unwrap();
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("sword at ("))
+        .unwrap_or_else(|| panic!("{name}.txt names no sword: {text}"));
+    let numbers: Vec<f32> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    (numbers[0], numbers[1], numbers[2], numbers[3])
+}
+
+/// The blade's colour (`game::BLADE_COLOUR`) as rendered.
+const BLADE: [u8; 3] = [204, 214, 230];
+
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_sword_is_in_the_hand_in_two_clips() {
+    for name in ["game", "walk"] {
+        let picture = Picture::load(&format!("{name}.png"));
+        let (x, y, dx, dy) = sword(name);
+        let near = |cx: f32, cy: f32, r: i32, colour: [u8; 3], tolerance: i32| {
+            let (cx, cy) = (cx.round() as i32, cy.round() as i32);
+            (cx - r..=cx + r)
+                .flat_map(|px| (cy - r..=cy + r).map(move |py| (px, py)))
+                .filter(|&(px, py)| {
+                    px >= 0
+                        && py >= 0
+                        && (px as u32) < picture.width
+                        && (py as u32) < picture.height
+                        && close(picture.at(px as u32, py as u32), colour, tolerance)
+                })
+                .count()
+        };
+        // The blade runs from the guard along the socket's direction: blade pixels at most
+        // points along it.
+        let along: Vec<usize> = (0..16)
+            .map(|k| {
+                let t = 20.0 + 4.5 * k as f32;
+                near(x + t * dx, y + t * dy, 2, BLADE, 24)
+            })
+            .collect();
+        let on_blade = along.iter().filter(|n| **n > 0).count();
+        assert!(
+            on_blade >= 13,
+            "{name}: blade pixels at {on_blade} of 16 points along the sword from ({x}, {y}): {along:?}"
+        );
+        // And the grip is in the hand: the hand's skin right around it.
+        let skin = near(x, y, 10, SKIN, 30);
+        assert!(
+            skin > 12,
+            "{name}: {skin} skin pixels around the grip at ({x}, {y})"
+        );
+    }
+    // The two clips hold it in different places (the hand moves with the clip).
+    let (a, b) = (sword("game"), sword("walk"));
+    assert!(
+        (a.0 - b.0).abs() + (a.1 - b.1).abs() > 5.0,
+        "{a:?} and {b:?}"
+    );
+}

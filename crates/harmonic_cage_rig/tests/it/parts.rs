@@ -1,6 +1,6 @@
 //! Named parts: groups of cage vertices and sockets are read by name, checked against the rest
-//! cage (an index past it, a vertex twice, a socket outside, a name given twice are errors that
-//! name the part), and written back the same.
+//! cage (an index past it, a vertex twice, a socket outside or on the boundary, a name given
+//! twice are errors that name the part), and written back the same.
 
 use crate::common::load;
 use glam::{DVec2, Vec2};
@@ -67,6 +67,10 @@ fn malformed_parts_are_refused_naming_the_part() {
             "t.cage.ron: socket `gap`: (1.2, 5) is outside the rest cage by 2.000e-1",
         ),
         (
+            "sockets: { \"edge\": (at: (0.0, 5.0)) }",
+            "t.cage.ron: socket `edge`: (0, 5) is on the rest cage's boundary: a socket needs room inside the cage for its frame",
+        ),
+        (
             "sockets: { \"flat\": (at: (0.5, 5.0), direction: (0.0, 0.0)) }",
             "t.cage.ron: socket `flat`: `at` and `direction` must be finite, the direction not zero",
         ),
@@ -124,20 +128,36 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
     /// A socket anywhere around the U, the gap between its legs included: accepted exactly when
-    /// the core puts the point inside the rest cage or on it.
+    /// the core puts the point inside the rest cage (off its boundary), and then its two frame
+    /// points are inside too, at its reach along and across its direction.
     #[test]
-    fn a_socket_is_accepted_exactly_when_it_is_in_the_rest_cage(x in -0.5f32..2.9, y in -0.5f32..8.5) {
-        let result = with(&format!("sockets: {{ \"s\": (at: ({x:?}, {y:?})) }}"));
+    fn a_socket_is_accepted_exactly_when_it_is_in_the_rest_cage(
+        x in -0.5f32..2.9,
+        y in -0.5f32..8.5,
+        angle in -3.2f32..3.2,
+    ) {
+        let (dx, dy) = (angle.cos(), angle.sin());
+        let result = with(&format!(
+            "sockets: {{ \"s\": (at: ({x:?}, {y:?}), direction: ({dx:?}, {dy:?})) }}"
+        ));
         let cage = harmonic_cage::Cage::new(
             [[0.0, 0.0], [2.4, 0.0], [2.4, 8.0], [1.4, 8.0], [1.4, 1.0], [1.0, 1.0], [1.0, 8.0], [0.0, 8.0]]
                 .map(DVec2::from),
         )
         .unwrap();
         let p = Vec2::new(x, y).as_dvec2();
-        let outside = matches!(
-            cage.locate(p, BOUNDARY_TOLERANCE * cage.diagonal()),
-            Location::Outside(_)
-        );
-        prop_assert_eq!(result.is_err(), outside, "({}, {}): {:?}", x, y, result.err().map(|e| e.to_string()));
+        let inside = cage.locate(p, BOUNDARY_TOLERANCE * cage.diagonal()) == Location::Inside;
+        prop_assert_eq!(result.is_ok(), inside, "({}, {}): {:?}", x, y, result.as_ref().err().map(|e| e.to_string()));
+        if let Ok(rig) = result {
+            let socket = rig.parts.sockets["s"];
+            prop_assert!(socket.reach > 0.0);
+            prop_assert!(f64::from(socket.reach) <= harmonic_cage_rig::SOCKET_REACH * cage.diagonal() + 1e-9);
+            let [at, along, across] = socket.frame_points();
+            prop_assert!((along - at).dot(across - at).abs() < 1e-4 * socket.reach);
+            for q in [along, across] {
+                prop_assert!((q.distance(at) - socket.reach).abs() < 1e-4 * socket.reach.max(1.0));
+                prop_assert!(cage.contains(q.as_dvec2()), "frame point {} outside", q);
+            }
+        }
     }
 }

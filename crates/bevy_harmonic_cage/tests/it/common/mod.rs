@@ -45,7 +45,8 @@ pub fn ready_rig(
     (dir, app, handle, rig)
 }
 
-/// A headless app: MinimalPlugins, assets from `dir` (not watched), meshes, and the plugin.
+/// A headless app: MinimalPlugins, assets from `dir` (not watched), meshes, animation, transforms
+/// and the plugin.
 pub fn app(dir: &Path) -> App {
     app_watching(dir, false)
 }
@@ -63,6 +64,8 @@ pub fn app_watching(dir: &Path, watch: bool) -> App {
             ..default()
         },
         bevy::mesh::MeshPlugin,
+        bevy::animation::AnimationPlugin,
+        bevy::transform::TransformPlugin,
         HarmonicCagePlugins,
     ));
     app
@@ -84,9 +87,8 @@ pub fn failed(app: &mut App, rig: Entity) -> std::sync::Arc<CageRigError> {
 /// weights beside it.
 pub fn bake_beside(dir: &Path, name: &str) {
     let rig = bevy_harmonic_cage::Rig::load(&dir.join(name), &Default::default()).unwrap();
-    let solved =
-        bevy_harmonic_cage::harmonic_cage::bind(&rig.cage, &rig.rest_mesh(), &rig.settings)
-            .unwrap();
+    // Every bound point: the mesh's vertices and the sockets' frame points.
+    let solved = rig.bind_all().unwrap();
     let baked = bevy_harmonic_cage::harmonic_cage_rig::baked_path(name);
     std::fs::write(
         dir.join(baked),
