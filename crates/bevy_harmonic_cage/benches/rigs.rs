@@ -4,7 +4,7 @@
 //! propagation included), printed as a table.
 //!
 //! ```sh
-//! cargo bench -p bevy_harmonic_cage --bench rigs
+//! cargo bench --locked --workspace --bench rigs --profile dev
 //! ```
 //!
 //! Clips advance 1/60 s per update (a 60 Hz game's frame), so each frame's pose differs from the

@@ -11,6 +11,19 @@
 //!
 //! The player runs in [`CageSystems::Animate`], before Bevy's `AnimationSystems`; what they write
 //! is there for [`CageSystems::Pose`] to adjust.
+//!
+//! ## From a `ClipPlayer` to an `AnimationPlayer`
+//! - `ClipPlayer::new("walk")` becomes an `AnimationPlayer` and
+//!   `AnimationGraphHandle(server.load("hero.cage.ron#Graph"))` on the rig, and
+//!   `player.play(asset.clip_nodes["walk"]).repeat()` once the file has loaded.
+//! - `crossfade("jump", 0.2)` becomes `AnimationTransitions::play(&mut player, node, 0.2 s)`.
+//! - `speed`, `time` and `playing` become `ActiveAnimation::set_speed`, `seek_to` and
+//!   `pause` / `resume`.
+//! - Posing a rig by hand while its clip is held (an editor): with a `ClipPlayer`, pause it; with
+//!   an `AnimationPlayer`, remove the rig's `AnimatedBy` (a paused Bevy animation still writes its
+//!   pose every frame) and insert `AnimatedBy(rig)` again to resume.
+//! - Either way the app needs Bevy's `AnimationPlugin` (in `DefaultPlugins`), and an asset made in
+//!   code gets its clips and graph from [`CageAsset::add_animation`].
 
 use bevy::prelude::*;
 

@@ -80,7 +80,7 @@ impl Rig {
     /// reported is the clip time, the stretch's share of the way between its keys' times. One
     /// report per stretch: the first fault, as later ones follow from it.
     ///
-    /// Stretches are what [`Clip::sample`] interpolates: consecutive keys with different times.
+    /// Stretches are what [`Clip::sample`](crate::Clip::sample) interpolates: consecutive keys with different times.
     /// A looping clip jumps from its last key back to its first (`sample` wraps the time into
     /// `[0, duration)`, where the last key is never interpolated towards the first), so there is
     /// no stretch between them; keys at the same time are a jump too. A stretch from a key that is

@@ -107,7 +107,7 @@ impl HarmonicCoordinates {
     }
 
     /// The weights at node `(i, j)` (a copy, in vertex order, projected like every look-up: see
-    /// [`project`]), or `None` outside the cage.
+    /// `project`), or `None` outside the cage.
     pub fn node_weights(&self, i: usize, j: usize) -> Option<Vec<f64>> {
         self.slot(i, j).map(|slot| {
             let mut out = vec![0.0; self.cage.len()];

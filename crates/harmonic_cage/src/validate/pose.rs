@@ -49,7 +49,7 @@ pub struct PoseCheck {
 
 impl PoseCheck {
     /// Prepares the checks for a mesh (its rest positions give each triangle's orientation).
-    /// Triangles naming missing vertices are reported by [`check_rest`]; here they are dropped,
+    /// Triangles naming missing vertices are reported by `check_rest`; here they are dropped,
     /// and so are triangles of zero rest area (they have no orientation to keep).
     pub fn new(rest: &[DVec2], triangles: &[[u32; 3]]) -> Self {
         let (kept, triangles): (Vec<u32>, Vec<[u32; 3]>) = triangles

@@ -149,7 +149,7 @@ struct Moving {
 
 /// The mesh bound to the cage (64 cells) and deformed by four seconds of a pulsing clip at
 /// 60 Hz (the cage grows by a tenth and turns by 0.2 rad over a second, and back): the time per
-/// frame of [`PoseCheck::check_moving`], best of ten passes, and how many poses it skipped.
+/// frame of [`PoseCheck::check_moving`](harmonic_cage::PoseCheck::check_moving), best of ten passes, and how many poses it skipped.
 fn moving_checks(
     cage: &[glam::Vec2],
     rest: &[DVec2],
