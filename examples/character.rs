@@ -1,16 +1,18 @@
 //! The example game: a character drawn by `make-character` walks and jumps through a small level,
-//! its body deformed by its 22-vertex cage with harmonic coordinates; a flag waves beside it (a
+//! its body deformed by its 26-vertex cage with harmonic coordinates; a flag waves beside it (a
 //! second kind of rig). Tab opens the rigging editor: drag cage vertices, see the selected vertex's
 //! weight as a heat map, the grid labels, the wireframe and containment problems, re-solve with
 //! other settings in the background, compare with mean value coordinates side by side, and save
 //! the pose as a keyframe into `assets/character.cage.ron`.
 //!
 //! Run: `cargo run --release --example character`.
-//! Keys: Left/Right or A/D walk, Space jumps, Tab toggles the editor ([ ] select a vertex, arrows
-//! nudge it, R resets the pose; drag vertices with the mouse).
+//! Keys: Left/Right or A/D walk, Space jumps, the mouse aims the left arm (IK; the feet plant
+//! themselves on the hill by IK too, and the ponytail swings on a spring), Tab toggles the editor
+//! ([ ] select a vertex, arrows nudge it, R resets the pose; drag vertices with the mouse).
 //!
 //! Environment: `HARMONIC_CAGE_CHARACTERS=16` puts 16 characters on screen;
-//! `HARMONIC_CAGE_EDITOR=demo` opens the editor on a prepared pose; `HARMONIC_CAGE_FRAMES` and
+//! `HARMONIC_CAGE_EDITOR=demo` opens the editor on a prepared pose; `HARMONIC_CAGE_WALK=1` walks
+//! right; `HARMONIC_CAGE_AIM=x,y` aims the arm at a world point; `HARMONIC_CAGE_FRAMES` and
 //! `HARMONIC_CAGE_SCREENSHOT` render N frames, save a screenshot and exit (see the
 //! `harmonic_cage_examples` crate).
 

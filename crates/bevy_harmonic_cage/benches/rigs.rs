@@ -1,7 +1,8 @@
 //! Headless benchmark: 100 rigs of about 2 000 vertices each, each driven by its file's animation
 //! graph (Bevy's `AnimationPlayer` playing the file's clip) with a sword-like child on a socket,
-//! the time per frame the plugin adds (Bevy's animation of the poses and the socket transforms'
-//! propagation included), printed as a table.
+//! and then the same with a two-bone IK chain and a spring group on each rig too: the time per
+//! frame the plugin adds (Bevy's animation of the poses and the socket transforms' propagation
+//! included), printed as a table.
 //!
 //! ```sh
 //! cargo bench --locked --workspace --bench rigs --profile dev
@@ -92,7 +93,14 @@ fn cage_file() -> CageFile {
                 keys,
             },
         )]),
-        groups: BTreeMap::new(),
+        // An IK chain's three joints (three neighbouring vertices of the ring) and a sprung pair
+        // across from them.
+        groups: BTreeMap::from([
+            ("root".to_string(), vec![3]),
+            ("middle".to_string(), vec![4]),
+            ("end".to_string(), vec![5]),
+            ("tail".to_string(), vec![13, 14]),
+        ]),
         sockets: BTreeMap::from([(
             "tip".to_string(),
             SocketSpec {
@@ -100,12 +108,21 @@ fn cage_file() -> CageFile {
                 direction: Some((1.0, 0.5)),
             },
         )]),
+        springs: BTreeMap::from([(
+            "tail".to_string(),
+            bevy_harmonic_cage::SpringSpec {
+                stiffness: 150.0,
+                damping: 6.0,
+            },
+        )]),
     }
 }
 
 /// `compute_threads`: `None` for Bevy's default task pools (on a 2-core machine that is one
 /// compute thread, so parallel queries run serially), `Some(n)` to give the compute pool `n`.
-fn app(rigs: usize, compute_threads: Option<usize>) -> App {
+/// `constrained`: each rig also has an IK chain (and its file's spring moves it); otherwise the
+/// rigs' file has no springs.
+fn app(rigs: usize, compute_threads: Option<usize>, constrained: bool) -> App {
     let mut app = App::new();
     let mut options = TaskPoolOptions::default();
     if let Some(n) = compute_threads {
@@ -125,7 +142,11 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
         1.0 / 60.0,
     )));
-    let rig = bevy_harmonic_cage::Rig::from_file("bench", cage_file(), None, &Default::default())
+    let mut file = cage_file();
+    if !constrained {
+        file.springs.clear();
+    }
+    let rig = bevy_harmonic_cage::Rig::from_file("bench", file, None, &Default::default())
         .expect("valid bench cage");
     let mut asset = bevy_harmonic_cage::CageAsset::from_rig(rig);
     let world = app.world_mut();
@@ -157,6 +178,15 @@ fn app(rigs: usize, compute_threads: Option<usize>) -> App {
         app.world_mut()
             .spawn((CageSocket::new("tip"), ChildOf(rig)))
             .with_child(Transform::from_xyz(0.3, 0.0, 0.0));
+        if constrained {
+            // The chain's end pulled a little inward, so it bends every frame.
+            let end = Vec2::from_angle(5.0 * std::f32::consts::TAU / 19.0) * 0.93;
+            app.world_mut().spawn((
+                CageIk::two_bone("root", "middle", "end"),
+                Transform::from_translation(end.extend(0.0)),
+                ChildOf(rig),
+            ));
+        }
     }
     app
 }
@@ -220,12 +250,12 @@ struct Row {
     solve_all: f64,
 }
 
-fn measure(compute_threads: Option<usize>) -> Row {
-    let mut base = app(0, compute_threads);
+fn measure(compute_threads: Option<usize>, constrained: bool) -> Row {
+    let mut base = app(0, compute_threads, constrained);
     // Two apps of rigs, one validating every pose and one not (its validate stage off), so that
     // each validated frame's pose is one 60 Hz frame on from the last validated one.
-    let mut rigs = app(RIGS, compute_threads);
-    let mut unchecked = app(RIGS, compute_threads);
+    let mut rigs = app(RIGS, compute_threads, constrained);
+    let mut unchecked = app(RIGS, compute_threads, constrained);
     unchecked
         .world_mut()
         .resource_mut::<CageSettings>()
@@ -281,10 +311,16 @@ fn main() {
         .filter(|a| a.starts_with("--threads="))
     {
         let n: usize = arg["--threads=".len()..].parse().expect("--threads=N");
-        let row = measure((n > 0).then_some(n));
+        let constrained = std::env::args().any(|a| a == "--constrained");
+        let row = measure((n > 0).then_some(n), constrained);
         let ms = |(median, p95): (f64, f64)| format!("{:.3} | {:.3}", median * 1e3, p95 * 1e3);
         println!(
-            "| {} | {} | {} | {} | {:.3} / {:.3} ms | {:.2} s |",
+            "| {} | {} | {} | {} | {} | {:.3} / {:.3} ms | {:.2} s |",
+            if constrained {
+                "graph, socket, IK chain, spring"
+            } else {
+                "graph, socket"
+            },
             row.threads,
             ms(row.base),
             ms(row.validated),
@@ -296,8 +332,8 @@ fn main() {
         return;
     }
     println!(
-        "## {RIGS} rigs of {} vertices each, each driven by an animation graph with one socket, \
-         headless (MinimalPlugins), {cores} cores\n",
+        "## {RIGS} rigs of {} vertices each, each driven by an animation graph with one socket \
+         (and then one IK chain and one spring group too), headless (MinimalPlugins), {cores} cores\n",
         (SIDE + 1) * (SIDE + 1)
     );
     println!(
@@ -306,19 +342,23 @@ fn main() {
     );
     println!("*bind*: frames until all {RIGS} background solves (64 cells) are done.\n");
     println!(
-        "| compute threads | empty app | | poses validated | | validation off | | plugin's share (validated / off) | bind |"
+        "| each rig | compute threads | empty app | | poses validated | | validation off | | plugin's share (validated / off) | bind |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let me = std::env::current_exe().expect("own path");
     let mut configs = vec![0];
     if cores >= 2 {
         configs.push(cores);
     }
-    for n in configs {
-        let status = std::process::Command::new(&me)
-            .arg(format!("--threads={n}"))
-            .status()
-            .expect("re-run the bench");
-        assert!(status.success(), "bench configuration {n} failed");
+    for constrained in [false, true] {
+        for &n in &configs {
+            let mut run = std::process::Command::new(&me);
+            run.arg(format!("--threads={n}"));
+            if constrained {
+                run.arg("--constrained");
+            }
+            let status = run.status().expect("re-run the bench");
+            assert!(status.success(), "bench configuration {n} failed");
+        }
     }
 }

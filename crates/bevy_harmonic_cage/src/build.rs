@@ -114,5 +114,6 @@ fn file(cage: &[Vec2], solver: SolverSpec) -> CageFile {
         clips: BTreeMap::new(),
         groups: BTreeMap::new(),
         sockets: BTreeMap::new(),
+        springs: BTreeMap::new(),
     }
 }

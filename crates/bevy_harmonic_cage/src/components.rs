@@ -123,80 +123,6 @@ pub struct RigBinding {
     pub bind_seconds: f64,
 }
 
-/// A socket of the rig's file on a child entity of the rig: the plugin writes the entity's
-/// `Transform` (relative to the rig) each frame the pose changes, from the deformation: the socket
-/// point's deformed position, the rotation of the deformation's local frame there (at rest, the
-/// socket's direction), and, if `scale` is set, its stretch along and across that direction. It
-/// is written after [`CageSystems::Deform`](crate::CageSystems::Deform) and before Bevy's
-/// transform propagation, so a sprite parented to it is drawn at the socket the same frame.
-/// The `Transform`'s `z` is the game's.
-#[derive(Component, Reflect, Debug, Clone, PartialEq)]
-#[reflect(Component)]
-#[require(Transform)]
-pub struct CageSocket {
-    /// The socket's name in the file (`sockets: { "grip_r": ... }`).
-    pub name: String,
-    /// Whether the deformation's stretch is written into the `Transform`'s scale (off: the scale
-    /// is the game's).
-    pub scale: bool,
-}
-
-impl CageSocket {
-    /// The socket `name`, its scale left to the game.
-    pub fn new(name: impl Into<String>) -> Self {
-        Self {
-            name: name.into(),
-            scale: false,
-        }
-    }
-
-    /// Writes the deformation's stretch into the scale too.
-    pub fn with_scale(mut self) -> Self {
-        self.scale = true;
-        self
-    }
-}
-
-/// A handle on a group of the rig's file, on a child entity of the rig: its `Transform`
-/// (relative to the rig) places the group rigidly, its translation where the group's rest
-/// centroid goes and its rotation turning the group about it. The group's vertices then go
-/// `weight` of the way from the animated pose to that placement. Applied in
-/// [`CageSystems::Constrain`](crate::CageSystems::Constrain), after animation and game code and
-/// before deformation, the same frame.
-///
-/// A handle spawned without a `Transform` of its own (the identity) starts at its group's rest
-/// centroid, so it holds the group at rest until moved.
-#[derive(Component, Reflect, Debug, Clone, PartialEq)]
-#[reflect(Component)]
-#[require(Transform)]
-pub struct CageHandle {
-    /// The group's name in the file (`groups: { "hand_r": [17, 18] }`).
-    pub group: String,
-    /// How far the group goes from the animated pose to the handle's placement: 0 leaves it
-    /// to animation, 1 (the default) puts it where the handle is. Clamped to `0..=1`.
-    pub weight: f32,
-    /// Whether the plugin has placed a handle spawned at the identity at its group's rest.
-    #[reflect(ignore)]
-    pub(crate) placed: bool,
-}
-
-impl CageHandle {
-    /// A handle on `group`, at full weight.
-    pub fn group(group: impl Into<String>) -> Self {
-        Self {
-            group: group.into(),
-            weight: 1.0,
-            placed: false,
-        }
-    }
-
-    /// The same handle at `weight`.
-    pub fn with_weight(mut self, weight: f32) -> Self {
-        self.weight = weight;
-        self
-    }
-}
-
 /// The sockets a rig's binding was made with: their names and definitions (in name order) and
 /// the binding of their frame points, three rows per socket.
 #[derive(Debug)]
@@ -226,10 +152,16 @@ pub(crate) struct RigState {
     /// The sockets' frame points as last deformed, three per socket (empty when there is no
     /// deformed pose).
     pub socket_points: Vec<Vec2>,
-    /// The pose handles started from the last time they were applied (see `rig::handles`).
-    pub handle_base: Vec<Vec2>,
-    /// The pose the handles last wrote: a pose that still equals it was not written anew.
-    pub handled: Vec<Vec2>,
+    /// The animated pose the constraints last started from (see `rig::constrain`).
+    pub animated: Vec<Vec2>,
+    /// The pose the constraints last wrote: a pose that still equals it was not written anew.
+    pub constrained: Vec<Vec2>,
+    /// The constraints' working copy of this frame's pose.
+    pub working: Vec<Vec2>,
+    /// Whether the constraint stage is working on this rig this frame.
+    pub constraining: bool,
+    /// The file's springs in motion.
+    pub springs: SpringMotion,
     /// Per-frame containment checks for the bound mesh (made for its binding, so that poses
     /// that cannot have problems are skipped).
     pub pose_check: Option<Arc<PoseCheck>>,
@@ -274,6 +206,24 @@ impl RigState {
     }
 }
 
+/// The motion of a rig's springs (see `rig::springs`): per sprung cage vertex, its stiffness and
+/// damping, and its position, velocity and last target in world space.
+#[derive(Debug, Default)]
+pub(crate) struct SpringMotion {
+    /// The asset and version the springs were started for.
+    pub started_for: Option<(AssetId<CageAsset>, u64)>,
+    /// Each sprung cage vertex, with its spring's stiffness and damping.
+    pub vertices: Vec<(usize, f32, f32)>,
+    /// Where each is, in the world.
+    pub position: Vec<Vec2>,
+    /// How fast each moves.
+    pub velocity: Vec<Vec2>,
+    /// Where the pose put each last frame.
+    pub target: Vec<Vec2>,
+    /// Time not yet stepped (less than a step).
+    pub carry: f32,
+}
+
 /// The outcome of deforming one rig this frame, handed from the parallel pass to the one that
 /// writes meshes and messages.
 #[derive(Debug, Default)]
@@ -295,6 +245,8 @@ pub(crate) fn register(app: &mut App) {
         .register_type::<CagePose>()
         .register_type::<RigStatus>()
         .register_type::<RigBinding>()
-        .register_type::<CageSocket>()
-        .register_type::<CageHandle>();
+        .register_type::<crate::parts::CageSocket>()
+        .register_type::<crate::parts::CageHandle>()
+        .register_type::<crate::parts::CageIk>()
+        .register_type::<crate::parts::SpringsOff>();
 }

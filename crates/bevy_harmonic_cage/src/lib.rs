@@ -22,8 +22,10 @@
 //!         .id();
 //!     // A sword in the hand: the plugin places the socket entity every frame.
 //!     commands.spawn((CageSocket::new("grip_r"), ChildOf(rig)));
-//!     // The left hand pulled toward a place of the game's choosing, half way.
+//!     // The left hand pulled toward a place of the game's choosing, half way; the right foot
+//!     // reaching for the ground (move the child to where the ground is).
 //!     commands.spawn((CageHandle::group("hand_l").with_weight(0.5), ChildOf(rig)));
+//!     commands.spawn((CageIk::two_bone("hip_r", "knee_r", "foot_r"), ChildOf(rig)));
 //! }
 //!
 //! // Once the file has loaded, `CageAsset::clip_nodes` names each clip's node:
@@ -66,7 +68,8 @@
 //!         |                 blends, additive layers, transitions; clip events fire
 //!   CageSystems::Pose       (empty) game code adjusting poses after animation
 //!         |
-//!   CageSystems::Constrain  CageHandles move their groups (blended by weight)
+//!   CageSystems::Constrain  CageHandles move their groups (blended by weight), CageIk chains
+//!         |                 reach for their targets, the file's springs swing their groups
 //!         |
 //!   CageSystems::Label      new rigs and new cage versions: own mesh, rest pose
 //!         |
@@ -98,7 +101,13 @@
 //! `Transform` from the deformation: the socket's deformed point, and the rotation (optionally the
 //! stretch) of the deformation's local frame there. A socket is bound with the mesh, by the same
 //! solve (three points: the socket and two beside it, for the frame), and baked files hold its
-//! weights too.
+//! weights too. A [`CageIk`] child bends a chain of two or three groups (hip, knee, foot) to put
+//! the last on the child's place, bones at their rest lengths, straightening toward a target out
+//! of reach. The file's `springs` make a group trail the rig's motion in the world (fixed steps of
+//! [`SPRING_STEP`], each implicit, so stable at any frame rate and the same frames giving the
+//! same poses); [`SpringsOff`] on the rig holds them still. Handles, then IK, then springs all
+//! work from the pose animation and game code left, so what they make is a function of it, and
+//! the containment check sees their result.
 //!
 //! ## A rig's life
 //! A rig is bound to the current version of its file. [`RigStatus`] says where it stands:
@@ -157,6 +166,7 @@ mod error;
 #[cfg(feature = "material")]
 mod material;
 mod messages;
+mod parts;
 mod rig;
 mod texture;
 mod watch;
@@ -167,19 +177,22 @@ use bevy::prelude::*;
 pub use animation::{CagePoseCurve, cage_pose_target};
 pub use asset::{CageAsset, CageAssetLoader, CageLoaderSettings};
 pub use clip::{CageClipPlugin, ClipPlayer};
-pub use components::{CageHandle, CagePose, CageRig, CageSocket, RigBinding, RigStatus};
+pub use components::{CagePose, CageRig, RigBinding, RigStatus};
 #[cfg(feature = "debug")]
 pub use debug::{CageDebug, CageDebugPlugin, CageGizmos, RigProblems};
 pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
     self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Parts, Rig, Socket,
-    SocketFrame, SocketSpec, SolverSpec, SpriteSpec,
+    SocketFrame, SocketSpec, SolverSpec, Spring, SpringSpec, SpriteSpec,
 };
 #[cfg(feature = "material")]
 pub use material::{CageMaterialPlugin, RigTexture};
 pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
-pub use rig::{CageRigPlugin, CageSettings, CageSystems, SolveStats};
+pub use parts::{CageHandle, CageIk, CageSocket, SpringsOff};
+pub use rig::{
+    CageRigPlugin, CageSettings, CageSystems, SPRING_MOST_STEPS, SPRING_STEP, SolveStats,
+};
 
 /// Registers the `.cage.ron` asset and its loader.
 pub struct CageAssetPlugin;
@@ -233,8 +246,8 @@ pub mod prelude {
     #[cfg(feature = "material")]
     pub use crate::RigTexture;
     pub use crate::{
-        CageAsset, CageHandle, CagePose, CageProblem, CageRig, CageRigError, CageSettings,
+        CageAsset, CageHandle, CageIk, CagePose, CageProblem, CageRig, CageRigError, CageSettings,
         CageSocket, CageSystems, ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady,
-        RigStatus, RigWarning, SolveStats,
+        RigStatus, RigWarning, SolveStats, SpringsOff,
     };
 }

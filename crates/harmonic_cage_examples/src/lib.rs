@@ -9,8 +9,10 @@
 //!   the screenshots).
 //!
 //! At exit the mode prints the mean wall-clock frame time of the frames after the first 30, and
-//! at the screenshot's frame where the sword is on screen (`sword at (x, y) along (dx, dy)`, in
-//! window pixels from the top left), for the screenshot check.
+//! at the screenshot's frame where the sword and the feet are on screen (`sword at (x, y) along
+//! (dx, dy)`, `foot_l at (x, y) ground y raised r`, in window pixels from the top left), for the
+//! screenshot check.
+//! - `HARMONIC_CAGE_AIM=x,y`: the player's left arm aims at that world point, as at the mouse.
 //!
 //! The game and the editor do not import each other: what both need lives here, in the crate
 //! root. [`Mode`] says which of them owns the player (the game reads it to stop steering, the
@@ -115,18 +117,26 @@ fn capture_and_exit(
         capture.frame_times.push((now - last).as_secs_f64());
     }
     if capture.seen == capture.frames {
-        // Where the screenshot shows the sword: the camera is at the origin, one pixel a unit.
+        // Where the screenshot shows the sword and the feet's IK targets (with the ground's height
+        // there): the camera is at the origin, one pixel a unit.
         let size = windows.iter().next().map_or(Vec2::ZERO, |w| w.size());
+        let screen = |p: Vec2| Vec2::new(p.x + size.x / 2.0, size.y / 2.0 - p.y);
         for (name, at) in &named {
-            if name.as_str() == "sword" {
-                let (p, along) = (at.translation().truncate(), at.right().truncate());
-                println!(
+            let (p, along) = (at.translation().truncate(), at.right().truncate());
+            let s = screen(p);
+            match name.as_str() {
+                "sword" => println!(
                     "sword at ({:.1}, {:.1}) along ({:.4}, {:.4})",
-                    p.x + size.x / 2.0,
-                    size.y / 2.0 - p.y,
-                    along.x,
-                    -along.y
-                );
+                    s.x, s.y, along.x, -along.y
+                ),
+                "foot_l" | "foot_r" => println!(
+                    "{name} at ({:.1}, {:.1}) ground {:.1} raised {:.1}",
+                    s.x,
+                    s.y,
+                    screen(Vec2::new(p.x, game::ground_at(p.x))).y,
+                    game::ground_at(p.x) - game::GROUND
+                ),
+                _ => {}
             }
         }
         if let Some(path) = capture.path.clone() {

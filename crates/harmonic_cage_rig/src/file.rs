@@ -47,6 +47,25 @@ pub struct CageFile {
         deserialize_with = "unique_names"
     )]
     pub sockets: BTreeMap<String, SocketSpec>,
+    /// Damped springs on groups, by the group's name (`"hair": (stiffness: 90.0, damping: 7.0)`):
+    /// the group's vertices trail the animated pose as the rig moves (secondary motion).
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub springs: BTreeMap<String, SpringSpec>,
+}
+
+/// A damped spring pulling each vertex of a group toward where the pose puts it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringSpec {
+    /// Pull per unit of distance, per unit of mass (1/s^2): higher follows more tightly. The
+    /// spring's own frequency is `sqrt(stiffness) / (2 pi)` Hz.
+    pub stiffness: f32,
+    /// Damping per unit of velocity (1/s): `2 sqrt(stiffness)` is critical (no overshoot).
+    pub damping: f32,
 }
 
 /// A named point in rest space.

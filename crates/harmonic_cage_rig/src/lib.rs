@@ -90,10 +90,12 @@ mod sprite;
 pub use check::MAX_CELLS;
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
-pub use file::{CageFile, ClipSpec, KeySpec, MeshSpec, SocketSpec, SolverSpec, SpriteSpec};
+pub use file::{
+    CageFile, ClipSpec, KeySpec, MeshSpec, SocketSpec, SolverSpec, SpringSpec, SpriteSpec,
+};
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
 pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
-pub use parts::{Parts, SOCKET_REACH, Socket, SocketFrame};
+pub use parts::{MAX_DAMPING, MAX_STIFFNESS, Parts, SOCKET_REACH, Socket, SocketFrame, Spring};
 pub use rig::{CageFileError, Rig, baked_path, parse, parse_bytes, sibling};
 pub use sprite::{AlphaMask, SpriteError, SpriteMesh, tessellate};

@@ -1,5 +1,5 @@
-//! A rig's named parts: groups of cage vertices and sockets (named points in rest space), checked
-//! against the rest cage when the file is read, so that code, the editor and handles name them
+//! A rig's named parts: groups of cage vertices, sockets (named points in rest space) and springs
+//! on groups, checked against the rest cage when the file is read, so that code, the editor and handles name them
 //! rather than hard-code vertex indices.
 
 use std::collections::BTreeMap;
@@ -69,14 +69,32 @@ impl Socket {
     }
 }
 
-/// The groups and sockets of a rig, by name.
+/// The groups, sockets and springs of a rig, by name.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Parts {
     /// Cage vertex indices by group name, in the file's order.
     pub groups: BTreeMap<String, Vec<usize>>,
     /// Sockets by name.
     pub sockets: BTreeMap<String, Socket>,
+    /// Springs by the name of the group they move.
+    pub springs: BTreeMap<String, Spring>,
 }
+
+/// A damped spring on a group (checked: finite, positive stiffness, non-negative damping, both
+/// within bounds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spring {
+    /// Pull per unit of distance (1/s^2).
+    pub stiffness: f32,
+    /// Damping per unit of velocity (1/s).
+    pub damping: f32,
+}
+
+/// The stiffest spring a file may ask for (1/s^2: a spring of about 160 Hz, past which a spring
+/// is a rigid attachment at any frame rate).
+pub const MAX_STIFFNESS: f32 = 1e6;
+/// The most damping a file may ask for (1/s).
+pub const MAX_DAMPING: f32 = 1e4;
 
 /// Longest name a group or socket may have, in bytes.
 pub const MAX_NAME_LENGTH: usize = 64;
@@ -165,5 +183,39 @@ pub(crate) fn parts(file: &CageFile, cage: &Cage) -> Result<Parts, (String, Stri
             },
         );
     }
-    Ok(Parts { groups, sockets })
+    let mut springs = BTreeMap::new();
+    for (name, spec) in &file.springs {
+        let part = format!("spring `{name}`");
+        if !groups.contains_key(name) {
+            return Err((
+                part,
+                format!("moves group `{name}`, which the file does not have"),
+            ));
+        }
+        let (k, c) = (spec.stiffness, spec.damping);
+        if !(k.is_finite() && k > 0.0 && k <= MAX_STIFFNESS) {
+            return Err((
+                part,
+                format!("`stiffness` must be above 0 and at most {MAX_STIFFNESS:e} (got {k})"),
+            ));
+        }
+        if !(c.is_finite() && (0.0..=MAX_DAMPING).contains(&c)) {
+            return Err((
+                part,
+                format!("`damping` must be from 0 to {MAX_DAMPING:e} (got {c})"),
+            ));
+        }
+        springs.insert(
+            name.clone(),
+            Spring {
+                stiffness: k,
+                damping: c,
+            },
+        );
+    }
+    Ok(Parts {
+        groups,
+        sockets,
+        springs,
+    })
 }

@@ -4,17 +4,17 @@
 //!
 //! A handle places its group rigidly: vertex `v` of the group goes to `t + R (rest_v - c)`, `c`
 //! the group's rest centroid and `t`, `R` the handle's translation and rotation in the rig's space,
-//! and the pose moves `weight` of the way from the animated position to there. The result is a
-//! pure function of the animated pose and the handles: the stage keeps the pose it started from,
-//! so a frame in which nothing wrote the pose anew blends from the same animated pose again rather
-//! than from its own last result.
+//! and the pose moves `weight` of the way from the animated position to there. It works on the
+//! constraint stage's buffer (see `rig::constrain`), so the result is a function of the animated
+//! pose and the handles.
 
 use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
-use crate::components::{CageHandle, CagePose, CageRig, RigState};
+use crate::components::{CageRig, RigState};
 use crate::messages::RigWarning;
+use crate::parts::CageHandle;
 
 /// The rest centroid of `group` (indices checked by the loader).
 fn rest_centroid(asset: &CageAsset, group: &[usize]) -> Vec2 {
@@ -50,30 +50,21 @@ pub(super) fn place_new_handles(
 }
 
 pub(super) fn apply_handles(
-    mut rigs: Query<(Entity, &CageRig, &Children, &mut CagePose, &mut RigState)>,
+    mut rigs: Query<(Entity, &CageRig, &Children, &mut RigState)>,
     handles: Query<(Entity, &CageHandle, &Transform)>,
     assets: Res<Assets<CageAsset>>,
     mut told: Local<HashSet<(Entity, String)>>,
     mut warnings: MessageWriter<RigWarning>,
 ) {
-    for (rig, cage_rig, children, mut pose, mut state) in &mut rigs {
-        let mut held = handles.iter_many(children).peekable();
-        if held.peek().is_none() {
+    for (rig, cage_rig, children, mut state) in &mut rigs {
+        if !state.constraining {
             continue;
         }
         let Some(asset) = assets.get(&cage_rig.asset) else {
             continue;
         };
-        if pose.0.len() != asset.cage.len() {
-            continue; // the label stage reports and replaces a pose of the wrong length
-        }
-        let state = &mut *state;
-        // A pose other than the one written here last is this frame's animated pose.
-        if pose.0 != state.handled {
-            state.handle_base.clone_from(&pose.0);
-        }
-        let mut out = state.handle_base.clone();
-        for (entity, handle, transform) in held {
+        let out = &mut state.working;
+        for (entity, handle, transform) in handles.iter_many(children) {
             let at = transform.translation.truncate();
             let group = asset.parts.groups.get(&handle.group);
             let Some(group) = group.filter(|_| at.is_finite()) else {
@@ -111,7 +102,5 @@ pub(super) fn apply_handles(
                 out[v] = out[v].lerp(target, weight);
             }
         }
-        state.handled.clone_from(&out);
-        pose.set_if_neq(CagePose(out));
     }
 }

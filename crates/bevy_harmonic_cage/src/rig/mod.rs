@@ -2,21 +2,26 @@
 //! plugin that wires one stage module to each set.
 //!
 //! Each stage is a module of its own, so that what one stage keeps from frame to frame is visible
-//! where it is used: [`handles`] (groups moved by handles), [`label`] (new rigs and new asset
+//! where it is used: [`constrain`] with [`handles`], [`ik`] and [`springs`] (what moves the pose
+//! after animation), [`label`] (new rigs and new asset
 //! versions), [`solve`] (the background solves), [`deform`] (writing meshes), [`sockets`]
 //! (socket transforms) and [`validate`] (the per-frame checks). The modules
 //! depend on each other in one direction only: the solve stage reads the versions the label
 //! stage counts and builds meshes the way it does; nothing else is shared between them but the
 //! components on the rig entity.
 
+mod constrain;
 mod deform;
 mod handles;
+mod ik;
 mod label;
 mod sockets;
 mod solve;
+mod springs;
 mod validate;
 
 pub use solve::SolveStats;
+pub use springs::{MOST_STEPS as SPRING_MOST_STEPS, STEP as SPRING_STEP};
 
 use bevy::app::AnimationSystems;
 use bevy::asset::AssetEventSystems;
@@ -43,8 +48,10 @@ use bevy::transform::TransformSystems;
 /// 2. [`CageSystems::Pose`]: empty; for game code that adjusts the pose after animation
 ///    (procedural offsets, look-at, moving handles): put such systems `in_set(CageSystems::Pose)`
 ///    and they see this frame's animated pose, and their result is deformed the same frame.
-/// 3. [`CageSystems::Constrain`]: [`CageHandle`](crate::CageHandle)s move their groups, from the
-///    pose animation and game code left.
+/// 3. [`CageSystems::Constrain`]: from the pose animation and game code left,
+///    [`CageHandle`](crate::CageHandle)s move their groups, then [`CageIk`](crate::CageIk) chains
+///    bend toward their targets, then the file's springs swing their groups behind the rig's
+///    motion (fixed steps of [`SPRING_STEP`](crate::SPRING_STEP) seconds).
 /// 4. [`CageSystems::Label`]: notices new rigs and new or changed cage assets, gives each rig its
 ///    own mesh and a rest [`CagePose`](crate::CagePose), and reports a pose of the wrong length.
 /// 5. [`CageSystems::Solve`]: starts what must be (re)solved in the background (one solve per
@@ -71,7 +78,7 @@ pub enum CageSystems {
     Animate,
     /// Game code adjusts poses after animation (the plugin adds nothing here).
     Pose,
-    /// Handles move their groups.
+    /// Handles move their groups, IK chains reach, springs swing.
     Constrain,
     /// Prepare rigs: their meshes and rest poses.
     Label,
@@ -164,7 +171,15 @@ impl Plugin for CageRigPlugin {
                 )
                     .chain()
                     .in_set(CageSystems::Solve),
-                (handles::place_new_handles, handles::apply_handles)
+                (
+                    handles::place_new_handles,
+                    ik::place_new_chains,
+                    constrain::begin,
+                    handles::apply_handles,
+                    ik::apply_ik,
+                    springs::apply_springs,
+                    constrain::end,
+                )
                     .chain()
                     .in_set(CageSystems::Constrain),
                 deform::deform_rigs.in_set(CageSystems::Deform),

@@ -8,8 +8,9 @@ use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
-use crate::components::{CageRig, CageSocket, RigState};
+use crate::components::{CageRig, RigState};
 use crate::messages::RigWarning;
+use crate::parts::CageSocket;
 
 pub(super) fn place_sockets(
     rigs: Query<(&CageRig, &RigState)>,

@@ -17,14 +17,19 @@ fn assets() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"))
 }
 
-/// The example character, solved, with a socket child for each of its sockets.
+/// The example character, solved, with a socket child for each of its sockets. Its ponytail's
+/// springs are held still ([`SpringsOff`]): these tests set poses and compare the sockets with
+/// the core's deformation of exactly those poses.
 fn character() -> (App, Handle<CageAsset>, Entity, Vec<(String, Entity)>) {
     let mut app = app(assets());
     let handle: Handle<CageAsset> = app
         .world()
         .resource::<AssetServer>()
         .load("character.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
+    let rig = app
+        .world_mut()
+        .spawn((CageRig::new(handle.clone()), SpringsOff))
+        .id();
     assert!(
         run_until(&mut app, |app| status(app, rig) == RigStatus::Ready),
         "{:?}",

@@ -282,7 +282,7 @@ pub(super) fn deform_table(format: Format) -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
-/// The example game's 22-vertex character cage, embedded so the bench runs from any directory.
+/// The example game's character cage, embedded so the bench runs from any directory.
 const CHARACTER: &str = include_str!("../../../../assets/character.cage.ron");
 
 /// `Cage::new` on the game's cage, on circles either side of the size where it switches from the

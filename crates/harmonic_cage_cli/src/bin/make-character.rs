@@ -23,7 +23,7 @@ const WIDTH: u32 = 200;
 const HEIGHT: u32 = 300;
 
 /// The cage, counter-clockwise from the top of the head. Comments name what each vertex hugs.
-const CAGE: [(f32, f32); 22] = [
+const CAGE: [(f32, f32); 26] = [
     (0.0, 140.0),    // 0 top of the head
     (-34.0, 126.0),  // 1 head, left
     (-36.0, 84.0),   // 2 neck, left
@@ -46,13 +46,17 @@ const CAGE: [(f32, f32); 22] = [
     (52.0, 78.0),    // 19 right shoulder
     (36.0, 84.0),    // 20 neck, right
     (34.0, 126.0),   // 21 head, right
+    (50.0, 112.0),   // 22 ponytail, below its root
+    (86.0, 114.0),   // 23 ponytail's tip, below
+    (88.0, 136.0),   // 24 ponytail's tip, above
+    (46.0, 142.0),   // 25 ponytail, above its root
 ];
 
 const LEFT_ARM: [usize; 2] = [4, 5];
 const RIGHT_ARM: [usize; 2] = [17, 18];
 const LEFT_LEG: [usize; 3] = [8, 9, 10];
 const RIGHT_LEG: [usize; 3] = [12, 13, 14];
-const UPPER_BODY: [usize; 7] = [0, 1, 2, 6, 16, 20, 21];
+const UPPER_BODY: [usize; 11] = [0, 1, 2, 6, 16, 20, 21, 22, 23, 24, 25];
 const LEFT_SHOULDER: Vec2 = Vec2::new(-34.0, 64.0);
 const RIGHT_SHOULDER: Vec2 = Vec2::new(34.0, 64.0);
 const LEFT_HIP: Vec2 = Vec2::new(-14.0, -14.0);
@@ -187,6 +191,35 @@ fn draw() -> Pixmap {
     rect(&mut pixmap, -26.0, -2.0, 26.0, -12.0, 0x3b2a1e); // belt
     rect(&mut pixmap, -4.0, -3.0, 4.0, -11.0, 0xd4af37); // buckle
     rect(&mut pixmap, -7.0, 80.0, 7.0, 68.0, SKIN); // neck
+    // A ponytail out of the back of the head, to the right (on a spring in the rig file): a
+    // tapering lock under the head and the cap, inside the cage's vertices 21 to 25 with a few
+    // units to spare, and a hair tie where it leaves the head.
+    let mut tail = PathBuilder::new();
+    let p = [
+        px(12.0, 132.0),
+        px(30.0, 140.0),
+        px(58.0, 139.0),
+        px(80.0, 129.0),
+        px(85.0, 124.0),
+        px(79.0, 119.0),
+        px(62.0, 116.0),
+        px(44.0, 126.0),
+        px(30.0, 130.0),
+        px(12.0, 126.0),
+    ];
+    tail.move_to(p[0].0, p[0].1);
+    tail.cubic_to(p[1].0, p[1].1, p[2].0, p[2].1, p[3].0, p[3].1);
+    tail.quad_to(p[4].0, p[4].1, p[5].0, p[5].1);
+    tail.cubic_to(p[6].0, p[6].1, p[7].0, p[7].1, p[8].0, p[8].1);
+    tail.line_to(p[9].0, p[9].1);
+    tail.close();
+    pixmap.fill_path(
+        &tail.finish().expect("a closed path"),
+        &paint(HAIR),
+        FillRule::Winding,
+        Transform::identity(),
+        None,
+    );
     ellipse(&mut pixmap, (0.0, 100.0), 25.0, 26.0, SKIN);
     // Hair: a cap over the top of the head.
     let (cx, cy) = px(0.0, 104.0);
@@ -204,6 +237,7 @@ fn draw() -> Pixmap {
         Transform::identity(),
         None,
     );
+    ellipse(&mut pixmap, (40.0, 131.0), 3.0, 4.5, 0xd23c3c);
     for side in [-1.0f32, 1.0] {
         ellipse(&mut pixmap, (9.0 * side, 98.0), 3.0, 3.5, 0x1d1d24);
     }
@@ -408,6 +442,15 @@ fn rig_file() -> CageFile {
             ("grip_r".to_string(), socket((68.0, -3.0), (1.0, -1.0))),
             ("head_top".to_string(), socket((0.0, 125.0), (0.0, 1.0))),
         ]),
+        // About 2 Hz and lightly damped: it bounces behind a start, a stop or a jump, and trails a
+        // walk (230 units a second) by about ten units (`damping * speed / stiffness`).
+        springs: BTreeMap::from([(
+            "ponytail".to_string(),
+            harmonic_cage_rig::SpringSpec {
+                stiffness: 150.0,
+                damping: 6.0,
+            },
+        )]),
     }
 }
 
@@ -424,6 +467,15 @@ fn groups() -> BTreeMap<String, Vec<u32>> {
         ("foot_l", vec![9, 10]),
         ("leg_r", vec![12, 13, 14]),
         ("foot_r", vec![12, 13]),
+        // The joints of the IK chains: hip -> knee -> foot, shoulder -> hand.
+        ("hip_l", vec![7, 11]),
+        ("knee_l", vec![8]),
+        ("hip_r", vec![11, 15]),
+        ("knee_r", vec![14]),
+        ("shoulder_l", vec![2, 3]),
+        ("shoulder_r", vec![19, 20]),
+        // The ponytail's tip, on a spring.
+        ("ponytail", vec![23, 24]),
     ]
     .into_iter()
     .map(|(name, vertices)| (name.to_string(), vertices))

@@ -119,7 +119,7 @@ fn render_overlays_and_a_posed_textured_character() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(
-        stderr(&bad).contains("the cage has 22 vertices"),
+        stderr(&bad).contains("the cage has 26 vertices"),
         "{}",
         stderr(&bad)
     );

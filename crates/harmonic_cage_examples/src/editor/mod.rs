@@ -21,6 +21,7 @@
 mod keyframes;
 mod overlays;
 mod panel;
+mod parts;
 mod pose;
 mod rest;
 
@@ -147,6 +148,12 @@ impl Plugin for EditorPlugin {
                     .after(CageSystems::Deform),
             )
             .add_systems(
+                PostUpdate,
+                parts::draw_parts
+                    .run_if(editing.clone())
+                    .after(bevy::transform::TransformSystems::Propagate),
+            )
+            .add_systems(
                 bevy_egui::EguiPrimaryContextPass,
                 panel::panel.run_if(editing),
             );
@@ -174,8 +181,8 @@ fn toggle(
 }
 
 /// Opening detaches the player from its animation (the editor owns the pose: Bevy's animation
-/// would write the clip's pose over it every frame, paused or not), closing gives it back; the
-/// twin shows while the editor is open and comparing.
+/// would write the clip's pose over it every frame, paused or not) and holds its springs still,
+/// closing gives both back; the twin shows while the editor is open and comparing.
 fn follow_mode(
     mut commands: Commands,
     mode: Res<State<Mode>>,
@@ -187,10 +194,18 @@ fn follow_mode(
     let Ok((player, animated)) = players.single() else {
         return;
     };
+    // The springs hold still too, so that an edited pose (and a keyframe made of it) is the
+    // pose as set; they start again at rest on the pose when the editor closes.
     if open && animated {
-        commands.entity(player).remove::<AnimatedBy>();
+        commands
+            .entity(player)
+            .remove::<AnimatedBy>()
+            .insert(SpringsOff);
     } else if !open && !animated {
-        commands.entity(player).insert(AnimatedBy(player));
+        commands
+            .entity(player)
+            .insert(AnimatedBy(player))
+            .remove::<SpringsOff>();
     }
     for mut visibility in &mut twins {
         *visibility = if open && editor.compare {
@@ -227,6 +242,7 @@ fn prepare(
         editor.cells = cells;
     }
     commands.entity(player).insert(CageDebug::default());
+    parts::spawn_markers(&mut commands, player, &asset);
     // The twin: the same file bound with mean value coordinates.
     let mut mvc = asset.clone();
     mvc.rig.settings.method = Method::MeanValue;

@@ -14,7 +14,8 @@ use super::keyframes::save_keyframe;
 use super::{Editor, Twin};
 use crate::Player;
 
-/// The file's groups (a click selects the group's first vertex) and its sockets, by name.
+/// The file's groups (a click selects the group's first vertex), its sockets and its springs, by
+/// name.
 fn parts_list(ui: &mut egui::Ui, editor: &mut Editor, parts: &Parts, pose: &[Vec2]) {
     if parts.groups.is_empty() && parts.sockets.is_empty() {
         return;
@@ -37,6 +38,12 @@ fn parts_list(ui: &mut egui::Ui, editor: &mut Editor, parts: &Parts, pose: &[Vec
         ui.label(format!(
             "socket {name}: at ({:.1}, {:.1}), pointing ({:.2}, {:.2})",
             socket.at.x, socket.at.y, socket.direction.x, socket.direction.y
+        ));
+    }
+    for (group, spring) in &parts.springs {
+        ui.label(format!(
+            "spring on {group}: stiffness {}, damping {}",
+            spring.stiffness, spring.damping
         ));
     }
 }

@@ -208,3 +208,61 @@ fn the_sword_is_in_the_hand_in_two_clips() {
         "{a:?} and {b:?}"
     );
 }
+
+/// The feet the game printed at the screenshot's frame: `(x, y, ground's y, how far the ground
+/// is raised there)`, window pixels (y down) and world units.
+fn feet(name: &str) -> Vec<(f32, f32, f32, f32)> {
+    let dir = std::env::var("HARMONIC_CAGE_SCREENSHOTS").expect("the screenshots' folder");
+    let text = std::fs::read_to_string(PathBuf::from(dir).join(format!("{name}.txt"))).unwrap();
+    text.lines()
+        .filter(|l| l.starts_with("foot_l at (") || l.starts_with("foot_r at ("))
+        .map(|line| {
+            let numbers: Vec<f32> = line[7..]
+                .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+                .filter(|s| !s.is_empty())
+                .filter_map(|s| s.parse().ok())
+                .collect();
+            (numbers[0], numbers[1], numbers[2], numbers[3])
+        })
+        .collect()
+}
+
+const SHOE: [u8; 3] = [139, 74, 34];
+const GRASS: [u8; 3] = [77, 158, 64];
+
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn a_foot_stands_on_the_ground_where_it_is_not_flat() {
+    let game = Picture::load("game.png");
+    let feet = feet("game");
+    assert_eq!(feet.len(), 2, "both feet printed: {feet:?}");
+    // One foot is on the hill's slope, raised off the flat ground, the other on the flat.
+    let raised: Vec<_> = feet.iter().filter(|f| f.3 > 4.0).collect();
+    assert!(!raised.is_empty(), "a foot on raised ground: {feet:?}");
+    for &&(x, y, ground, rise) in &raised {
+        // The foot's target is on the ground there ...
+        assert!(
+            (y - ground).abs() < 1.5,
+            "the foot's target {y} is on the ground {ground}"
+        );
+        // ... the shoe is drawn just above it, and the grass right under it.
+        let (x, ground) = (x.round() as i32, ground.round() as i32);
+        let count = |colour: [u8; 3], ys: std::ops::Range<i32>| {
+            (x - 12..=x + 12)
+                .flat_map(|px| ys.clone().map(move |py| (px, py)))
+                .filter(|&(px, py)| close(game.at(px as u32, py as u32), colour, 30))
+                .count()
+        };
+        // (The shoe's sole is drawn 6 pixels above the cage's, which stands on the ground.)
+        let shoe = count(SHOE, ground - 20..ground - 2);
+        let grass = count(GRASS, ground + 2..ground + 8);
+        assert!(
+            shoe > 30,
+            "foot raised {rise}: {shoe} shoe pixels just above the ground at {x}"
+        );
+        assert!(
+            grass > 40,
+            "foot raised {rise}: {grass} grass pixels under it"
+        );
+    }
+}

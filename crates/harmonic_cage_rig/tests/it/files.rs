@@ -174,6 +174,7 @@ mod no_panic {
                 clips: Default::default(),
                 groups: Default::default(),
                 sockets: Default::default(),
+                springs: Default::default(),
             };
             if let Ok(rig) = Rig::from_file("p", file, None, &Limits::default()) {
                 let _ = rig.clip_problems();

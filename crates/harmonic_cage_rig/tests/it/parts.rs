@@ -35,8 +35,34 @@ fn the_characters_groups_and_sockets_are_read_by_name() {
         uvs: None,
     });
     let rig = Rig::from_file("character", explicit, None, &Limits::default()).unwrap();
-    assert_eq!(rig.parts.groups.len(), 9);
+    let names: Vec<&str> = rig.parts.groups.keys().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        [
+            "arm_l",
+            "arm_r",
+            "foot_l",
+            "foot_r",
+            "hand_l",
+            "hand_r",
+            "head",
+            "hip_l",
+            "hip_r",
+            "knee_l",
+            "knee_r",
+            "leg_l",
+            "leg_r",
+            "ponytail",
+            "shoulder_l",
+            "shoulder_r"
+        ]
+    );
     assert_eq!(rig.parts.groups["hand_r"], [17, 18]);
+    // The IK chains' joints and the sprung ponytail.
+    assert_eq!(rig.parts.groups["hip_l"], [7, 11]);
+    assert_eq!(rig.parts.groups["knee_l"], [8]);
+    assert_eq!(rig.parts.groups["ponytail"], [23, 24]);
+    assert!(rig.parts.springs.contains_key("ponytail"));
     let grip = rig.parts.sockets["grip_r"];
     assert_eq!(grip.at, Vec2::new(68.0, -3.0));
     assert!((grip.direction - Vec2::new(1.0, -1.0).normalize()).length() < 1e-6);
@@ -74,6 +100,26 @@ fn malformed_parts_are_refused_naming_the_part() {
             "sockets: { \"flat\": (at: (0.5, 5.0), direction: (0.0, 0.0)) }",
             "t.cage.ron: socket `flat`: `at` and `direction` must be finite, the direction not zero",
         ),
+        (
+            "springs: { \"tail\": (stiffness: 10.0, damping: 1.0) }",
+            "t.cage.ron: spring `tail`: moves group `tail`, which the file does not have",
+        ),
+        (
+            "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 0.0, damping: 1.0) }",
+            "t.cage.ron: spring `leg`: `stiffness` must be above 0",
+        ),
+        (
+            "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 2e6, damping: 1.0) }",
+            "t.cage.ron: spring `leg`: `stiffness` must be above 0 and at most 1e6 (got 2000000)",
+        ),
+        (
+            "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 10.0, damping: -1.0) }",
+            "t.cage.ron: spring `leg`: `damping` must be from 0 to 1e4 (got -1)",
+        ),
+        (
+            "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: NaN, damping: 1.0) }",
+            "t.cage.ron: spring `leg`: `stiffness` must be above 0",
+        ),
     ];
     for (parts, said) in cases {
         let err = with(parts).unwrap_err();
@@ -95,6 +141,7 @@ fn a_name_given_twice_is_a_syntax_error_at_its_line() {
     for (field, entry) in [
         ("groups", "\"leg\": [1]"),
         ("sockets", "\"grip\": (at: (0.5, 0.5))"),
+        ("springs", "\"leg\": (stiffness: 1.0, damping: 1.0)"),
         (
             "clips",
             "\"sway\": (keys: [(time: 0.0, pose: [(0.0, 0.0), (2.4, 0.0), (2.4, 8.0), (1.4, 8.0), (1.4, 1.0), (1.0, 1.0), (1.0, 8.0), (0.0, 8.0)])])",
@@ -114,9 +161,11 @@ fn a_name_given_twice_is_a_syntax_error_at_its_line() {
 #[test]
 fn parts_survive_a_write_and_a_read() {
     let rig = with(
-        "groups: { \"left\": [5, 6, 7], \"right\": [1, 2] }, sockets: { \"tip\": (at: (0.5, 7.5), direction: (0.0, 2.0)), \"base\": (at: (1.2, 0.5)) }",
+        "groups: { \"left\": [5, 6, 7], \"right\": [1, 2] }, sockets: { \"tip\": (at: (0.5, 7.5), direction: (0.0, 2.0)), \"base\": (at: (1.2, 0.5)) }, springs: { \"left\": (stiffness: 80.0, damping: 4.5) }",
     )
     .unwrap();
+    assert_eq!(rig.parts.springs["left"].stiffness, 80.0);
+    assert_eq!(rig.parts.springs["left"].damping, 4.5);
     let again = parse("again", &rig.file.to_ron()).unwrap();
     assert_eq!(again, rig.file);
     assert_eq!(rig.parts.groups["left"], [5, 6, 7]);

@@ -132,7 +132,7 @@ impl Lcg {
     }
 }
 
-/// The example game's 22-vertex character cage (`assets/character.cage.ron`): legs meeting at a
+/// The example game's character cage (`assets/character.cage.ron`): legs meeting at a
 /// reflex crotch, feet on the bounding box.
 pub fn character() -> Cage {
     let path = concat!(

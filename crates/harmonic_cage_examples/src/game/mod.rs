@@ -1,10 +1,15 @@
-//! The example game: a level, the player character (idle, walk and jump through the file's
-//! `AnimationGraph`, cross-faded by `AnimationTransitions`, with a sword on the `grip_r` socket of
-//! its hand), a flag that waves in the wind (a second kind of rig, on a `ClipPlayer`), an
-//! optional crowd of characters for measuring, and the on-screen help.
+//! The example game: a level with a hill ([`level`]), the player character (idle, walk and jump
+//! through the file's `AnimationGraph`, cross-faded by `AnimationTransitions`; a sword on the
+//! `grip_r` socket of its hand; its feet planted on the ground and its left arm aiming at the
+//! mouse through IK ([`limbs`]); its ponytail on the file's spring), a flag that waves in the
+//! wind (a second kind of rig, on a `ClipPlayer`), an optional crowd of characters for
+//! measuring, and the on-screen help.
 //!
 //! The game knows nothing of the editor: it steers the player only in [`Mode::Play`] and its help
 //! text follows the [`Mode`], both of the crate root.
+
+mod level;
+mod limbs;
 
 use std::time::Duration;
 
@@ -15,6 +20,7 @@ use bevy_harmonic_cage::prelude::*;
 use crate::Mode;
 // Re-exported from the crate root (where the editor reads them too), at their old paths.
 pub use crate::{CHARACTER, Player};
+pub use level::{GROUND, HILL, ground_at};
 
 /// Level, player, flag, crowd and help.
 pub struct GamePlugin {
@@ -30,17 +36,17 @@ impl Plugin for GamePlugin {
             .insert_resource(WalkRight(
                 std::env::var_os("HARMONIC_CAGE_WALK").is_some_and(|v| v == "1"),
             ))
+            .insert_resource(limbs::FixedAim::from_env())
             .add_systems(
                 Startup,
-                (spawn_level, spawn_player, spawn_flag, spawn_crowd),
+                (level::spawn_level, spawn_player, spawn_flag, spawn_crowd),
             )
             .add_systems(Update, control_player.run_if(in_state(Mode::Play)))
+            .add_systems(PostUpdate, limbs::drive_limbs.in_set(CageSystems::Pose))
             .add_systems(bevy_egui::EguiPrimaryContextPass, help);
     }
 }
 
-/// World y of the ground's top.
-pub const GROUND: f32 = -250.0;
 /// The character file's feet are this far below its origin.
 const FEET: f32 = 148.0;
 const LEVEL_HALF_WIDTH: f32 = 560.0;
@@ -61,47 +67,6 @@ struct Crowd(usize);
 /// The player walks right as if the key were held (`HARMONIC_CAGE_WALK=1`, for a screenshot).
 #[derive(Resource)]
 struct WalkRight(bool);
-
-fn spawn_level(
-    mut commands: Commands,
-    mut meshes: ResMut<Assets<Mesh>>,
-    mut materials: ResMut<Assets<ColorMaterial>>,
-) {
-    commands.spawn(Camera2d);
-    let mut block = |size: Vec2, at: Vec3, color: Color| {
-        commands.spawn((
-            Mesh2d(meshes.add(Rectangle::new(size.x, size.y))),
-            MeshMaterial2d(materials.add(color)),
-            Transform::from_translation(at),
-        ));
-    };
-    // Hills far away, the ground, a strip of grass, the flag's pole.
-    block(
-        Vec2::new(900.0, 260.0),
-        Vec3::new(-420.0, GROUND + 40.0, -5.0),
-        Color::srgb(0.55, 0.74, 0.55),
-    );
-    block(
-        Vec2::new(700.0, 200.0),
-        Vec3::new(380.0, GROUND + 30.0, -5.0),
-        Color::srgb(0.50, 0.70, 0.52),
-    );
-    block(
-        Vec2::new(2400.0, 300.0),
-        Vec3::new(0.0, GROUND - 150.0, -1.0),
-        Color::srgb(0.45, 0.33, 0.22),
-    );
-    block(
-        Vec2::new(2400.0, 16.0),
-        Vec3::new(0.0, GROUND - 8.0, -0.5),
-        Color::srgb(0.30, 0.62, 0.25),
-    );
-    block(
-        Vec2::new(8.0, 330.0),
-        Vec3::new(430.0, GROUND + 165.0, -0.4),
-        Color::srgb(0.35, 0.35, 0.38),
-    );
-}
 
 /// The player's rig, animated through its file's graph (`character.cage.ron#Graph`), with the
 /// sword on the socket of its right hand.
@@ -127,6 +92,7 @@ fn spawn_player(
         .id();
     let sword = spawn_sword(&mut commands, &mut meshes, &mut materials);
     commands.entity(player).add_child(sword);
+    limbs::spawn_limbs(&mut commands, player);
 }
 
 /// Length of the sword's blade past the guard, in the character file's units.
@@ -265,8 +231,12 @@ fn control_player(
         }
         let mut at = transform.translation + player.velocity.extend(0.0) * dt;
         at.x = at.x.clamp(-LEVEL_HALF_WIDTH, LEVEL_HALF_WIDTH);
-        if at.y <= GROUND + FEET {
-            at.y = GROUND + FEET;
+        // The body stands on the lower of the ground under its feet (the other foot's IK lifts
+        // it onto the ground): walking, it follows the ground; jumping, it lands on it.
+        let floor =
+            ground_at(at.x - limbs::FOOT_SPREAD).min(ground_at(at.x + limbs::FOOT_SPREAD)) + FEET;
+        if !player.airborne || at.y <= floor {
+            at.y = floor;
             player.velocity.y = 0.0;
             player.airborne = false;
         }
@@ -288,7 +258,7 @@ fn help(mut contexts: EguiContexts, mode: Res<State<Mode>>) -> Result {
             let text = if *mode.get() == Mode::Edit {
                 "Editor: drag cage vertices · [ ] select · arrows nudge (Shift: more) · R reset pose · Tab: back to the game"
             } else {
-                "Left/Right or A/D: walk · Space: jump · Tab: rigging editor"
+                "Left/Right or A/D: walk · Space: jump · mouse: aim the arm · Tab: rigging editor"
             };
             ui.label(egui::RichText::new(text).size(16.0).color(egui::Color32::from_rgb(20, 30, 45)));
         });

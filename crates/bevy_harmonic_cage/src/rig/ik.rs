@@ -1,0 +1,271 @@
+//! The IK stage (in [`CageSystems::Constrain`](super::CageSystems::Constrain), after the
+//! handles): each [`CageIk`] child of a rig bends its chain of groups toward the child's place.
+//!
+//! A chain's joints are its groups' centroids in the pose so far; its bones keep their rest
+//! lengths. Two bones are solved in closed form (the triangle of the two bones and the root's
+//! distance to the target, the middle joint on the side `bend` names); a target out of reach is
+//! pulled onto the reach along the same line, so the chain straightens toward it and the pose
+//! changes continuously as the target crosses the reach (no flip, no jitter). The middle group
+//! then moves rigidly with the upper bone and the end group with the lower one; a one-bone chain
+//! turns its end group about the root. It works on the constraint stage's buffer (see
+//! `rig::constrain`), after the handles.
+
+use bevy::platform::collections::HashSet;
+use bevy::prelude::*;
+
+use crate::asset::CageAsset;
+use crate::components::{CageRig, RigState};
+use crate::messages::RigWarning;
+use crate::parts::CageIk;
+
+/// The two-bone chain's middle and end joints for a root at `root`, bones `upper` and `lower`
+/// long, reaching for `target`, the middle joint bending to the left of the root-target line for
+/// `bend >= 0` and to the right otherwise. A target nearer than `|upper - lower|` or farther than
+/// `upper + lower` is moved onto that range along the root-target line (on the root itself, the
+/// chain points along +x). (A [`CageIk`] with no side named finds its side in its rest pose
+/// first.)
+pub fn solve_two_bone(root: Vec2, upper: f32, lower: f32, target: Vec2, bend: f32) -> (Vec2, Vec2) {
+    let offset = target - root;
+    let toward = offset.normalize_or(Vec2::X);
+    let distance = offset
+        .length()
+        .clamp((upper - lower).abs(), upper + lower)
+        .max(f32::MIN_POSITIVE);
+    // The law of cosines at the root: the upper bone's angle from the root-target line.
+    let cos = ((upper * upper + distance * distance - lower * lower) / (2.0 * upper * distance))
+        .clamp(-1.0, 1.0);
+    let sin = (1.0 - cos * cos).max(0.0).sqrt() * if bend >= 0.0 { 1.0 } else { -1.0 };
+    let middle = root + Vec2::new(cos, sin).rotate(toward) * upper;
+    let end = root + toward * distance;
+    (middle, end)
+}
+
+/// The rotation taking direction `from` to direction `to` (as a unit complex number).
+fn turn(from: Vec2, to: Vec2) -> Vec2 {
+    let (from, to) = (from.normalize_or(Vec2::X), to.normalize_or(Vec2::X));
+    Vec2::new(from.dot(to), from.perp_dot(to))
+}
+
+fn centroid(points: &[Vec2], group: &[usize]) -> Vec2 {
+    group.iter().map(|&v| points[v]).sum::<Vec2>() / group.len().max(1) as f32
+}
+
+/// The groups of `chain` in the file, or why not.
+fn groups<'a>(asset: &'a CageAsset, chain: &[String]) -> Result<Vec<&'a [usize]>, String> {
+    if !(2..=3).contains(&chain.len()) {
+        return Err(format!("has {} groups (two or three)", chain.len()));
+    }
+    chain
+        .iter()
+        .map(|name| {
+            asset
+                .parts
+                .groups
+                .get(name)
+                .map(Vec::as_slice)
+                .ok_or_else(|| format!("names group `{name}`, which the file does not have"))
+        })
+        .collect()
+}
+
+/// Moves `pose` by one chain reaching for `target`, `weight` of the way.
+fn reach(
+    asset: &CageAsset,
+    groups: &[&[usize]],
+    target: Vec2,
+    bend: f32,
+    weight: f32,
+    pose: &mut [Vec2],
+) {
+    let rest = asset.rest_pose();
+    let joints: Vec<Vec2> = groups.iter().map(|g| centroid(pose, g)).collect();
+    let rest_joints: Vec<Vec2> = groups.iter().map(|g| centroid(&rest, g)).collect();
+    let root = joints[0];
+    // Each moved group's new joint, and the rotation of the bone leading to it.
+    let mut moves: Vec<(usize, Vec2, Vec2)> = Vec::with_capacity(2);
+    if let [_, _, _] = groups {
+        let upper = rest_joints[0].distance(rest_joints[1]);
+        let lower = rest_joints[1].distance(rest_joints[2]);
+        // No side named: the side the rest pose bends to (a straight rest chain: the left).
+        let bend = if bend == 0.0 || !bend.is_finite() {
+            let rest_side =
+                (rest_joints[2] - rest_joints[0]).perp_dot(rest_joints[1] - rest_joints[0]);
+            if rest_side >= 0.0 { 1.0 } else { -1.0 }
+        } else {
+            bend
+        };
+        let (middle, end) = solve_two_bone(root, upper, lower, target, bend);
+        moves.push((1, middle, turn(joints[1] - root, middle - root)));
+        moves.push((2, end, turn(joints[2] - joints[1], end - middle)));
+    } else {
+        let length = rest_joints[0].distance(rest_joints[1]);
+        let end = root + (target - root).normalize_or(Vec2::X) * length;
+        moves.push((1, end, turn(joints[1] - root, end - root)));
+    }
+    let weight = if weight.is_finite() {
+        weight.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let before = pose.to_vec();
+    for (k, joint, rotation) in moves {
+        for &v in groups[k] {
+            let moved = joint + rotation.rotate(before[v] - joints[k]);
+            pose[v] = before[v].lerp(moved, weight);
+        }
+    }
+}
+
+/// Puts a chain spawned at the identity with its target at its end group's rest centroid.
+pub(super) fn place_new_chains(
+    mut chains: Query<(&mut CageIk, &ChildOf, &mut Transform)>,
+    rigs: Query<&CageRig>,
+    assets: Res<Assets<CageAsset>>,
+) {
+    for (mut chain, child_of, mut transform) in &mut chains {
+        if chain.placed {
+            continue;
+        }
+        let Some(asset) = rigs
+            .get(child_of.parent())
+            .ok()
+            .and_then(|r| assets.get(&r.asset))
+        else {
+            continue;
+        };
+        if let Ok(groups) = groups(asset, &chain.chain)
+            && let Some(end) = groups.last()
+            && *transform == Transform::IDENTITY
+        {
+            transform.translation = centroid(&asset.rest_pose(), end).extend(0.0);
+        }
+        chain.placed = true;
+    }
+}
+
+pub(super) fn apply_ik(
+    mut rigs: Query<(Entity, &CageRig, &Children, &mut RigState)>,
+    chains: Query<(Entity, &CageIk, &Transform)>,
+    assets: Res<Assets<CageAsset>>,
+    mut told: Local<HashSet<(Entity, String)>>,
+    mut warnings: MessageWriter<RigWarning>,
+) {
+    for (rig, cage_rig, children, mut state) in &mut rigs {
+        if !state.constraining {
+            continue;
+        }
+        let Some(asset) = assets.get(&cage_rig.asset) else {
+            continue;
+        };
+        let out = &mut state.working;
+        for (entity, chain, transform) in chains.iter_many(children) {
+            let target = transform.translation.truncate();
+            let groups = groups(asset, &chain.chain).and_then(|groups| {
+                if target.is_finite() {
+                    Ok(groups)
+                } else {
+                    Err("has a target at no finite place: not applied".to_string())
+                }
+            });
+            match groups {
+                Ok(groups) => reach(asset, &groups, target, chain.bend, chain.weight, out),
+                Err(why) => {
+                    let message = format!(
+                        "{}: IK chain {:?} (on entity {entity}) {why}",
+                        asset.name, chain.chain
+                    );
+                    if told.insert((entity, message.clone())) {
+                        warn!("cage rig {rig}: {message}");
+                        warnings.write(RigWarning {
+                            entity: rig,
+                            message,
+                        });
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Roots, bone lengths, bends and targets over a grid, reachable ones included.
+    fn cases() -> impl Iterator<Item = (Vec2, f32, f32, f32, Vec2)> {
+        (0..7).flat_map(|i| {
+            (0..40).map(move |j| {
+                let root = Vec2::new(3.0 * i as f32 - 9.0, 20.0 - 5.0 * i as f32);
+                let (upper, lower) = (40.0 + 9.0 * i as f32, 55.0 - 6.0 * i as f32);
+                let angle = 0.37 * j as f32;
+                let distance = (upper + lower) * (0.05 + 0.04 * j as f32);
+                let bend = if j % 2 == 0 { 1.0 } else { -1.0 };
+                (
+                    root,
+                    upper,
+                    lower,
+                    bend,
+                    root + Vec2::from_angle(angle) * distance,
+                )
+            })
+        })
+    }
+
+    #[test]
+    fn reachable_targets_are_reached_with_both_bones_at_their_lengths() {
+        for (root, upper, lower, bend, target) in cases() {
+            let (middle, end) = solve_two_bone(root, upper, lower, target, bend);
+            let limb = upper + lower;
+            assert!((middle.distance(root) - upper).abs() < 1e-3 * limb);
+            assert!((end.distance(middle) - lower).abs() < 1e-3 * limb);
+            let distance = target.distance(root);
+            if distance >= (upper - lower).abs() && distance <= limb {
+                assert!(
+                    end.distance(target) < 1e-3 * limb,
+                    "{target} reached at {end}"
+                );
+                // The bend's side: the middle joint left of root -> target for a positive bend.
+                let side = (target - root).perp_dot(middle - root);
+                assert!(
+                    side * bend >= -1e-3 * limb * limb,
+                    "bend {bend}: side {side}"
+                );
+            } else {
+                // Out of reach: on the root-target line, as far as the bones allow.
+                let toward = (target - root).normalize();
+                assert!((end - root).normalize().distance(toward) < 1e-3);
+            }
+        }
+    }
+
+    #[test]
+    fn the_chain_straightens_continuously_as_the_target_crosses_the_reach() {
+        // A target walked out along a line through and past the reach in small steps: the joints
+        // move by at most a bounded multiple of the step (no jump, no flip), and past the reach the
+        // chain is straight and still.
+        let (root, upper, lower) = (Vec2::ZERO, 50.0, 40.0);
+        let step = 0.01;
+        let mut last = solve_two_bone(root, upper, lower, Vec2::new(60.0, 10.0), 1.0);
+        for k in 1..6000 {
+            let target = Vec2::new(60.0, 10.0) + Vec2::new(0.9, 0.1).normalize() * step * k as f32;
+            let now = solve_two_bone(root, upper, lower, target, 1.0);
+            // A joint's move per step is bounded (the root's angle changes smoothly: near full
+            // reach it moves like sqrt, so the bound is generous but finite).
+            assert!(
+                now.0.distance(last.0) < 2.0,
+                "k {k}: the middle joint jumped"
+            );
+            assert!(
+                now.1.distance(last.1) < 2.0 * step + 1e-4,
+                "k {k}: the end jumped"
+            );
+            if target.length() > upper + lower {
+                assert!(
+                    (now.0 - root).perp_dot(now.1 - root).abs() < 1e-2,
+                    "straight past the reach"
+                );
+            }
+            last = now;
+        }
+    }
+}
