@@ -4,7 +4,8 @@
 #   minimal.png    the minimal example (the flag)
 #   game.png       the character example, the game (idle, the sword in the hand, a foot on the
 #                  hill's slope, the left arm aiming up and left)
-#   walk.png       the game with the player walking right (the walk clip)
+#   walk.png       the game with the player walking right (the walk clip), the left arm aiming
+#                  down and back
 #   editor.png     the character example, the editor open on a prepared pose, overlays on
 #   crowd.png      16 characters on screen; the frame time is printed
 #   scripts/screenshots.sh DIR
@@ -37,6 +38,6 @@ shoot() { # NAME EXAMPLE FRAMES [VAR=VALUE...]
 
 shoot minimal minimal 60
 shoot game character 90 HARMONIC_CAGE_AIM=-420,40
-shoot walk character 75 HARMONIC_CAGE_WALK=1
+shoot walk character 75 HARMONIC_CAGE_WALK=1 HARMONIC_CAGE_AIM=-300,-250
 shoot editor character 90 HARMONIC_CAGE_EDITOR=demo
 shoot crowd character 150 HARMONIC_CAGE_CHARACTERS=16
