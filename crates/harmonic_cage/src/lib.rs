@@ -35,8 +35,8 @@
 //!      cage's corners (the grid's cell size far from them), linear finite elements, one sparse
 //!      Cholesky factorisation. Where characters bend (crotch, armpits) the uniform grid's error
 //!      is first order and jumps with how the grid falls on the corner; the graded mesh's falls
-//!      steadily with the resolution, below 1e-3 at the default 128 cells on the seed human
-//!      cage and the example character. The default;
+//!      steadily with the resolution, to about 1e-3 at the default 128 cells on the seed
+//!      human cage and the example character. The default;
 //!    - [`PrototypeSolver`], the student prototype's Gauss-Seidel, reproduced exactly as a baseline.
 //! 5. [`Coordinates::coordinates_at`] looks the weights up at any point, continuously: bilinear in
 //!    full cells, linear over a constrained triangulation in cells the boundary cuts, the exact edge

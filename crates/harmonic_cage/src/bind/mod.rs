@@ -42,8 +42,8 @@ pub enum Method {
 /// `Graded`, the default, solves on a mesh graded toward the cage's corners, where the uniform
 /// grid's error is largest: measured on the seed human cage and the example character
 /// (`docs/benchmarks.md`, *Convergence near the corners*), its largest error at the default
-/// 128 cells is under a fortieth of the grid's (below 1e-3), and below the grid's at 1024 cells,
-/// for a solve of 40 to 50 ms against the grid's 5 ms. The uniform grid's solvers (`Auto`,
+/// 128 cells is under a fiftieth of the grid's (about 1e-3), and below the grid's at 512 cells,
+/// for a solve of about 60 ms against the grid's 5 to 7 ms. The uniform grid's solvers (`Auto`,
 /// `Cholesky`, `Multigrid`) solve one discrete system to the same tolerance and differ in speed
 /// and memory; they are the choice for a very fast bind where the corners matter less.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
