@@ -1,7 +1,7 @@
-//! The example game: a level with a hill ([`level`]), the player character (idle, walk and jump
-//! through the file's `AnimationGraph`, cross-faded by `AnimationTransitions`; a sword on the
+//! The example game: a level with a hill (`game::level`), the player character (idle, walk and
+//! jump through the file's `AnimationGraph`, cross-faded by `AnimationTransitions`; a sword on the
 //! `grip_r` socket of its hand; its feet planted on the ground and its left arm aiming at the
-//! mouse through IK ([`limbs`]); its ponytail on the file's spring), a flag that waves in the
+//! mouse through IK (`game::limbs`); its ponytail on the file's spring), a flag that waves in the
 //! wind (a second kind of rig, on a `ClipPlayer`), an optional crowd of characters for
 //! measuring, and the on-screen help.
 //!
