@@ -1,12 +1,14 @@
 //! What the plugin tells a game: a rig ready, a rig failed, containment problems and what a file
 //! is wrong about, as Bevy messages naming the rig entity and the indices at fault. The lifecycle
 //! messages ([`RigReady`], [`RigFailed`], [`RigWarning`]) are also entity events, triggered on the
-//! rig the same frame, so a game can `.observe()` one rig instead of reading every rig's messages. The problems are the core crate's own
-//! [`Problem`] values (reflected through its `bevy_reflect` feature), not a copy of them, so a
+//! rig the same frame, so a game can `.observe()` one rig instead of reading every rig's
+//! messages. The problems are the core crate's own [`Problem`] values (reflected through its `bevy_reflect` feature), not a copy of them, so a
 //! game matches the same variants the core's checks return.
 
 use std::sync::Arc;
 
+use bevy::ecs::system::SystemParam;
+use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
 use harmonic_cage::Problem;
 
@@ -64,6 +66,29 @@ pub struct RigWarning {
     /// The file's name and the finding, as `validate` prints it
     /// (`hero.cage.ron: clip `walk` key 2 (t = 0.5): posed cage: ...`).
     pub message: String,
+}
+
+/// A stage's warnings about the part children of rigs (a handle naming a group the file lacks, a
+/// socket it does not have), each said once per child and message: such a child is wrong every
+/// frame, and a log line per frame would bury everything else.
+#[derive(SystemParam)]
+pub(crate) struct PartWarnings<'w, 's> {
+    told: Local<'s, HashSet<(Entity, String)>>,
+    writer: MessageWriter<'w, RigWarning>,
+}
+
+impl PartWarnings<'_, '_> {
+    /// Logs `message` about `child` of `rig` and sends it as a [`RigWarning`], unless this stage
+    /// said it before.
+    pub(crate) fn once(&mut self, rig: Entity, child: Entity, message: String) {
+        if self.told.insert((child, message.clone())) {
+            warn!("cage rig {rig}: {message}");
+            self.writer.write(RigWarning {
+                entity: rig,
+                message,
+            });
+        }
+    }
 }
 
 /// Adds the plugin's messages, registered for reflection (the core's `Problem` with them).

@@ -8,12 +8,11 @@
 //! constraint stage's buffer (see `rig::constrain`), so the result is a function of the animated
 //! pose and the handles.
 
-use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
 use crate::components::{CageRig, RigState};
-use crate::messages::RigWarning;
+use crate::messages::PartWarnings;
 use crate::parts::CageHandle;
 
 /// The rest centroid of `group` (indices checked by the loader).
@@ -53,8 +52,7 @@ pub(super) fn apply_handles(
     mut rigs: Query<(Entity, &CageRig, &Children, &mut RigState)>,
     handles: Query<(Entity, &CageHandle, &Transform)>,
     assets: Res<Assets<CageAsset>>,
-    mut told: Local<HashSet<(Entity, String)>>,
-    mut warnings: MessageWriter<RigWarning>,
+    mut warnings: PartWarnings,
 ) {
     for (rig, cage_rig, children, mut state) in &mut rigs {
         if !state.constraining {
@@ -78,13 +76,7 @@ pub(super) fn apply_handles(
                         asset.name, handle.group
                     ),
                 };
-                if told.insert((entity, message.clone())) {
-                    warn!("cage rig {rig}: {message}");
-                    warnings.write(RigWarning {
-                        entity: rig,
-                        message,
-                    });
-                }
+                warnings.once(rig, entity, message);
                 continue;
             };
             let weight = if handle.weight.is_finite() {

@@ -10,12 +10,11 @@
 //! turns its end group about the root. It works on the constraint stage's buffer (see
 //! `rig::constrain`), after the handles.
 
-use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
 use crate::components::{CageRig, RigState};
-use crate::messages::RigWarning;
+use crate::messages::PartWarnings;
 use crate::parts::CageIk;
 
 /// The two-bone chain's middle and end joints for a root at `root`, bones `upper` and `lower`
@@ -147,8 +146,7 @@ pub(super) fn apply_ik(
     mut rigs: Query<(Entity, &CageRig, &Children, &mut RigState)>,
     chains: Query<(Entity, &CageIk, &Transform)>,
     assets: Res<Assets<CageAsset>>,
-    mut told: Local<HashSet<(Entity, String)>>,
-    mut warnings: MessageWriter<RigWarning>,
+    mut warnings: PartWarnings,
 ) {
     for (rig, cage_rig, children, mut state) in &mut rigs {
         if !state.constraining {
@@ -174,13 +172,7 @@ pub(super) fn apply_ik(
                         "{}: IK chain {:?} (on entity {entity}) {why}",
                         asset.name, chain.chain
                     );
-                    if told.insert((entity, message.clone())) {
-                        warn!("cage rig {rig}: {message}");
-                        warnings.write(RigWarning {
-                            entity: rig,
-                            message,
-                        });
-                    }
+                    warnings.once(rig, entity, message);
                 }
             }
         }

@@ -4,20 +4,18 @@
 //! frame the pose is set. A socket is written only when its place changed (a still rig's sockets
 //! are not marked changed), and a socket the file does not name is reported once.
 
-use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
 use crate::components::{CageRig, RigState};
-use crate::messages::RigWarning;
+use crate::messages::PartWarnings;
 use crate::parts::CageSocket;
 
 pub(super) fn place_sockets(
     rigs: Query<(&CageRig, &RigState)>,
     assets: Res<Assets<CageAsset>>,
     mut sockets: Query<(Entity, &CageSocket, &ChildOf, &mut Transform)>,
-    mut told: Local<HashSet<(Entity, String)>>,
-    mut warnings: MessageWriter<RigWarning>,
+    mut warnings: PartWarnings,
 ) {
     for (entity, socket, child_of, mut transform) in &mut sockets {
         let Ok((rig, state)) = rigs.get(child_of.parent()) else {
@@ -30,22 +28,16 @@ pub(super) fn place_sockets(
             let file = assets
                 .get(&rig.asset)
                 .map_or("the cage file", |a| a.name.as_str());
-            if told.insert((entity, format!("{file}/{}", socket.name))) {
-                let message = format!(
-                    "{file}: socket `{}` (on entity {entity}) is not in the file (it has {})",
-                    socket.name,
-                    if bound.names.is_empty() {
-                        "no sockets".to_string()
-                    } else {
-                        bound.names.join(", ")
-                    }
-                );
-                warn!("cage rig {}: {message}", child_of.parent());
-                warnings.write(RigWarning {
-                    entity: child_of.parent(),
-                    message,
-                });
-            }
+            let message = format!(
+                "{file}: socket `{}` (on entity {entity}) is not in the file (it has {})",
+                socket.name,
+                if bound.names.is_empty() {
+                    "no sockets".to_string()
+                } else {
+                    bound.names.join(", ")
+                }
+            );
+            warnings.once(child_of.parent(), entity, message);
             continue;
         };
         let Some(points) = state.socket_points.get(3 * index..3 * index + 3) else {
