@@ -10,58 +10,36 @@
 
 use bevy::prelude::*;
 
+use super::constrain::{
+    ConstrainedRigs, StartsAtRest, blend_factor, centroid, for_each_constrained,
+};
 use crate::asset::CageAsset;
-use crate::components::{CageRig, RigState};
 use crate::messages::PartWarnings;
 use crate::parts::CageHandle;
 
-/// The rest centroid of `group` (indices checked by the loader).
-fn rest_centroid(asset: &CageAsset, group: &[usize]) -> Vec2 {
-    let rest = asset.cage.vertices();
-    let sum: Vec2 = group.iter().map(|&v| rest[v].as_vec2()).sum();
-    sum / group.len().max(1) as f32
-}
+impl StartsAtRest for CageHandle {
+    fn placed(&self) -> bool {
+        self.placed
+    }
 
-/// Puts a handle spawned at the identity at its group's rest centroid, once its file is loaded.
-pub(super) fn place_new_handles(
-    mut handles: Query<(&mut CageHandle, &ChildOf, &mut Transform)>,
-    rigs: Query<&CageRig>,
-    assets: Res<Assets<CageAsset>>,
-) {
-    for (mut handle, child_of, mut transform) in &mut handles {
-        if handle.placed {
-            continue;
-        }
-        let Some(asset) = rigs
-            .get(child_of.parent())
-            .ok()
-            .and_then(|r| assets.get(&r.asset))
-        else {
-            continue;
-        };
-        if let Some(group) = asset.parts.groups.get(&handle.group)
-            && *transform == Transform::IDENTITY
-        {
-            transform.translation = rest_centroid(asset, group).extend(0.0);
-        }
-        handle.placed = true;
+    fn mark_placed(&mut self) {
+        self.placed = true;
+    }
+
+    /// The group's rest centroid, about which the handle turns it.
+    fn rest_point(&self, asset: &CageAsset) -> Option<Vec2> {
+        let group = asset.parts.groups.get(&self.group)?;
+        Some(centroid(&asset.rest_pose(), group))
     }
 }
 
 pub(super) fn apply_handles(
-    mut rigs: Query<(Entity, &CageRig, &Children, &mut RigState)>,
+    mut rigs: ConstrainedRigs,
     handles: Query<(Entity, &CageHandle, &Transform)>,
     assets: Res<Assets<CageAsset>>,
     mut warnings: PartWarnings,
 ) {
-    for (rig, cage_rig, children, mut state) in &mut rigs {
-        if !state.constraining {
-            continue;
-        }
-        let Some(asset) = assets.get(&cage_rig.asset) else {
-            continue;
-        };
-        let out = &mut state.working;
+    for_each_constrained(&mut rigs, &assets, |rig, asset, children, out| {
         for (entity, handle, transform) in handles.iter_many(children) {
             let at = transform.translation.truncate();
             let group = asset.parts.groups.get(&handle.group);
@@ -79,20 +57,16 @@ pub(super) fn apply_handles(
                 warnings.once(rig, entity, message);
                 continue;
             };
-            let weight = if handle.weight.is_finite() {
-                handle.weight.clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let centroid = rest_centroid(asset, group);
+            let weight = blend_factor(handle.weight);
+            let rest = asset.rest_pose();
+            let middle = centroid(&rest, group);
             let turn = (transform.rotation * Vec3::X)
                 .truncate()
                 .normalize_or(Vec2::X);
-            let rest = asset.cage.vertices();
             for &v in group {
-                let target = at + turn.rotate(rest[v].as_vec2() - centroid);
+                let target = at + turn.rotate(rest[v] - middle);
                 out[v] = out[v].lerp(target, weight);
             }
         }
-    }
+    });
 }

@@ -12,8 +12,10 @@
 
 use bevy::prelude::*;
 
+use super::constrain::{
+    ConstrainedRigs, StartsAtRest, blend_factor, centroid, for_each_constrained,
+};
 use crate::asset::CageAsset;
-use crate::components::{CageRig, RigState};
 use crate::messages::PartWarnings;
 use crate::parts::CageIk;
 
@@ -43,10 +45,6 @@ pub fn solve_two_bone(root: Vec2, upper: f32, lower: f32, target: Vec2, bend: f3
 fn turn(from: Vec2, to: Vec2) -> Vec2 {
     let (from, to) = (from.normalize_or(Vec2::X), to.normalize_or(Vec2::X));
     Vec2::new(from.dot(to), from.perp_dot(to))
-}
-
-fn centroid(points: &[Vec2], group: &[usize]) -> Vec2 {
-    group.iter().map(|&v| points[v]).sum::<Vec2>() / group.len().max(1) as f32
 }
 
 /// The groups of `chain` in the file, or why not.
@@ -101,11 +99,7 @@ fn reach(
         let end = root + (target - root).normalize_or(Vec2::X) * length;
         moves.push((1, end, turn(joints[1] - root, end - root)));
     }
-    let weight = if weight.is_finite() {
-        weight.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let weight = blend_factor(weight);
     let before = pose.to_vec();
     for (k, joint, rotation) in moves {
         for &v in groups[k] {
@@ -115,47 +109,29 @@ fn reach(
     }
 }
 
-/// Puts a chain spawned at the identity with its target at its end group's rest centroid.
-pub(super) fn place_new_chains(
-    mut chains: Query<(&mut CageIk, &ChildOf, &mut Transform)>,
-    rigs: Query<&CageRig>,
-    assets: Res<Assets<CageAsset>>,
-) {
-    for (mut chain, child_of, mut transform) in &mut chains {
-        if chain.placed {
-            continue;
-        }
-        let Some(asset) = rigs
-            .get(child_of.parent())
-            .ok()
-            .and_then(|r| assets.get(&r.asset))
-        else {
-            continue;
-        };
-        if let Ok(groups) = groups(asset, &chain.chain)
-            && let Some(end) = groups.last()
-            && *transform == Transform::IDENTITY
-        {
-            transform.translation = centroid(&asset.rest_pose(), end).extend(0.0);
-        }
-        chain.placed = true;
+impl StartsAtRest for CageIk {
+    fn placed(&self) -> bool {
+        self.placed
+    }
+
+    fn mark_placed(&mut self) {
+        self.placed = true;
+    }
+
+    /// The rest centroid of the chain's end group, where the chain reaches without moving.
+    fn rest_point(&self, asset: &CageAsset) -> Option<Vec2> {
+        let groups = groups(asset, &self.chain).ok()?;
+        Some(centroid(&asset.rest_pose(), groups.last()?))
     }
 }
 
 pub(super) fn apply_ik(
-    mut rigs: Query<(Entity, &CageRig, &Children, &mut RigState)>,
+    mut rigs: ConstrainedRigs,
     chains: Query<(Entity, &CageIk, &Transform)>,
     assets: Res<Assets<CageAsset>>,
     mut warnings: PartWarnings,
 ) {
-    for (rig, cage_rig, children, mut state) in &mut rigs {
-        if !state.constraining {
-            continue;
-        }
-        let Some(asset) = assets.get(&cage_rig.asset) else {
-            continue;
-        };
-        let out = &mut state.working;
+    for_each_constrained(&mut rigs, &assets, |rig, asset, children, out| {
         for (entity, chain, transform) in chains.iter_many(children) {
             let target = transform.translation.truncate();
             let groups = groups(asset, &chain.chain).and_then(|groups| {
@@ -176,7 +152,7 @@ pub(super) fn apply_ik(
                 }
             }
         }
-    }
+    });
 }
 
 #[cfg(test)]

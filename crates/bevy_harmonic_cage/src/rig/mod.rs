@@ -29,6 +29,8 @@ use bevy::camera::visibility::VisibilitySystems;
 use bevy::prelude::*;
 use bevy::transform::TransformSystems;
 
+use crate::parts::{CageHandle, CageIk};
+
 /// The plugin's stages, in `PostUpdate`, in this order, around Bevy's `AnimationSystems` and all
 /// before Bevy propagates transforms (`TransformSystems::Propagate`) and announces the frame's
 /// changed assets (`AssetEventSystems`, and so before it computes 2D bounds,
@@ -172,8 +174,8 @@ impl Plugin for CageRigPlugin {
                     .chain()
                     .in_set(CageSystems::Solve),
                 (
-                    handles::place_new_handles,
-                    ik::place_new_chains,
+                    constrain::place_new::<CageHandle>,
+                    constrain::place_new::<CageIk>,
                     constrain::begin,
                     handles::apply_handles,
                     ik::apply_ik,

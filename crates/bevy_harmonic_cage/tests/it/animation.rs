@@ -40,10 +40,6 @@ fn sample(asset: &CageAsset, clip: &str, t: f32) -> Vec<Vec2> {
     pose
 }
 
-fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
-    app.world().get::<CagePose>(rig).unwrap().0.clone()
-}
-
 #[test]
 fn each_clip_is_a_labelled_animation_clip_and_the_graph_holds_them_all() {
     let (_dir, app, asset, _) = animated("sub-assets", 0.1);

@@ -67,10 +67,6 @@ fn player(app: &App, rig: Entity) -> ClipPlayer {
     app.world().get::<ClipPlayer>(rig).unwrap().clone()
 }
 
-fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
-    app.world().get::<CagePose>(rig).unwrap().0.clone()
-}
-
 #[test]
 fn speed_scales_time_and_a_clip_that_does_not_loop_holds_its_last_key() {
     let mut lean = ClipPlayer::new("lean");

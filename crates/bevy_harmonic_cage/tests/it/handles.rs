@@ -4,30 +4,18 @@
 
 use crate::common;
 
-use std::path::Path;
-
 use bevy::prelude::*;
 use bevy_harmonic_cage::harmonic_cage;
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{ProblemStage, RigWarning};
 use common::*;
 
-fn assets() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"))
-}
-
 /// The example character, solved, with a handle on its right hand's group.
 fn character_with_handle(player: Option<ClipPlayer>) -> (App, CageAsset, Entity, Entity) {
-    let mut app = app(assets());
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
-    if let Some(player) = player {
-        app.world_mut().entity_mut(rig).insert(player);
-    }
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (mut app, handle, rig) = match player {
+        Some(player) => ready_character(player, |_| {}),
+        None => ready_character((), |_| {}),
+    };
     let hand = app
         .world_mut()
         .spawn((CageHandle::group("hand_r"), ChildOf(rig)))
@@ -35,15 +23,6 @@ fn character_with_handle(player: Option<ClipPlayer>) -> (App, CageAsset, Entity,
     app.update();
     let asset = asset(&app, &handle);
     (app, asset, rig, hand)
-}
-
-fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
-    app.world().get::<CagePose>(rig).unwrap().0.clone()
-}
-
-fn centroid(asset: &CageAsset, group: &[usize]) -> Vec2 {
-    let rest = asset.rest_pose();
-    group.iter().map(|&v| rest[v]).sum::<Vec2>() / group.len() as f32
 }
 
 #[test]
@@ -55,7 +34,7 @@ fn a_new_handle_starts_at_its_groups_rest_and_holds_it() {
         placed
             .translation
             .truncate()
-            .distance(centroid(&asset, group))
+            .distance(centroid(&asset.rest_pose(), group))
             < 1e-4
     );
     for _ in 0..5 {
@@ -82,7 +61,7 @@ fn a_handle_moves_its_group_exactly_and_blends_with_the_animated_pose_by_its_wei
     let mut animated = Vec::new();
     asset.clips["walk"].sample(0.35, &mut animated);
     let group = asset.parts.groups["hand_r"].clone();
-    let c = centroid(&asset, &group);
+    let c = centroid(&asset.rest_pose(), &group);
     let rest = asset.rest_pose();
     let binding = harmonic_cage::bind(&asset.cage, &asset.rest_mesh(), &asset.settings).unwrap();
     for (step, weight) in [0.0, 0.2, 0.5, 0.75, 1.0].into_iter().enumerate() {
@@ -130,7 +109,7 @@ fn a_handle_that_folds_the_cage_is_reported_by_the_pose_check() {
     collect::<CageProblem>(&mut app);
     // The right hand dragged across the body to the far left: the cage crosses itself.
     let group = &asset.parts.groups["hand_r"];
-    let across = centroid(&asset, group) - Vec2::new(180.0, 0.0);
+    let across = centroid(&asset.rest_pose(), group) - Vec2::new(180.0, 0.0);
     app.world_mut()
         .get_mut::<Transform>(hand)
         .unwrap()
@@ -155,10 +134,7 @@ fn a_handle_on_a_group_the_file_does_not_have_is_reported_once_and_moves_nothing
     for _ in 0..4 {
         app.update();
     }
-    let warned: Vec<_> = seen::<RigWarning>(&app)
-        .iter()
-        .filter(|w| w.message.contains("handle `tail`"))
-        .collect();
+    let warned = warnings_about(&app, "handle `tail`");
     assert_eq!(warned.len(), 1, "{warned:?}");
     let rest = asset.rest_pose();
     assert!(

@@ -4,38 +4,18 @@
 
 use crate::common;
 
-use std::path::Path;
-
 use bevy::prelude::*;
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{ProblemStage, RigWarning};
 use common::*;
 
-fn assets() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"))
-}
-
 /// The example character, solved, with `chain` on a child.
 fn character_with(chain: CageIk) -> (App, CageAsset, Entity, Entity) {
-    let mut app = app(assets());
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (mut app, handle, rig) = ready_character((), |_| {});
     let chain = app.world_mut().spawn((chain, ChildOf(rig))).id();
     app.update();
     let asset = asset(&app, &handle);
     (app, asset, rig, chain)
-}
-
-fn centroid(points: &[Vec2], group: &[usize]) -> Vec2 {
-    group.iter().map(|&v| points[v]).sum::<Vec2>() / group.len() as f32
-}
-
-fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
-    app.world().get::<CagePose>(rig).unwrap().0.clone()
 }
 
 fn aim(app: &mut App, chain: Entity, at: Vec2) {
@@ -212,23 +192,13 @@ fn a_chain_that_folds_the_cage_is_reported_by_the_pose_check() {
 
 #[test]
 fn a_chain_naming_a_group_the_file_lacks_is_reported_once() {
-    let mut app = app(assets());
-    collect::<RigWarning>(&mut app);
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle)).id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (mut app, _, rig) = ready_character((), collect::<RigWarning>);
     app.world_mut()
         .spawn((CageIk::aim("shoulder_l", "tentacle"), ChildOf(rig)));
     for _ in 0..4 {
         app.update();
     }
-    let warned: Vec<_> = seen::<RigWarning>(&app)
-        .iter()
-        .filter(|w| w.message.contains("`tentacle`"))
-        .collect();
+    let warned = warnings_about(&app, "`tentacle`");
     assert_eq!(warned.len(), 1, "{warned:?}");
     assert_eq!(warned[0].entity, rig);
 }

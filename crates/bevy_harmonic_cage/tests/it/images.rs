@@ -9,10 +9,6 @@ use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{Rig, harmonic_cage_rig::Limits};
 use common::*;
 
-fn assets() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
-}
-
 fn load(app: &mut App, file: &str) -> (Handle<CageAsset>, Entity) {
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load(file.to_string());
     let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
@@ -26,10 +22,7 @@ fn load(app: &mut App, file: &str) -> (Handle<CageAsset>, Entity) {
 
 #[test]
 fn the_image_is_decoded_once_into_the_texture_and_the_same_mesh_as_the_cli_makes() {
-    let dir = asset_dir("texture");
-    for file in ["character.cage.ron", "character.png"] {
-        std::fs::copy(assets().join(file), dir.join(file)).unwrap();
-    }
+    let dir = character_copy("texture");
     let mut app = app(&dir);
     let (handle, _) = load(&mut app, "character.cage.ron");
     let asset = asset(&app, &handle);
@@ -157,10 +150,7 @@ fn a_rect_of_a_sprite_sheet_binds_that_part_with_uvs_into_the_sheet() {
 #[test]
 fn a_rig_texture_puts_the_files_texture_on_the_rig_and_follows_a_swap() {
     use bevy::sprite_render::{ColorMaterial, MeshMaterial2d};
-    let dir = asset_dir("material");
-    for file in ["character.cage.ron", "character.png"] {
-        std::fs::copy(assets().join(file), dir.join(file)).unwrap();
-    }
+    let dir = character_copy("material");
     std::fs::write(dir.join("plain.cage.ron"), u_file(16, 8.0)).unwrap();
     let mut app = app(&dir);
     app.init_asset::<ColorMaterial>();

@@ -53,10 +53,6 @@ fn binding(app: &App, rig: Entity) -> Option<std::sync::Arc<harmonic_cage::Bindi
     app.world().get::<RigBinding>(rig)?.binding.clone()
 }
 
-fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
-    app.world().get::<CagePose>(rig).unwrap().0.clone()
-}
-
 fn reload(app: &mut App, dir: &std::path::Path, text: &str) {
     std::fs::write(dir.join("u.cage.ron"), text).unwrap();
     app.world().resource::<AssetServer>().reload("u.cage.ron");

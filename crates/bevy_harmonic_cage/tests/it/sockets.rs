@@ -4,37 +4,17 @@
 
 use crate::common;
 
-use std::path::Path;
-
 use bevy::prelude::*;
 use bevy_harmonic_cage::harmonic_cage::{self, Binding};
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{RigWarning, Socket};
 use common::*;
 
-/// The workspace's assets folder (the example character).
-fn assets() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"))
-}
-
 /// The example character, solved, with a socket child for each of its sockets. Its ponytail's
 /// springs are held still ([`SpringsOff`]): these tests set poses and compare the sockets with
 /// the core's deformation of exactly those poses.
 fn character() -> (App, Handle<CageAsset>, Entity, Vec<(String, Entity)>) {
-    let mut app = app(assets());
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
-    let rig = app
-        .world_mut()
-        .spawn((CageRig::new(handle.clone()), SpringsOff))
-        .id();
-    assert!(
-        run_until(&mut app, |app| status(app, rig) == RigStatus::Ready),
-        "{:?}",
-        status(&app, rig)
-    );
+    let (mut app, handle, rig) = ready_character(SpringsOff, |_| {});
     let names: Vec<String> = asset(&app, &handle).parts.sockets.keys().cloned().collect();
     assert!(names.len() >= 3, "the character has its sockets");
     let sockets = names
@@ -201,17 +181,10 @@ fn what_hangs_on_a_socket_is_placed_there_the_frame_the_pose_is_set() {
 fn baked_weights_carry_the_sockets() {
     // The character baked beside a copy of it: the rig binds from the baked file (no solve), and
     // its sockets are where a solve puts them.
-    let dir = asset_dir("baked-sockets");
-    for file in ["character.cage.ron", "character.png"] {
-        std::fs::copy(assets().join(file), dir.join(file)).unwrap();
-    }
+    let dir = character_copy("baked-sockets");
     bake_beside(&dir, "character.cage.ron");
     let mut app = app(&dir);
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
+    let (handle, rig) = spawn_character(&mut app, ());
     let grip = app
         .world_mut()
         .spawn((CageSocket::new("grip_r"), ChildOf(rig)))
@@ -245,10 +218,7 @@ fn a_socket_the_file_does_not_name_is_reported_once() {
     for _ in 0..5 {
         app.update();
     }
-    let warnings: Vec<_> = seen::<RigWarning>(&app)
-        .iter()
-        .filter(|w| w.message.contains("socket `tail`"))
-        .collect();
+    let warnings = warnings_about(&app, "socket `tail`");
     assert_eq!(warnings.len(), 1, "{warnings:?}");
     assert!(
         warnings[0].message.contains("grip_r"),

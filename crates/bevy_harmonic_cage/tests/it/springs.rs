@@ -4,7 +4,6 @@
 
 use crate::common;
 
-use std::path::Path;
 use std::time::Duration;
 
 use bevy::prelude::*;
@@ -12,26 +11,13 @@ use bevy::time::TimeUpdateStrategy;
 use bevy_harmonic_cage::prelude::*;
 use common::*;
 
-fn assets() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"))
-}
-
 /// How far the ponytail's tip is from where the pose (the rest) puts it, for each frame of a run
 /// at `hz` frames a second: the rig swings left and right for `moving` seconds, then stands still
 /// until `total`. Also every frame's pose. `held`: the rig keeps its `SpringsOff` throughout.
 fn run_with(hz: f32, moving: f32, total: f32, held: bool) -> (Vec<(f32, f32)>, Vec<Vec<Vec2>>) {
-    let mut app = app(assets());
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
     // Held still while it solves (however many frames that takes), so that the springs start
     // on the run's first frame, when the frames' time is the run's own.
-    let rig = app
-        .world_mut()
-        .spawn((CageRig::new(handle.clone()), SpringsOff))
-        .id();
-    assert!(run_until(&mut app, |app| status(app, rig) == RigStatus::Ready));
+    let (mut app, handle, rig) = ready_character(SpringsOff, |_| {});
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
         1.0 / hz,
     )));

@@ -8,22 +8,11 @@ use bevy_harmonic_cage::harmonic_cage::{self, MeanValueCoordinates, write_baked}
 use bevy_harmonic_cage::prelude::*;
 use common::*;
 
-fn assets() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
-}
-
 #[test]
 fn a_sprite_rig_is_tessellated_from_its_image_and_solved() {
-    let dir = asset_dir("sprite");
-    for file in ["character.cage.ron", "character.png"] {
-        std::fs::copy(assets().join(file), dir.join(file)).unwrap();
-    }
+    let dir = character_copy("sprite");
     let mut app = app(&dir);
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load("character.cage.ron");
-    let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
+    let (handle, rig) = spawn_character(&mut app, ());
     let mut seen = Vec::new();
     assert!(
         run_until(&mut app, |app| {

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use bevy::prelude::*;
+use bevy_harmonic_cage::RigWarning;
 use bevy_harmonic_cage::prelude::*;
 
 /// A fresh asset folder for one test, removed when the test ends (it reads as a [`Path`]).
@@ -37,12 +38,77 @@ pub fn ready_rig(
     setup(&mut app);
     let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
     let rig = app.world_mut().spawn(CageRig::new(handle.clone())).id();
-    assert!(
-        run_until(&mut app, |app| status(app, rig) == RigStatus::Ready),
-        "{:?}",
-        status(&app, rig)
-    );
+    wait_ready(&mut app, rig);
     (dir, app, handle, rig)
+}
+
+/// The workspace's assets folder: the example character (`character.cage.ron`) and its picture.
+pub fn assets() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"))
+}
+
+/// A fresh asset folder holding a copy of the example character (its file and its picture), for
+/// a test that writes beside it.
+pub fn character_copy(name: &str) -> AssetDir {
+    let dir = asset_dir(name);
+    for file in ["character.cage.ron", "character.png"] {
+        std::fs::copy(assets().join(file), dir.join(file)).unwrap();
+    }
+    dir
+}
+
+/// The example character from the workspace's assets, its rig spawned with `extra` and solved:
+/// the app, the asset and the rig. `setup` runs on the app before the rig is spawned.
+pub fn ready_character(
+    extra: impl Bundle,
+    setup: impl FnOnce(&mut App),
+) -> (App, Handle<CageAsset>, Entity) {
+    let mut app = app(assets());
+    setup(&mut app);
+    let (handle, rig) = spawn_character(&mut app, extra);
+    wait_ready(&mut app, rig);
+    (app, handle, rig)
+}
+
+/// Loads `character.cage.ron` from the app's asset folder and spawns a rig of it with `extra`
+/// (not solved yet).
+pub fn spawn_character(app: &mut App, extra: impl Bundle) -> (Handle<CageAsset>, Entity) {
+    let handle: Handle<CageAsset> = app
+        .world()
+        .resource::<AssetServer>()
+        .load("character.cage.ron");
+    let rig = app
+        .world_mut()
+        .spawn((CageRig::new(handle.clone()), extra))
+        .id();
+    (handle, rig)
+}
+
+/// Runs the app until `rig` is ready (solved), failing the test with its status if it never is.
+pub fn wait_ready(app: &mut App, rig: Entity) {
+    assert!(
+        run_until(app, |app| status(app, rig) == RigStatus::Ready),
+        "{:?}",
+        status(app, rig)
+    );
+}
+
+/// The rig's pose as it stands.
+pub fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
+    app.world().get::<CagePose>(rig).unwrap().0.clone()
+}
+
+/// The centroid of `group` (vertex indices) in `points`.
+pub fn centroid(points: &[Vec2], group: &[usize]) -> Vec2 {
+    group.iter().map(|&v| points[v]).sum::<Vec2>() / group.len() as f32
+}
+
+/// The [`RigWarning`]s seen so far (see [`collect`]) whose message contains `needle`.
+pub fn warnings_about<'a>(app: &'a App, needle: &str) -> Vec<&'a RigWarning> {
+    seen::<RigWarning>(app)
+        .iter()
+        .filter(|w| w.message.contains(needle))
+        .collect()
 }
 
 /// A headless app: MinimalPlugins, assets from `dir` (not watched), meshes, animation, transforms
