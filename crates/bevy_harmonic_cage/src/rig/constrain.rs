@@ -88,6 +88,13 @@ pub(super) fn centroid(points: &[Vec2], group: &[usize]) -> Vec2 {
     group.iter().map(|&v| points[v]).sum::<Vec2>() / group.len().max(1) as f32
 }
 
+/// The centroid of `group` in the rest cage, read from the cage in place: the constraint systems
+/// ask for it every frame, and a whole rest pose (`rest_pose()`) is a new `Vec`.
+pub(super) fn rest_centroid(asset: &CageAsset, group: &[usize]) -> Vec2 {
+    let rest = asset.cage.vertices();
+    group.iter().map(|&v| rest[v].as_vec2()).sum::<Vec2>() / group.len().max(1) as f32
+}
+
 /// A constraint's weight as a blend factor: clamped to `0..=1`, and a weight that is not a
 /// number moves nothing (game code can write any `f32` there).
 pub(super) fn blend_factor(weight: f32) -> f32 {

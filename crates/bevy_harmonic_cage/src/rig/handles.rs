@@ -11,7 +11,7 @@
 use bevy::prelude::*;
 
 use super::constrain::{
-    ConstrainedRigs, StartsAtRest, blend_factor, centroid, for_each_constrained,
+    ConstrainedRigs, StartsAtRest, blend_factor, for_each_constrained, rest_centroid,
 };
 use crate::asset::CageAsset;
 use crate::messages::PartWarnings;
@@ -29,7 +29,7 @@ impl StartsAtRest for CageHandle {
     /// The group's rest centroid, about which the handle turns it.
     fn rest_point(&self, asset: &CageAsset) -> Option<Vec2> {
         let group = asset.parts.groups.get(&self.group)?;
-        Some(centroid(&asset.rest_pose(), group))
+        Some(rest_centroid(asset, group))
     }
 }
 
@@ -58,13 +58,13 @@ pub(super) fn apply_handles(
                 continue;
             };
             let weight = blend_factor(handle.weight);
-            let rest = asset.rest_pose();
-            let middle = centroid(&rest, group);
+            let middle = rest_centroid(asset, group);
             let turn = (transform.rotation * Vec3::X)
                 .truncate()
                 .normalize_or(Vec2::X);
+            let rest = asset.cage.vertices();
             for &v in group {
-                let target = at + turn.rotate(rest[v] - middle);
+                let target = at + turn.rotate(rest[v].as_vec2() - middle);
                 out[v] = out[v].lerp(target, weight);
             }
         }

@@ -13,7 +13,7 @@
 use bevy::prelude::*;
 
 use super::constrain::{
-    ConstrainedRigs, StartsAtRest, blend_factor, centroid, for_each_constrained,
+    ConstrainedRigs, StartsAtRest, blend_factor, centroid, for_each_constrained, rest_centroid,
 };
 use crate::asset::CageAsset;
 use crate::messages::PartWarnings;
@@ -74,9 +74,8 @@ fn reach(
     weight: f32,
     pose: &mut [Vec2],
 ) {
-    let rest = asset.rest_pose();
     let joints: Vec<Vec2> = groups.iter().map(|g| centroid(pose, g)).collect();
-    let rest_joints: Vec<Vec2> = groups.iter().map(|g| centroid(&rest, g)).collect();
+    let rest_joints: Vec<Vec2> = groups.iter().map(|g| rest_centroid(asset, g)).collect();
     let root = joints[0];
     // Each moved group's new joint, and the rotation of the bone leading to it.
     let mut moves: Vec<(usize, Vec2, Vec2)> = Vec::with_capacity(2);
@@ -121,7 +120,7 @@ impl StartsAtRest for CageIk {
     /// The rest centroid of the chain's end group, where the chain reaches without moving.
     fn rest_point(&self, asset: &CageAsset) -> Option<Vec2> {
         let groups = groups(asset, &self.chain).ok()?;
-        Some(centroid(&asset.rest_pose(), groups.last()?))
+        Some(rest_centroid(asset, groups.last()?))
     }
 }
 

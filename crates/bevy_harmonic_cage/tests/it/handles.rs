@@ -61,8 +61,8 @@ fn a_handle_moves_its_group_exactly_and_blends_with_the_animated_pose_by_its_wei
     let mut animated = Vec::new();
     asset.clips["walk"].sample(0.35, &mut animated);
     let group = asset.parts.groups["hand_r"].clone();
-    let c = centroid(&asset.rest_pose(), &group);
     let rest = asset.rest_pose();
+    let c = centroid(&rest, &group);
     let binding = harmonic_cage::bind(&asset.cage, &asset.rest_mesh(), &asset.settings).unwrap();
     for (step, weight) in [0.0, 0.2, 0.5, 0.75, 1.0].into_iter().enumerate() {
         let at = c + Vec2::new(-6.0 + 3.0 * step as f32, 4.0 - 2.5 * step as f32);
