@@ -6,6 +6,8 @@
 #                  hill's slope, the left arm aiming up and left)
 #   walk.png       the game with the player walking right (the walk clip), the left arm aiming
 #                  down and back
+#   centre.png     the game with the pointer in the middle of the window (where Xvfb or a window
+#                  manager puts it at launch): the arm raised on its own side, nothing folded
 #   editor.png     the character example, the editor open on a prepared pose, overlays on
 #   crowd.png      16 characters on screen; the frame time is printed
 #   scripts/screenshots.sh DIR
@@ -39,5 +41,6 @@ shoot() { # NAME EXAMPLE FRAMES [VAR=VALUE...]
 shoot minimal minimal 60
 shoot game character 90 HARMONIC_CAGE_AIM=-420,40
 shoot walk character 75 HARMONIC_CAGE_WALK=1 HARMONIC_CAGE_AIM=-300,-250
+shoot centre character 90 HARMONIC_CAGE_POINTER=640,360
 shoot editor character 90 HARMONIC_CAGE_EDITOR=demo
 shoot crowd character 150 HARMONIC_CAGE_CHARACTERS=16

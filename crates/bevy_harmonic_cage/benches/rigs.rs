@@ -73,6 +73,7 @@ fn cage_file() -> CageFile {
         },
     ];
     CageFile {
+        version: bevy_harmonic_cage::harmonic_cage_rig::FORMAT_VERSION,
         cage: ring(1.0, 0.0),
         mesh: Some(MeshSpec {
             positions,
@@ -221,8 +222,8 @@ fn add_stage_timers(app: &mut App) {
         PostUpdate,
         (
             mark::<0>.before(S::Animate),
-            mark::<1>.after(S::Constrain).before(S::Label),
-            mark::<2>.after(S::Label).before(S::Solve),
+            mark::<1>.after(S::Pose).before(S::Prepare),
+            mark::<2>.after(S::Prepare).before(S::Solve),
             mark::<3>.after(S::Solve).before(S::Deform),
             mark::<4>.after(S::Sockets).before(S::Validate),
             mark::<5>.after(S::Validate),
@@ -287,7 +288,7 @@ fn measure(compute_threads: Option<usize>, constrained: bool) -> Row {
     if let Some(stages) = rigs.world().get_resource::<Stages>() {
         let ms = stages.sum.map(|s| s / stages.frames as f64 * 1e3);
         eprintln!(
-            "stages, ms per frame (validated app): animate {:.3}, label {:.3}, solve {:.3}, deform {:.3}, validate {:.3}",
+            "stages, ms per frame (validated app): animate {:.3}, prepare and constrain {:.3}, solve {:.3}, deform and sockets {:.3}, validate {:.3}",
             ms[0], ms[1], ms[2], ms[3], ms[4]
         );
     }

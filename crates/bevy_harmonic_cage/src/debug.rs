@@ -13,9 +13,10 @@ use bevy::prelude::*;
 use harmonic_cage::Problem;
 
 use crate::asset::CageAsset;
-use crate::components::{CagePose, CageRig, RigBinding};
 use crate::messages::{CageProblem, ProblemStage};
-use crate::rig::CageSystems;
+use crate::pose::ConstrainedPose;
+use crate::rig::{CageRig, RigBinding};
+use crate::schedule::{self, CageSystems};
 
 /// What to draw for one rig.
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
@@ -93,6 +94,7 @@ pub struct CageDebugPlugin;
 
 impl Plugin for CageDebugPlugin {
     fn build(&self, app: &mut App) {
+        schedule::configure(app);
         app.register_type::<CageDebug>()
             .register_type::<RigProblems>()
             .register_type::<CageGizmos>()
@@ -108,7 +110,11 @@ impl Plugin for CageDebugPlugin {
 
 fn collect_problems(
     mut messages: MessageReader<CageProblem>,
-    mut rigs: Query<(Ref<CagePose>, Option<Ref<RigBinding>>, &mut RigProblems)>,
+    mut rigs: Query<(
+        Ref<ConstrainedPose>,
+        Option<Ref<RigBinding>>,
+        &mut RigProblems,
+    )>,
 ) {
     for (pose, binding, mut problems) in &mut rigs {
         let rebound = binding.is_some_and(|b| b.is_changed());
@@ -148,7 +154,7 @@ fn draw_rigs(
     rigs: Query<(
         &CageRig,
         &CageDebug,
-        &CagePose,
+        &ConstrainedPose,
         &RigProblems,
         &GlobalTransform,
         Option<&Mesh2d>,

@@ -58,44 +58,50 @@
 //! ## What happens each frame
 //! In `PostUpdate`, eight [`CageSystems`] sets run in a chain around Bevy's animation, all before
 //! Bevy propagates transforms and announces the frame's changed assets, so a pose is drawn, culled
-//! and carries what hangs on its sockets the frame it is set:
-//!
-//! ```text
-//! PostUpdate:
-//!   CageSystems::Animate    ClipPlayers set their rigs' AnimationPlayers
-//!         |
-//!   AnimationSystems        (Bevy) AnimationPlayer + AnimationGraph write CagePose:
-//!         |                 blends, additive layers, transitions; clip events fire
-//!   CageSystems::Pose       (empty) game code adjusting poses after animation
-//!         |
-//!   CageSystems::Constrain  CageHandles move their groups (blended by weight), CageIk chains
-//!         |                 reach for their targets, the file's springs swing their groups
-//!         |
-//!   CageSystems::Label      new rigs and new cage versions: own mesh, rest pose
-//!         |
-//!   CageSystems::Solve      start, poll and apply the background solves
-//!         |
-//!   CageSystems::Deform     write the meshes (and socket points) whose pose or binding changed
-//!         |
-//!   CageSystems::Sockets    write CageSocket children's Transforms from the deformation
-//!         |
-//!   CageSystems::Validate   check the final poses, send CageProblem messages
-//!         |
-//!   TransformSystems::Propagate, AssetEventSystems, VisibilitySystems::CalculateBounds   (Bevy)
-//! ```
+//! and carries what hangs on its sockets the frame it is set. The [`schedule`] module draws the
+//! order and says what each set does; in short: clip players, Bevy's animation (writing
+//! [`CagePose`]), game code (`CageSystems::Pose`), prepare, constrain ([`CagePose`] ->
+//! [`ConstrainedPose`]), solve, deform, sockets, validate.
 //!
 //! Game code that adjusts a pose after animation (procedural offsets, look-at, moving a handle)
 //! goes `in_set(CageSystems::Pose)`: it sees the frame's animated pose, and what it writes is
 //! constrained, deformed and checked the same frame. (Code writing the pose of a rig nothing
 //! animates may as well run in `Update`.) Solves run on Bevy's async compute pool and never stall
 //! a frame; a rig keeps its last good shape while a hot-reloaded cage re-solves, and stale results
-//! are dropped. Deformation writes the rig's own mesh only when its [`CagePose`] or binding
-//! changed; it is a pure function of the rest mesh, the weights and the pose, and so is what a
-//! handle makes of the animated pose.
+//! are dropped. Deformation writes the rig's own mesh only when its [`ConstrainedPose`] or binding
+//! changed; it is a pure function of the rest mesh, the weights and the pose, and the constrained
+//! pose is a function of the animated one.
 //!
-//! ## Named parts
+//! Each stage is a plugin of [`HarmonicCagePlugins`], keeping its working state in a component
+//! of its own module, so a stage can be replaced without touching the others
+//! (`HarmonicCagePlugins.build().disable::<CageDeformPlugin>()`, then a plugin of your own in
+//! `CageSystems::Deform`).
+//!
+//! ## Modules
+//! Following the pipeline, each importing only from the ones above it:
+//!
+//! ```text
+//! schedule      the CageSystems sets, their order, CageSettings
+//! error         CageRigError
+//! messages      RigReady, RigFailed, RigWarning (+ WarningKind), CageProblem
+//! pose          CagePose, ConstrainedPose, the AnimationCurve over a pose, animation targets
+//! asset/        CageAsset; loader (CageAssetLoader, CageLoaderSettings), image (decoding
+//!               within limits), from_code (from a Bevy Mesh or Image), baked_watch
+//! rig           CageRig, RigStatus, RigBinding, CageRigPlugin
+//! clip_player   ClipPlayer (CageSystems::Animate)
+//! prepare/      CageSystems::Prepare: asset versions, each rig's own mesh and rest pose
+//! constrain/    CageSystems::Constrain: CageHandle, CageIk, SpringsOff; handles, ik, springs
+//! solve/        CageSystems::Solve: background solves, shared per asset version
+//! deform        CageSystems::Deform: mesh positions and socket points
+//! sockets       CageSystems::Sockets: CageSocket transforms
+//! validate      CageSystems::Validate: the per-frame containment check
+//! debug         CageDebugPlugin (feature `debug`)
+//! material      RigTexture (feature `material`)
+//! ```
+//!
+//! ## Groups, sockets, handles, IK and springs
 //! A file's `groups` (named lists of cage vertices) and `sockets` (named points inside the rest
-//! cage, with a direction) are checked when it loads. A [`CageHandle`] child of the rig moves a
+//! cage, with a direction) are its [`Rigging`], checked when it loads. A [`CageHandle`] child of the rig moves a
 //! group rigidly to its `Transform` (translation where the group's rest centroid goes, rotation
 //! about it), `weight` of the way from the animated pose. A [`CageSocket`] child gets a
 //! `Transform` from the deformation: the socket's deformed point, and the rotation (optionally the
@@ -106,8 +112,9 @@
 //! of reach. The file's `springs` make a group trail the rig's motion in the world (fixed steps of
 //! [`SPRING_STEP`], each implicit, so stable at any frame rate and the same frames giving the
 //! same poses); [`SpringsOff`] on the rig holds them still. Handles, then IK, then springs all
-//! work from the pose animation and game code left, so what they make is a function of it, and
-//! the containment check sees their result.
+//! work from the pose animation and game code left ([`CagePose`]) and write the
+//! [`ConstrainedPose`], so what they make is a function of it (a constraint taken away leaves
+//! nothing behind), and the containment check sees their result.
 //!
 //! ## A rig's life
 //! A rig is bound to the current version of its file. [`RigStatus`] says where it stands:
@@ -155,78 +162,60 @@
 
 #![warn(missing_docs)]
 
-mod animation;
 mod asset;
-mod build;
-mod clip;
-mod components;
+mod clip_player;
+mod constrain;
 #[cfg(feature = "debug")]
 mod debug;
+mod deform;
 mod error;
 #[cfg(feature = "material")]
 mod material;
 mod messages;
-mod parts;
+mod pose;
+mod prepare;
 mod rig;
-mod texture;
-mod watch;
+pub mod schedule;
+mod sockets;
+mod solve;
+mod validate;
 
 use bevy::app::{PluginGroup, PluginGroupBuilder};
-use bevy::prelude::*;
 
-pub use animation::{CagePoseCurve, cage_pose_target};
-pub use asset::{CageAsset, CageAssetLoader, CageLoaderSettings};
-pub use clip::{CageClipPlugin, ClipPlayer};
-pub use components::{CagePose, CageRig, RigBinding, RigStatus};
+pub use asset::{CageAsset, CageAssetLoader, CageAssetPlugin, CageLoaderSettings};
+pub use clip_player::{CageClipPlugin, ClipPlayer};
+pub use constrain::{
+    CageConstrainPlugin, CageHandle, CageIk, JointLimits, SPRING_MOST_STEPS, SPRING_STEP,
+    SpringsOff,
+};
 #[cfg(feature = "debug")]
 pub use debug::{CageDebug, CageDebugPlugin, CageGizmos, RigProblems};
+pub use deform::CageDeformPlugin;
 pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
-    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Parts, Rig, Socket,
+    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Rig, Rigging, Socket,
     SocketFrame, SocketSpec, SolverSpec, Spring, SpringSpec, SpriteSpec,
 };
 #[cfg(feature = "material")]
 pub use material::{CageMaterialPlugin, RigTexture};
-pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
-pub use parts::{CageHandle, CageIk, CageSocket, SpringsOff};
-pub use rig::{
-    CageRigPlugin, CageSettings, CageSystems, SPRING_MOST_STEPS, SPRING_STEP, SolveStats,
+pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning, WarningKind};
+pub use pose::{
+    CagePose, CagePoseCurve, ConstrainedPose, cage_pose_target, cage_pose_target_named,
 };
+pub use prepare::CagePreparePlugin;
+pub use rig::{CageRig, CageRigPlugin, RigBinding, RigStatus};
+pub use schedule::{CageSettings, CageSystems};
+pub use sockets::{CageSocket, CageSocketsPlugin};
+pub use solve::{CageSolvePlugin, SolveStats};
+pub use validate::CageValidatePlugin;
 
-/// Registers the `.cage.ron` asset and its loader.
-pub struct CageAssetPlugin;
-
-impl Plugin for CageAssetPlugin {
-    fn build(&self, app: &mut App) {
-        app.init_asset::<CageAsset>()
-            .register_asset_loader(CageAssetLoader);
-        // The texture sub-assets are `Image`s: an app without Bevy's `ImagePlugin` (a headless
-        // server, a test) gets the asset type here. (Added after this plugin, `ImagePlugin`
-        // sets it up afresh, before anything is loaded.)
-        if !app.world().contains_resource::<Assets<Image>>() {
-            app.init_asset::<Image>();
-        }
-        // Likewise the clips' sub-assets, `AnimationClip`s and an `AnimationGraph` (Bevy's
-        // `AnimationPlugin`, which plays them, sets these up again when it is added later).
-        if !app
-            .world()
-            .contains_resource::<Assets<bevy::animation::AnimationClip>>()
-        {
-            app.init_asset::<bevy::animation::AnimationClip>();
-        }
-        if !app
-            .world()
-            .contains_resource::<Assets<bevy::animation::graph::AnimationGraph>>()
-        {
-            app.init_asset::<bevy::animation::graph::AnimationGraph>();
-        }
-    }
-}
-
-/// Everything: assets, rigs, clips (and, with the `material` feature, `RigTexture`'s
-/// materials). Needs `AssetPlugin`, Bevy's `MeshPlugin`, and its `AnimationPlugin` to play clips
-/// and `TransformPlugin` to place what hangs on sockets (all in `DefaultPlugins`).
+/// Everything: assets, rigs, each stage, clips (and, with the `material` feature,
+/// `RigTexture`'s materials). Needs `AssetPlugin`, Bevy's `MeshPlugin`, and its `AnimationPlugin`
+/// to play clips and `TransformPlugin` to place what hangs on sockets (all in `DefaultPlugins`).
+///
+/// One plugin per stage, each in its [`CageSystems`] set, so one can be left out or replaced:
+/// `HarmonicCagePlugins.build().disable::<CageValidatePlugin>()`.
 pub struct HarmonicCagePlugins;
 
 impl PluginGroup for HarmonicCagePlugins {
@@ -234,7 +223,13 @@ impl PluginGroup for HarmonicCagePlugins {
         let group = PluginGroupBuilder::start::<Self>()
             .add(CageAssetPlugin)
             .add(CageRigPlugin)
-            .add(CageClipPlugin);
+            .add(CageClipPlugin)
+            .add(CagePreparePlugin)
+            .add(CageConstrainPlugin)
+            .add(CageSolvePlugin)
+            .add(CageDeformPlugin)
+            .add(CageSocketsPlugin)
+            .add(CageValidatePlugin);
         #[cfg(feature = "material")]
         let group = group.add(CageMaterialPlugin);
         group
@@ -247,7 +242,8 @@ pub mod prelude {
     pub use crate::RigTexture;
     pub use crate::{
         CageAsset, CageHandle, CageIk, CagePose, CageProblem, CageRig, CageRigError, CageSettings,
-        CageSocket, CageSystems, ClipPlayer, HarmonicCagePlugins, RigBinding, RigFailed, RigReady,
-        RigStatus, RigWarning, SolveStats, SpringsOff,
+        CageSocket, CageSystems, ClipPlayer, ConstrainedPose, HarmonicCagePlugins, JointLimits,
+        RigBinding, RigFailed, RigReady, RigStatus, RigWarning, SolveStats, SpringsOff,
+        WarningKind,
     };
 }

@@ -10,8 +10,8 @@ use bevy::prelude::*;
 use bevy::sprite_render::{ColorMaterial, MeshMaterial2d};
 
 use crate::asset::CageAsset;
-use crate::components::CageRig;
-use crate::rig::CageSystems;
+use crate::rig::CageRig;
+use crate::schedule::{self, CageSystems};
 
 /// Draw this rig with its cage file's texture (`FILE#texture`), tinted by `color`.
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
@@ -43,9 +43,10 @@ pub struct CageMaterialPlugin;
 
 impl Plugin for CageMaterialPlugin {
     fn build(&self, app: &mut App) {
+        schedule::configure(app);
         app.register_type::<RigTexture>()
             .init_resource::<Materials>()
-            .add_systems(PostUpdate, texture_rigs.in_set(CageSystems::Label));
+            .add_systems(PostUpdate, texture_rigs.in_set(CageSystems::Prepare));
     }
 }
 

@@ -54,37 +54,82 @@ pub struct RigFailed {
     pub error: Arc<CageRigError>,
 }
 
-/// Something a rig's file is wrong about that did not stop it binding: a mesh edge leaving the
-/// cage, a triangle wound against the others, a clip whose poses tangle the cage, a baked weights
-/// file that was refused. The findings are the ones `harmonic-cage validate` prints for the
-/// file, in its words ([`harmonic_cage_rig::Finding`]); sent once per binding, beside the
-/// typed [`CageProblem`] of each mesh problem.
+/// Something a rig's file, or what the game put on the rig, is wrong about that did not stop it
+/// working: a mesh edge leaving the cage, a triangle wound against the others, a clip whose poses
+/// tangle the cage, a baked weights file that was refused (the findings `harmonic-cage validate`
+/// prints for the file, in its words, sent once per binding beside the typed [`CageProblem`] of
+/// each mesh problem); a handle, IK chain or socket child naming what the file lacks, a clip
+/// player asking for a clip it lacks (each said once). [`RigWarning::kind`] says which, for
+/// game code to match on; [`RigWarning::message`] says it in words.
 #[derive(Message, EntityEvent, Reflect, Debug, Clone, PartialEq)]
 pub struct RigWarning {
     /// The rig entity.
     pub entity: Entity,
+    /// What kind of thing is wrong, with the name at fault.
+    pub kind: WarningKind,
     /// The file's name and the finding, as `validate` prints it
     /// (`hero.cage.ron: clip `walk` key 2 (t = 0.5): posed cage: ...`).
     pub message: String,
 }
 
-/// A stage's warnings about the part children of rigs (a handle naming a group the file lacks, a
+/// What a [`RigWarning`] is about.
+#[derive(Reflect, Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum WarningKind {
+    /// A finding about the file: `CageAsset::findings[index]` (typed, with indices).
+    Finding {
+        /// Its index in the asset's findings.
+        index: usize,
+    },
+    /// Baked weights next to the file were refused (the rig solves instead):
+    /// `CageAsset::baked_refused` says why.
+    BakedRefused,
+    /// A [`CageHandle`](crate::CageHandle) or [`CageIk`](crate::CageIk) child names a group the
+    /// file does not have.
+    UnknownGroup {
+        /// The name it gives.
+        group: String,
+    },
+    /// A [`CageSocket`](crate::CageSocket) child names a socket the file does not have.
+    UnknownSocket {
+        /// The name it gives.
+        socket: String,
+    },
+    /// A [`CageIk`](crate::CageIk) chain of a length other than two or three groups.
+    ChainLength {
+        /// Its length.
+        groups: usize,
+    },
+    /// A handle or an IK chain's target is not at a finite place (not applied).
+    NotFinite,
+    /// A [`ClipPlayer`](crate::ClipPlayer) plays a clip the file does not have.
+    UnknownClip {
+        /// The name it gives.
+        clip: String,
+    },
+    /// A [`ClipPlayer`](crate::ClipPlayer) on an asset made in code without an animation graph
+    /// (`CageAsset::add_animation` gives it one).
+    NoAnimationGraph,
+}
+
+/// A stage's warnings about what the game put on rigs (a handle naming a group the file lacks, a
 /// socket it does not have), each said once per child and message: such a child is wrong every
 /// frame, and a log line per frame would bury everything else.
 #[derive(SystemParam)]
-pub(crate) struct PartWarnings<'w, 's> {
+pub(crate) struct ChildWarnings<'w, 's> {
     told: Local<'s, HashSet<(Entity, String)>>,
     writer: MessageWriter<'w, RigWarning>,
 }
 
-impl PartWarnings<'_, '_> {
-    /// Logs `message` about `child` of `rig` and sends it as a [`RigWarning`], unless this stage
-    /// said it before.
-    pub(crate) fn once(&mut self, rig: Entity, child: Entity, message: String) {
+impl ChildWarnings<'_, '_> {
+    /// Logs `message` about `child` of `rig` and sends it as a [`RigWarning`] of `kind`, unless
+    /// this stage said it before.
+    pub(crate) fn once(&mut self, rig: Entity, child: Entity, kind: WarningKind, message: String) {
         if self.told.insert((child, message.clone())) {
             warn!("cage rig {rig}: {message}");
             self.writer.write(RigWarning {
                 entity: rig,
+                kind,
                 message,
             });
         }
@@ -100,7 +145,8 @@ pub(crate) fn register(app: &mut App) {
         .register_type::<CageProblem>()
         .register_type::<RigReady>()
         .register_type::<RigFailed>()
-        .register_type::<RigWarning>();
+        .register_type::<RigWarning>()
+        .register_type::<WarningKind>();
 }
 
 /// This frame's lifecycle messages, triggered as entity events on their rigs: one place, after

@@ -30,7 +30,7 @@
 //!    - [`MultigridSolver`]: the same system by geometric multigrid V-cycles in mixed precision,
 //!      four vertices per pass, in the weights table itself; beyond the weights it keeps the
 //!      coarse levels (1.4x the weights in all at 1024 x 1024 with the human cage)
-//!      ([`GridSolver`] picks between the two; `Auto` switches at [`MULTIGRID_FROM_NODES`]);
+//!      ([`HarmonicSolver`] picks between the two; `Auto` switches at [`MULTIGRID_FROM_NODES`]);
 //!    - [`GradedSolver`]: not on the grid but on a constrained Delaunay mesh graded toward the
 //!      cage's corners (the grid's cell size far from them), linear finite elements, one sparse
 //!      Cholesky factorisation. Where characters bend (crotch, armpits) the uniform grid's error
@@ -42,7 +42,7 @@
 //!    full cells, linear over a constrained triangulation in cells the boundary cuts, the exact edge
 //!    interpolation on the boundary. Points outside follow the caller's [`Outside`] policy.
 //!    [`GradedCoordinates`] interpolate linearly over the graded mesh's triangles; a
-//!    [`GridSolver`] choice gives either as a [`HarmonicField`]. [`MeanValueCoordinates`] sit
+//!    [`HarmonicSolver`] choice gives either as a [`HarmonicField`]. [`MeanValueCoordinates`] sit
 //!    behind the same trait; [`GreenCoordinates`] (which add
 //!    edge-normal terms) have their own evaluate and deform.
 //! 6. [`Binding`] stores one `f32` row of weights per mesh vertex; [`Binding::deform`] is a pure
@@ -120,7 +120,7 @@
 //!
 //! ## Features
 //! `bevy_reflect` derives `bevy_reflect::Reflect` for the types a Bevy app shows in an inspector
-//! or sends in messages ([`Problem`], [`Method`], [`GridSolver`], [`SolverKind`]), so the plugin
+//! or sends in messages ([`Problem`], [`Method`], [`HarmonicSolver`], [`SolverKind`]), so the plugin
 //! carries them as they are instead of keeping copies.
 
 #![warn(missing_docs)]
@@ -140,8 +140,16 @@ pub use bind::baked::{BAKED_VERSION, BakeError, bake_key, read_baked, write_bake
 pub use bind::binding::{BindError, Binding, DeformError};
 pub use bind::estimate::SolveEstimate;
 pub use bind::{
-    BindReport, BindSettings, GridSolver, GridSolvers, Method, RigError, bind, bind_with_progress,
+    BindReport, BindSettings, HarmonicSolver, HarmonicSolvers, Method, RigError, bind,
+    bind_with_progress,
 };
+
+/// The old name of [`HarmonicSolver`]: it chooses the graded mesh too, which is no grid solver.
+#[deprecated(note = "renamed `HarmonicSolver`")]
+pub type GridSolver = HarmonicSolver;
+/// The old name of [`HarmonicSolvers`].
+#[deprecated(note = "renamed `HarmonicSolvers`")]
+pub type GridSolvers = HarmonicSolvers;
 pub use cage::{BoundaryPoint, Cage, Location};
 pub use coordinates::graded::GradedCoordinates;
 pub use coordinates::green::{GreenCoordinates, GreenWeights};

@@ -35,7 +35,7 @@ pub fn run(rig_path: &Path, out: Option<PathBuf>, memory_budget: u64) -> Result<
         "{}: {} mesh vertices{} x {} cage vertices, {:?} in {:.2} s -> {} ({} bytes)",
         rig_path.display(),
         rig.positions.len(),
-        match rig.parts.sockets.len() {
+        match rig.rigging.sockets.len() {
             0 => String::new(),
             n => format!(" and {n} sockets"),
         },

@@ -7,7 +7,7 @@
 //!                            [--outside error|clamp|extrapolate] [--memory-budget MIB] --out W.csv
 //! harmonic-cage bake RIG.cage.ron [--out FILE] [--memory-budget MIB]
 //! harmonic-cage validate FILE...
-//! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh|parts]
+//! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh|rigging]
 //!                      --out PNG
 //! harmonic-cage bench [--json | --markdown] [--quick]
 //! ```

@@ -27,8 +27,9 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0.0)]
     pub time: f32,
     /// Overlays, any of: `labels` (grid cells on the rest cage), `weights:I` (vertex I's weight
-    /// as a heat map), `mesh` (wireframe), `parts` (the file's vertex groups, green, and its
-    /// sockets, where the pose takes them, with their direction). Repeat the flag for several.
+    /// as a heat map), `mesh` (wireframe), `rigging` (the file's vertex groups, green, and
+    /// its sockets, where the pose takes them, with their direction; `parts`, its old name, is
+    /// read the same). Repeat the flag for several.
     #[arg(long)]
     pub overlay: Vec<String>,
     /// The PNG to write.
@@ -45,7 +46,7 @@ struct Overlays {
     labels: bool,
     weights: Option<usize>,
     mesh: bool,
-    parts: bool,
+    rigging: bool,
 }
 
 fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
@@ -54,10 +55,10 @@ fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
         match item.as_str() {
             "labels" => o.labels = true,
             "mesh" => o.mesh = true,
-            "parts" => o.parts = true,
+            "rigging" | "parts" => o.rigging = true,
             other => {
                 let index = other.strip_prefix("weights:").ok_or_else(|| {
-                    format!("unknown overlay `{other}`: use labels, weights:I, mesh or parts")
+                    format!("unknown overlay `{other}`: use labels, weights:I, mesh or rigging")
                 })?;
                 let i: usize = index
                     .parse()
@@ -226,8 +227,8 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         }
     }
     draw_cage(&mut pixmap, &view, &pose, overlays.weights);
-    if overlays.parts {
-        draw_parts(&mut pixmap, &view, &rig, &pose)
+    if overlays.rigging {
+        draw_rigging(&mut pixmap, &view, &rig, &pose)
             .map_err(|e| format!("{}: {e}", args.rig.display()))?;
     }
     pixmap
@@ -375,15 +376,15 @@ fn draw_cage(pixmap: &mut Pixmap, view: &View, pose: &[Vec2], selected: Option<u
     }
 }
 
-/// The colour of group vertices in the `parts` overlay.
+/// The colour of group vertices in the `rigging` overlay.
 pub const GROUP_COLOUR: (u8, u8, u8) = (40, 160, 60);
-/// The colour of sockets in the `parts` overlay.
+/// The colour of sockets in the `rigging` overlay.
 pub const SOCKET_COLOUR: (u8, u8, u8) = (30, 90, 220);
 
-/// The `parts` overlay: every group's vertices on the posed cage, and every socket where the
+/// The `rigging` overlay: every group's vertices on the posed cage, and every socket where the
 /// pose takes it (its point and a point a little along its direction bound like the mesh, then
 /// deformed), with a tick along its posed direction.
-fn draw_parts(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> Result<(), String> {
+fn draw_rigging(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> Result<(), String> {
     let dot = |pixmap: &mut Pixmap, p: Vec2, r: f32, (cr, cg, cb): (u8, u8, u8)| {
         let (x, y) = view.px(p.as_dvec2());
         if let Some(circle) = PathBuilder::from_circle(x, y, r) {
@@ -396,17 +397,17 @@ fn draw_parts(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> Res
             );
         }
     };
-    for vertices in rig.parts.groups.values() {
+    for vertices in rig.rigging.groups.values() {
         for &v in vertices {
             dot(pixmap, pose[v], 5.0, GROUP_COLOUR);
         }
     }
-    if rig.parts.sockets.is_empty() {
+    if rig.rigging.sockets.is_empty() {
         return Ok(());
     }
     let step = 1e-3 * rig.cage.diagonal() as f32;
     let points: Vec<glam::DVec2> = rig
-        .parts
+        .rigging
         .sockets
         .values()
         .flat_map(|s| [s.at, s.at + s.direction * step].map(|p| p.as_dvec2()))

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use harmonic_cage::{
-    Coordinates, GreenCoordinates, GridSolver, GridSolvers, MeanValueCoordinates, Outside,
+    Coordinates, GreenCoordinates, HarmonicSolver, HarmonicSolvers, MeanValueCoordinates, Outside,
     Resolution,
 };
 
@@ -36,13 +36,13 @@ pub enum SolverArg {
     Graded,
 }
 
-impl From<SolverArg> for GridSolver {
+impl From<SolverArg> for HarmonicSolver {
     fn from(s: SolverArg) -> Self {
         match s {
-            SolverArg::Auto => GridSolver::Auto,
-            SolverArg::Cholesky => GridSolver::Cholesky,
-            SolverArg::Multigrid => GridSolver::Multigrid,
-            SolverArg::Graded => GridSolver::Graded,
+            SolverArg::Auto => HarmonicSolver::Auto,
+            SolverArg::Cholesky => HarmonicSolver::Cholesky,
+            SolverArg::Multigrid => HarmonicSolver::Multigrid,
+            SolverArg::Graded => HarmonicSolver::Graded,
         }
     }
 }
@@ -131,7 +131,7 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
         MethodArg::Harmonic => {
             let solver = args
                 .solver
-                .map(GridSolver::from)
+                .map(HarmonicSolver::from)
                 .or(from_file.map(|s| s.solver))
                 .unwrap_or_default();
             let settings = harmonic_cage::BindSettings {
@@ -141,7 +141,7 @@ pub fn run(args: WeightsArgs) -> Result<(), InputError> {
                 ..Default::default()
             };
             let grid = settings.grid(&cage)?;
-            let solvers = GridSolvers::new(tolerance, budget, args.threads);
+            let solvers = HarmonicSolvers::new(tolerance, budget, args.threads);
             let (coords, report, fallback) =
                 solver.solve(&solvers, &cage, &grid, &harmonic_cage::Progress::new())?;
             if let Some(why) = fallback {

@@ -12,7 +12,9 @@
 //! at the screenshot's frame where the sword and the feet are on screen (`sword at (x, y) along
 //! (dx, dy)`, `foot_l at (x, y) ground y raised r`, in window pixels from the top left), for the
 //! screenshot check.
-//! - `HARMONIC_CAGE_AIM=x,y`: the player's left arm aims at that world point, as at the mouse.
+//! - `HARMONIC_CAGE_AIM=x,y`: the player's left arm aims at that world point, as at the mouse;
+//!   `HARMONIC_CAGE_POINTER=x,y`: as at the mouse at that place in the window (pixels from the
+//!   top left).
 //!
 //! The game and the editor do not import each other: what both need lives here, in the crate
 //! root. [`Mode`] says which of them owns the player (the game reads it to stop steering, the
@@ -74,6 +76,8 @@ struct Capture {
     frame_times: Vec<f64>,
     /// When the previous frame ended (wall clock: `Time` is stepped by hand in this mode).
     last: Option<std::time::Instant>,
+    /// The player's posed-frame problems so far (`CageProblem` at the pose stage).
+    problems: usize,
 }
 
 /// Frames not counted in the frame-time figure (asset loading, the first solves, shader setup).
@@ -93,6 +97,7 @@ impl Plugin for CaptureAndExitPlugin {
             seen: 0,
             frame_times: Vec::new(),
             last: None,
+            problems: 0,
         })
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
             1.0 / 60.0,
@@ -107,8 +112,14 @@ fn capture_and_exit(
     mut exit: MessageWriter<AppExit>,
     named: Query<(&Name, &GlobalTransform)>,
     windows: Query<&Window>,
+    mut problems: MessageReader<bevy_harmonic_cage::CageProblem>,
+    players: Query<(), With<Player>>,
 ) {
     capture.seen += 1;
+    capture.problems += problems
+        .read()
+        .filter(|p| p.stage == bevy_harmonic_cage::ProblemStage::Pose && players.contains(p.entity))
+        .count();
     let now = std::time::Instant::now();
     if let Some(last) = capture.last.replace(now)
         && capture.seen > WARM_UP
@@ -139,6 +150,8 @@ fn capture_and_exit(
                 _ => {}
             }
         }
+        // The game backs the arm off a folded pose; a check that none was drawn.
+        println!("player pose problems: {}", capture.problems);
         if let Some(path) = capture.path.clone() {
             commands
                 .spawn(Screenshot::primary_window())

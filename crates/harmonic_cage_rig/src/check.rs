@@ -2,7 +2,7 @@
 //! `harmonic-cage validate` both run them (through [`crate::Rig::from_file`]), so they refuse
 //! the same files with the same words.
 
-use crate::file::CageFile;
+use crate::file::{CageFile, FORMAT_VERSION};
 
 /// Most grid cells along the cage's longer side: a grid of 65536 x 65536 cells is four billion
 /// nodes, past any memory budget; a larger value is a typo (or `u32::MAX`), not a resolution.
@@ -10,6 +10,22 @@ pub const MAX_CELLS: u32 = 1 << 16;
 
 /// The first setting out of range, as `(field, problem)`.
 pub(crate) fn check_settings(file: &CageFile) -> Result<(), (String, String)> {
+    if !(1..=FORMAT_VERSION).contains(&file.version) {
+        return Err((
+            "version".into(),
+            format!(
+                "this reader knows format version{} {}, the file is version {}{}",
+                if FORMAT_VERSION > 1 { "s 1 to" } else { "" },
+                FORMAT_VERSION,
+                file.version,
+                if file.version > FORMAT_VERSION {
+                    " (written by a newer harmonic_cage: update it to read this file)"
+                } else {
+                    ""
+                }
+            ),
+        ));
+    }
     let solver = &file.solver;
     if !(4..=MAX_CELLS).contains(&solver.cells) {
         return Err((

@@ -1,7 +1,12 @@
 //! Validated clips: keys sorted by time, each pose as long as the cage, sampled as a pure function
 //! of time. The check of a rig's clips, [`crate::Rig::clip_problems`], is in `clip_faults`.
 
+use std::collections::BTreeMap;
+
 use glam::Vec2;
+
+use crate::error::CageFileError;
+use crate::file::CageFile;
 
 /// A validated clip.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,4 +55,55 @@ impl Clip {
         };
         out.extend(a.1.iter().zip(&b.1).map(|(p, q)| p.lerp(*q, f)));
     }
+}
+
+/// The clips of `parsed` (named `file` in errors), checked: keys present, each pose of
+/// `cage_len` vertices, times finite and non-decreasing.
+pub(crate) fn clips(
+    file: &str,
+    parsed: &CageFile,
+    cage_len: usize,
+) -> Result<BTreeMap<String, Clip>, CageFileError> {
+    let name = || file.to_string();
+    parsed
+        .clips
+        .iter()
+        .map(|(clip, spec)| {
+            let fail = |problem: String| CageFileError::Clip {
+                file: name(),
+                clip: clip.clone(),
+                problem,
+            };
+            if spec.keys.is_empty() {
+                return Err(fail("no keys".into()));
+            }
+            let mut keys: Vec<(f32, Vec<Vec2>)> = Vec::with_capacity(spec.keys.len());
+            for (k, key) in spec.keys.iter().enumerate() {
+                if key.pose.len() != cage_len {
+                    return Err(fail(format!(
+                        "key {k} has {} vertices, the cage has {}",
+                        key.pose.len(),
+                        cage_len
+                    )));
+                }
+                if !key.time.is_finite() || keys.last().is_some_and(|(t, _)| key.time < *t) {
+                    return Err(fail(format!(
+                        "key {k} time {} is not finite and increasing",
+                        key.time
+                    )));
+                }
+                keys.push((
+                    key.time,
+                    key.pose.iter().map(|&(x, y)| Vec2::new(x, y)).collect(),
+                ));
+            }
+            Ok((
+                clip.clone(),
+                Clip {
+                    looping: spec.looping,
+                    keys,
+                },
+            ))
+        })
+        .collect()
 }

@@ -3,13 +3,18 @@
 
 use std::collections::BTreeMap;
 
-use harmonic_cage::{GridSolver, Method, Outside};
+use harmonic_cage::{HarmonicSolver, Method, Outside};
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// A `.cage.ron` file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CageFile {
+    /// The format's version the file is written in: [`FORMAT_VERSION`] today, and a file without
+    /// the field is version 1. A reader refuses a version newer than its own, by name, rather
+    /// than misreading fields it does not know.
+    #[serde(default = "first_version")]
+    pub version: u32,
     /// Rest cage vertices, in order (either orientation).
     pub cage: Vec<(f32, f32)>,
     /// An explicit triangle mesh. Exactly one of `mesh` and `sprite` is given.
@@ -55,6 +60,13 @@ pub struct CageFile {
         deserialize_with = "unique_names"
     )]
     pub springs: BTreeMap<String, SpringSpec>,
+}
+
+/// The version of the format this crate reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+fn first_version() -> u32 {
+    1
 }
 
 /// A damped spring pulling each vertex of a group toward where the pose puts it.
@@ -134,8 +146,9 @@ pub struct SolverSpec {
     /// Which discretisation and solver (harmonic only): `Graded` (the default: a mesh graded
     /// toward the cage's corners), or on the uniform grid `Auto` (Cholesky for small grids,
     /// multigrid for large), `Cholesky` or `Multigrid`.
-    #[serde(default)]
-    pub grid_solver: GridSolver,
+    /// (Files written before this field was renamed say `grid_solver`, read the same.)
+    #[serde(default, alias = "grid_solver")]
+    pub harmonic_solver: HarmonicSolver,
 }
 
 impl Default for SolverSpec {
@@ -144,7 +157,7 @@ impl Default for SolverSpec {
             method: Method::Harmonic,
             cells: 128,
             tolerance: 1e-10,
-            grid_solver: GridSolver::Graded,
+            harmonic_solver: HarmonicSolver::Graded,
         }
     }
 }

@@ -17,7 +17,7 @@
 //!     ),
 //!     // or, instead of `mesh`, a sprite tessellated inside the cage:
 //!     // sprite: (image: "hero.png", size: (2.0, 3.0), spacing: 0.05),
-//!     solver: (method: Harmonic, cells: 128, tolerance: 1e-10), // grid_solver: Graded by default
+//!     solver: (method: Harmonic, cells: 128, tolerance: 1e-10), // harmonic_solver: Graded by default
 //!     outside: Error,
 //!     clips: {
 //!         "wave": (looping: true, keys: [
@@ -31,7 +31,7 @@
 //! ```
 //!
 //! [`parse`] reads the text into a [`CageFile`]; [`Rig::from_file`] validates it into a [`Rig`]
-//! (or [`Rig::load`] does both from disk); its [`Parts`] hold the groups and sockets by name,
+//! (or [`Rig::load`] does both from disk); its [`Rigging`] hold the groups and sockets by name,
 //! checked against the rest cage (indices in range and none twice, sockets inside it and off its
 //! boundary, no name twice: a name given twice in any map of the file is an error, not the last
 //! one kept). A rig binds its mesh and its sockets together ([`Rig::bound_points`]: the mesh's
@@ -79,23 +79,31 @@
 mod check;
 mod clip;
 mod clip_faults;
+mod error;
 mod file;
 mod findings;
 mod image;
 mod limits;
-mod parts;
+mod mesh;
+mod parse;
+mod paths;
 mod rig;
+mod rigging;
 mod sprite;
 
 pub use check::MAX_CELLS;
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
+pub use error::CageFileError;
 pub use file::{
-    CageFile, ClipSpec, KeySpec, MeshSpec, SocketSpec, SolverSpec, SpringSpec, SpriteSpec,
+    CageFile, ClipSpec, FORMAT_VERSION, KeySpec, MeshSpec, SocketSpec, SolverSpec, SpringSpec,
+    SpriteSpec,
 };
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
 pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
-pub use parts::{MAX_DAMPING, MAX_STIFFNESS, Parts, SOCKET_REACH, Socket, SocketFrame, Spring};
-pub use rig::{CageFileError, Rig, baked_path, parse, parse_bytes, sibling};
+pub use parse::{parse, parse_bytes};
+pub use paths::{baked_path, sibling};
+pub use rig::Rig;
+pub use rigging::{MAX_DAMPING, MAX_STIFFNESS, Rigging, SOCKET_REACH, Socket, SocketFrame, Spring};
 pub use sprite::{AlphaMask, SpriteError, SpriteMesh, tessellate};

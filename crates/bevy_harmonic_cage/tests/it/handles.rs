@@ -28,7 +28,7 @@ fn character_with_handle(player: Option<ClipPlayer>) -> (App, CageAsset, Entity,
 #[test]
 fn a_new_handle_starts_at_its_groups_rest_and_holds_it() {
     let (mut app, asset, rig, hand) = character_with_handle(None);
-    let group = &asset.parts.groups["hand_r"];
+    let group = &asset.rigging.groups["hand_r"];
     let placed = *app.world().get::<Transform>(hand).unwrap();
     assert!(
         placed
@@ -60,7 +60,7 @@ fn a_handle_moves_its_group_exactly_and_blends_with_the_animated_pose_by_its_wei
     let (mut app, asset, rig, hand) = character_with_handle(Some(walk));
     let mut animated = Vec::new();
     asset.clips["walk"].sample(0.35, &mut animated);
-    let group = asset.parts.groups["hand_r"].clone();
+    let group = asset.rigging.groups["hand_r"].clone();
     let rest = asset.rest_pose();
     let c = centroid(&rest, &group);
     let binding = harmonic_cage::bind(&asset.cage, &asset.rest_mesh(), &asset.settings).unwrap();
@@ -108,7 +108,7 @@ fn a_handle_that_folds_the_cage_is_reported_by_the_pose_check() {
     let (mut app, asset, rig, hand) = character_with_handle(None);
     collect::<CageProblem>(&mut app);
     // The right hand dragged across the body to the far left: the cage crosses itself.
-    let group = &asset.parts.groups["hand_r"];
+    let group = &asset.rigging.groups["hand_r"];
     let across = centroid(&asset.rest_pose(), group) - Vec2::new(180.0, 0.0);
     app.world_mut()
         .get_mut::<Transform>(hand)

@@ -46,7 +46,7 @@ fn a_leg_reaches_reachable_targets_and_points_at_unreachable_ones() {
         let mut chain = CageIk::two_bone("hip_l", "knee_l", "foot_l");
         chain.bend = bend;
         let (mut app, asset, rig, entity) = character_with(chain);
-        let groups = &asset.parts.groups;
+        let groups = &asset.rigging.groups;
         let rest = asset.rest_pose();
         let (hip, knee, foot) = (
             centroid(&rest, &groups["hip_l"]),
@@ -147,7 +147,7 @@ fn largest_move(
 fn the_pose_changes_continuously_as_the_target_crosses_the_reach() {
     let (mut app, asset, rig, entity) =
         character_with(CageIk::two_bone("hip_l", "knee_l", "foot_l"));
-    let groups = &asset.parts.groups;
+    let groups = &asset.rigging.groups;
     let rest = asset.rest_pose();
     let hip = centroid(&rest, &groups["hip_l"]);
     let knee = centroid(&rest, &groups["knee_l"]);
@@ -179,7 +179,7 @@ fn a_chain_that_folds_the_cage_is_reported_by_the_pose_check() {
         character_with(CageIk::two_bone("hip_l", "knee_l", "foot_l").bending_right());
     collect::<CageProblem>(&mut app);
     // The left foot pulled up and across the right leg, the knee bent through the body.
-    let groups = &asset.parts.groups;
+    let groups = &asset.rigging.groups;
     let rest = asset.rest_pose();
     let target = centroid(&rest, &groups["hip_l"]) + Vec2::new(70.0, -30.0);
     aim(&mut app, entity, target);
@@ -206,7 +206,7 @@ fn a_chain_naming_a_group_the_file_lacks_is_reported_once() {
 #[test]
 fn an_arm_aims_at_its_target() {
     let (mut app, asset, rig, entity) = character_with(CageIk::aim("shoulder_l", "hand_l"));
-    let groups = &asset.parts.groups;
+    let groups = &asset.rigging.groups;
     let rest = asset.rest_pose();
     let shoulder = centroid(&rest, &groups["shoulder_l"]);
     let length = shoulder.distance(centroid(&rest, &groups["hand_l"]));

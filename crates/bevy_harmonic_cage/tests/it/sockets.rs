@@ -15,7 +15,12 @@ use common::*;
 /// the core's deformation of exactly those poses.
 fn character() -> (App, Handle<CageAsset>, Entity, Vec<(String, Entity)>) {
     let (mut app, handle, rig) = ready_character(SpringsOff, |_| {});
-    let names: Vec<String> = asset(&app, &handle).parts.sockets.keys().cloned().collect();
+    let names: Vec<String> = asset(&app, &handle)
+        .rigging
+        .sockets
+        .keys()
+        .cloned()
+        .collect();
     assert!(names.len() >= 3, "the character has its sockets");
     let sockets = names
         .into_iter()
@@ -56,7 +61,7 @@ fn a_socket_is_where_the_core_deforms_its_point_at_every_key_of_every_clip() {
             set_pose(&mut app, rig, pose);
             app.update();
             for (name, entity) in &sockets {
-                let socket = asset.parts.sockets[name];
+                let socket = asset.rigging.sockets[name];
                 let deformed = socket_binding(&asset, &socket).deform(pose).unwrap();
                 let frame = socket.frame([deformed[0], deformed[1], deformed[2]]);
                 let placed = *app.world().get::<Transform>(*entity).unwrap();
@@ -111,7 +116,7 @@ fn a_socket_turns_moves_and_scales_with_a_rigid_motion_of_the_cage() {
         );
         app.update();
         for (name, entity) in &sockets {
-            let socket = asset.parts.sockets[name];
+            let socket = asset.rigging.sockets[name];
             let placed = *app.world().get::<Transform>(*entity).unwrap();
             let tolerance = 1e-3 * asset.cage.diagonal() as f32;
             assert!(
@@ -159,7 +164,7 @@ fn what_hangs_on_a_socket_is_placed_there_the_frame_the_pose_is_set() {
         set_pose(&mut app, rig, pose);
         app.update();
         // This frame's pose, deformed by the core, through the rig's transform: no frame late.
-        let socket_def = asset.parts.sockets[&name];
+        let socket_def = asset.rigging.sockets[&name];
         let d = socket_binding(&asset, &socket_def).deform(pose).unwrap();
         let frame = socket_def.frame([d[0], d[1], d[2]]);
         let local = Transform::from_translation(frame.position.extend(0.0))
@@ -198,7 +203,7 @@ fn baked_weights_carry_the_sockets() {
     let pose = &asset.clips["jump"].keys[1].1;
     set_pose(&mut app, rig, pose);
     app.update();
-    let socket = asset.parts.sockets["grip_r"];
+    let socket = asset.rigging.sockets["grip_r"];
     let d = socket_binding(&asset, &socket).deform(pose).unwrap();
     let placed = app
         .world()

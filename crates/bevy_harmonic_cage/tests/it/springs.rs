@@ -25,8 +25,8 @@ fn run_with(hz: f32, moving: f32, total: f32, held: bool) -> (Vec<(f32, f32)>, V
         app.world_mut().entity_mut(rig).remove::<SpringsOff>();
     }
     let asset = asset(&app, &handle);
-    let tip = asset.parts.groups["ponytail"].clone();
-    assert!(asset.parts.springs.contains_key("ponytail"));
+    let tip = asset.rigging.groups["ponytail"].clone();
+    assert!(asset.rigging.springs.contains_key("ponytail"));
     let rest = asset.rest_pose();
     let (mut offsets, mut poses) = (Vec::new(), Vec::new());
     let frames = (total * hz).round() as usize;
@@ -43,7 +43,7 @@ fn run_with(hz: f32, moving: f32, total: f32, held: bool) -> (Vec<(f32, f32)>, V
             .translation
             .x = x;
         app.update();
-        let pose = app.world().get::<CagePose>(rig).unwrap().0.clone();
+        let pose = app.world().get::<ConstrainedPose>(rig).unwrap().0.clone();
         let offset = tip
             .iter()
             .map(|&v| pose[v].distance(rest[v]))

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{BindSettings, GridSolver, Method};
+use super::{BindSettings, HarmonicSolver, Method};
 use crate::cage::Cage;
 use crate::error::SettingsError;
 use crate::grid::{Grid, check_needed, estimated_multigrid_bytes, estimated_solve_bytes};
@@ -14,7 +14,7 @@ use crate::solve::graded::{estimated_graded_bytes, estimated_graded_points};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolveEstimate {
     /// The solver that will run (`Cholesky`, `Multigrid` or `Graded`, never `Auto`).
-    pub solver: GridSolver,
+    pub solver: HarmonicSolver,
     /// Cells along x and y.
     pub cells: (u32, u32),
     /// Grid nodes, or the graded mesh's points (estimated).
@@ -40,15 +40,15 @@ impl BindSettings {
         let solver = self.solver.resolve(&grid);
         let (x, y, n) = (grid.cells_x as u64, grid.cells_y as u64, cage.len());
         let (nodes, bytes) = match solver {
-            GridSolver::Multigrid => (grid.node_count(), estimated_multigrid_bytes(x, y, n, 1)),
-            GridSolver::Graded => {
+            HarmonicSolver::Multigrid => (grid.node_count(), estimated_multigrid_bytes(x, y, n, 1)),
+            HarmonicSolver::Graded => {
                 let points = estimated_graded_points(cage, grid.spacing);
                 (points, estimated_graded_bytes(points, n))
             }
             _ => (grid.node_count(), estimated_solve_bytes(x, y, n)),
         };
         let over_budget = match solver {
-            GridSolver::Graded => bytes > u128::from(self.memory_budget),
+            HarmonicSolver::Graded => bytes > u128::from(self.memory_budget),
             _ => Grid::fit(cage, self.resolution, self.memory_budget).is_err(),
         };
         Ok(Some(SolveEstimate {
@@ -71,7 +71,7 @@ impl BindSettings {
             return Ok(());
         }
         let grid = self.grid(cage)?;
-        if self.solver == GridSolver::Graded {
+        if self.solver == HarmonicSolver::Graded {
             let needed =
                 estimated_graded_bytes(estimated_graded_points(cage, grid.spacing), cage.len());
             check_needed(
@@ -93,11 +93,11 @@ impl BindSettings {
 /// Graded: about 3.5 microseconds per point at 19 vertices (meshing, minimum-degree ordering,
 /// factorisation, solves; the bench's *Convergence* rows), the solves' share growing with the
 /// vertices.
-fn estimated_seconds(solver: GridSolver, nodes: usize, vertices: usize) -> f64 {
+fn estimated_seconds(solver: HarmonicSolver, nodes: usize, vertices: usize) -> f64 {
     let nodes = nodes as f64;
     match solver {
-        GridSolver::Multigrid => 1.7e-7 * nodes * vertices as f64,
-        GridSolver::Graded => 3.5e-6 * nodes * (0.6 + 0.4 * vertices as f64 / 19.0),
+        HarmonicSolver::Multigrid => 1.7e-7 * nodes * vertices as f64,
+        HarmonicSolver::Graded => 3.5e-6 * nodes * (0.6 + 0.4 * vertices as f64 / 19.0),
         _ => 3.4e-7 * nodes.powf(1.13) * (0.5 + 0.5 * vertices as f64 / 19.0),
     }
 }

@@ -48,7 +48,7 @@ pub enum Method {
 /// and memory; they are the choice for a very fast bind where the corners matter less.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
-pub enum GridSolver {
+pub enum HarmonicSolver {
     /// On the uniform grid: Cholesky below [`MULTIGRID_FROM_NODES`] grid nodes, multigrid from
     /// there on.
     Auto,
@@ -64,24 +64,26 @@ pub enum GridSolver {
     Graded,
 }
 
-impl GridSolver {
+impl HarmonicSolver {
     /// The solver this choice means on `grid`.
-    pub fn resolve(self, grid: &Grid) -> GridSolver {
+    pub fn resolve(self, grid: &Grid) -> HarmonicSolver {
         match self {
-            GridSolver::Auto if grid.node_count() >= MULTIGRID_FROM_NODES => GridSolver::Multigrid,
-            GridSolver::Auto => GridSolver::Cholesky,
+            HarmonicSolver::Auto if grid.node_count() >= MULTIGRID_FROM_NODES => {
+                HarmonicSolver::Multigrid
+            }
+            HarmonicSolver::Auto => HarmonicSolver::Cholesky,
             chosen => chosen,
         }
     }
 
     /// Solves harmonic coordinates on `grid` with the solver this choice means there
-    /// ([`GridSolver::resolve`]), set up as in `solvers`. Where `Auto` picked multigrid and it
+    /// ([`HarmonicSolver::resolve`]), set up as in `solvers`. Where `Auto` picked multigrid and it
     /// failed, the direct solver runs instead if its own estimate fits its memory budget, and
     /// the multigrid error comes back beside its result (the report names the solver that ran);
     /// a multigrid solve chosen by name fails as it is.
     pub fn solve(
         self,
-        solvers: &GridSolvers,
+        solvers: &HarmonicSolvers,
         cage: &Cage,
         grid: &Grid,
         progress: &Progress,
@@ -91,8 +93,8 @@ impl GridSolver {
             Ok((HarmonicField::Grid(field), report))
         };
         match self.resolve(grid) {
-            GridSolver::Multigrid => {}
-            GridSolver::Graded => {
+            HarmonicSolver::Multigrid => {}
+            HarmonicSolver::Graded => {
                 let (field, report) = solvers.graded.solve_with_progress(cage, grid, progress)?;
                 return Ok((HarmonicField::Graded(field), report, None));
             }
@@ -109,7 +111,7 @@ impl GridSolver {
                 | SolveError::Cancelled),
             ) => Err(error),
             Err(error)
-                if self == GridSolver::Auto
+                if self == HarmonicSolver::Auto
                     && direct_fits(cage, grid, solvers.cholesky.memory_budget) =>
             {
                 let (field, report) = direct()?;
@@ -120,9 +122,9 @@ impl GridSolver {
     }
 }
 
-/// The real solvers as a [`GridSolver`] choice runs them.
+/// The real solvers as a [`HarmonicSolver`] choice runs them.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct GridSolvers {
+pub struct HarmonicSolvers {
     /// The direct solver (below [`MULTIGRID_FROM_NODES`], and `Auto`'s fallback).
     pub cholesky: CholeskySolver,
     /// The multigrid solver (from [`MULTIGRID_FROM_NODES`] on).
@@ -131,7 +133,7 @@ pub struct GridSolvers {
     pub graded: GradedSolver,
 }
 
-impl GridSolvers {
+impl HarmonicSolvers {
     /// Both solvers to `tolerance` within `memory_budget`, the multigrid one on `threads`.
     pub fn new(tolerance: f64, memory_budget: u64, threads: usize) -> Self {
         Self {
@@ -170,7 +172,7 @@ pub struct BindSettings {
     pub outside: Outside,
     /// Which grid solver (harmonic only).
     #[serde(default)]
-    pub solver: GridSolver,
+    pub solver: HarmonicSolver,
 }
 
 impl Default for BindSettings {
@@ -181,7 +183,7 @@ impl Default for BindSettings {
             tolerance: 1e-10,
             memory_budget: DEFAULT_MEMORY_BUDGET,
             outside: Outside::Error,
-            solver: GridSolver::Graded,
+            solver: HarmonicSolver::Graded,
         }
     }
 }
@@ -192,7 +194,7 @@ impl BindSettings {
     /// graded solver's own.
     pub fn grid(&self, cage: &Cage) -> Result<Grid, SettingsError> {
         let budget = match self.solver {
-            GridSolver::Graded => u64::MAX,
+            HarmonicSolver::Graded => u64::MAX,
             _ => self.memory_budget,
         };
         Grid::fit(cage, self.resolution, budget)
@@ -222,7 +224,7 @@ pub struct BindReport {
     /// The grid solve (harmonic only): the solver that ran, cells, interior nodes, residual,
     /// seconds.
     pub solve: Option<SolveReport>,
-    /// Why [`GridSolver::Auto`] ran the direct solver although it had picked multigrid: the
+    /// Why [`HarmonicSolver::Auto`] ran the direct solver although it had picked multigrid: the
     /// multigrid solve's error. `None` when the first choice solved.
     #[serde(serialize_with = "as_text")]
     pub fallback: Option<SolveError>,
@@ -257,7 +259,7 @@ pub fn bind_with_progress(
     let binding = match settings.method {
         Method::Harmonic => {
             let grid = settings.grid(cage)?;
-            let solvers = GridSolvers::new(settings.tolerance, settings.memory_budget, 1);
+            let solvers = HarmonicSolvers::new(settings.tolerance, settings.memory_budget, 1);
             let (coordinates, report, failed) =
                 settings.solver.solve(&solvers, cage, &grid, progress)?;
             fallback = failed;

@@ -98,7 +98,7 @@ pub trait Coordinates {
     }
 }
 
-/// Harmonic coordinates from either discretisation: what a [`GridSolver`](crate::GridSolver)
+/// Harmonic coordinates from either discretisation: what a [`HarmonicSolver`](crate::HarmonicSolver)
 /// choice gives back.
 #[derive(Debug, Clone)]
 pub enum HarmonicField {

@@ -86,10 +86,14 @@ pub struct SolveReport {
     pub factor_bytes: usize,
 }
 
-/// A harmonic-coordinates solver: from a cage and a grid to coordinates on that grid.
+/// A harmonic-coordinates solver: from a cage and a grid (which sizes the discretisation) to
+/// coordinates inside the cage.
 ///
-/// Three implementations: [`PrototypeSolver`] (the student prototype's Gauss-Seidel, kept as
-/// a baseline), and the two real ones, [`CholeskySolver`] and [`MultigridSolver`].
+/// Four implementations: [`GradedSolver`](crate::GradedSolver) (the default: linear elements on
+/// a mesh graded toward the cage's corners, the grid giving its largest triangles), the two on
+/// the uniform grid itself, [`CholeskySolver`] and [`MultigridSolver`], and
+/// [`PrototypeSolver`] (the student prototype's Gauss-Seidel, kept as a baseline).
+/// [`HarmonicSolver`](crate::HarmonicSolver) names the choice in settings and files.
 ///
 /// A solver implements one method, the solve that reports its progress (a bind shows it, and
 /// a game can watch it from another thread); [`Solver::solve`] is that solve with a handle

@@ -222,7 +222,8 @@ fn progress_moves_forward_to_one_while_another_thread_watches() {
     );
     // Binding in chunks gives the same rows as binding at once.
     let grid = settings.grid(&cage).unwrap();
-    let solvers = harmonic_cage::GridSolvers::new(settings.tolerance, settings.memory_budget, 1);
+    let solvers =
+        harmonic_cage::HarmonicSolvers::new(settings.tolerance, settings.memory_budget, 1);
     let (coords, _, _) = settings
         .solver
         .solve(&solvers, &cage, &grid, &harmonic_cage::Progress::new())

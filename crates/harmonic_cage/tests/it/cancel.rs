@@ -6,11 +6,11 @@ use crate::common;
 
 use glam::DVec2;
 use harmonic_cage::{
-    BindSettings, GridSolver, Method, Progress, Resolution, RigError, SolveError,
+    BindSettings, HarmonicSolver, Method, Progress, Resolution, RigError, SolveError,
     bind_with_progress,
 };
 
-fn settings(method: Method, solver: GridSolver, cells: u32) -> BindSettings {
+fn settings(method: Method, solver: HarmonicSolver, cells: u32) -> BindSettings {
     BindSettings {
         method,
         resolution: Resolution::CellsOnLongerSide(cells),
@@ -34,12 +34,12 @@ fn a_cancelled_handle_stops_every_method_and_solver_before_it_starts() {
     for cage in common::test_cages() {
         let rest = rest(&cage);
         for (method, solver) in [
-            (Method::Harmonic, GridSolver::Cholesky),
-            (Method::Harmonic, GridSolver::Multigrid),
-            (Method::Harmonic, GridSolver::Auto),
-            (Method::Harmonic, GridSolver::Graded),
-            (Method::MeanValue, GridSolver::Auto),
-            (Method::Green, GridSolver::Auto),
+            (Method::Harmonic, HarmonicSolver::Cholesky),
+            (Method::Harmonic, HarmonicSolver::Multigrid),
+            (Method::Harmonic, HarmonicSolver::Auto),
+            (Method::Harmonic, HarmonicSolver::Graded),
+            (Method::MeanValue, HarmonicSolver::Auto),
+            (Method::Green, HarmonicSolver::Auto),
         ] {
             for cells in [32, 64, 300] {
                 let progress = Progress::new();
@@ -69,11 +69,11 @@ fn cancelling_a_running_solve_stops_it() {
     let cage = common::humanoid();
     let rest = rest(&cage);
     for (solver, past) in [
-        (GridSolver::Multigrid, 0.0),
-        (GridSolver::Multigrid, 0.1),
-        (GridSolver::Auto, 0.0),
-        (GridSolver::Cholesky, 0.0),
-        (GridSolver::Graded, 0.0),
+        (HarmonicSolver::Multigrid, 0.0),
+        (HarmonicSolver::Multigrid, 0.1),
+        (HarmonicSolver::Auto, 0.0),
+        (HarmonicSolver::Cholesky, 0.0),
+        (HarmonicSolver::Graded, 0.0),
     ] {
         let progress = Progress::new();
         let watcher = {
@@ -107,7 +107,7 @@ fn an_untouched_handle_does_not_cancel() {
     let result = bind_with_progress(
         &cage,
         &rest(&cage),
-        &settings(Method::Harmonic, GridSolver::Multigrid, 64),
+        &settings(Method::Harmonic, HarmonicSolver::Multigrid, 64),
         &progress,
     );
     assert!(result.is_ok(), "{:?}", result.as_ref().err());

@@ -6,7 +6,7 @@ use crate::common;
 
 use glam::DVec2;
 use harmonic_cage::{
-    BindSettings, CholeskySolver, Coordinates, Grid, GridSolver, HarmonicCoordinates,
+    BindSettings, CholeskySolver, Coordinates, Grid, HarmonicCoordinates, HarmonicSolver,
     MULTIGRID_FROM_NODES, MultigridSolver, Outside, Resolution, SolveError, SolveReport, Solver,
     bind,
 };
@@ -240,14 +240,23 @@ fn auto_picks_multigrid_for_large_grids_and_bind_uses_it() {
     assert!(
         small.node_count() < MULTIGRID_FROM_NODES && large.node_count() >= MULTIGRID_FROM_NODES
     );
-    assert_eq!(GridSolver::Auto.resolve(&small), GridSolver::Cholesky);
-    assert_eq!(GridSolver::Auto.resolve(&large), GridSolver::Multigrid);
-    assert_eq!(GridSolver::Multigrid.resolve(&small), GridSolver::Multigrid);
+    assert_eq!(
+        HarmonicSolver::Auto.resolve(&small),
+        HarmonicSolver::Cholesky
+    );
+    assert_eq!(
+        HarmonicSolver::Auto.resolve(&large),
+        HarmonicSolver::Multigrid
+    );
+    assert_eq!(
+        HarmonicSolver::Multigrid.resolve(&small),
+        HarmonicSolver::Multigrid
+    );
 
     let rest = [DVec2::new(0.0, 0.0), DVec2::new(0.5, 1.0)];
     for (solver, name) in [
-        (GridSolver::Cholesky, "cholesky"),
-        (GridSolver::Multigrid, "multigrid"),
+        (HarmonicSolver::Cholesky, "cholesky"),
+        (HarmonicSolver::Multigrid, "multigrid"),
     ] {
         let settings = BindSettings {
             resolution: Resolution::CellsOnLongerSide(64),

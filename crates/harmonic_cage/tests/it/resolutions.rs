@@ -11,8 +11,8 @@ use crate::common;
 
 use glam::DVec2;
 use harmonic_cage::{
-    Cage, CholeskySolver, Grid, GridSolver, GridSolvers, HarmonicCoordinates, MultigridSolver,
-    Progress, Resolution, SolveError, SolveReport, Solver, SolverKind,
+    Cage, CholeskySolver, Grid, HarmonicCoordinates, HarmonicSolver, HarmonicSolvers,
+    MultigridSolver, Progress, Resolution, SolveError, SolveReport, Solver, SolverKind,
 };
 use proptest::prelude::*;
 
@@ -135,7 +135,7 @@ proptest! {
 
     /// A cage scaled by a random factor and moved so that one of its vertices sits `dx`, `dy`
     /// cells from a grid node (on a grid line, a hair off it, or anywhere): both solvers converge,
-    /// and so does the solve `GridSolver::Auto` makes.
+    /// and so does the solve `HarmonicSolver::Auto` makes.
     #[test]
     fn nodes_at_any_distance_from_edges_and_vertices(
         which in 0usize..4,
@@ -161,8 +161,8 @@ proptest! {
         let n = (top / spacing).ceil().max_element() as u32 + 2;
         let grid = Grid::new(DVec2::ZERO, spacing, n, n).unwrap();
         prop_assert!(check_grid("moved cage", &cage, &grid).is_ok(), "{:?}", check_grid("moved cage", &cage, &grid));
-        let solvers = GridSolvers::new(TOLERANCE, harmonic_cage::DEFAULT_MEMORY_BUDGET, 1);
-        let (_, report, _) = GridSolver::Auto
+        let solvers = HarmonicSolvers::new(TOLERANCE, harmonic_cage::DEFAULT_MEMORY_BUDGET, 1);
+        let (_, report, _) = HarmonicSolver::Auto
             .solve(&solvers, &cage, &grid, &Progress::new())
             .unwrap();
         prop_assert!(report.residual <= TOLERANCE);
@@ -176,10 +176,13 @@ proptest! {
 fn auto_falls_back_to_the_direct_solver_and_says_why() {
     let cage = common::humanoid();
     let grid = fitted(&cage, 600);
-    assert_eq!(GridSolver::Auto.resolve(&grid), GridSolver::Multigrid);
-    let mut solvers = GridSolvers::new(1e-10, harmonic_cage::DEFAULT_MEMORY_BUDGET, 1);
+    assert_eq!(
+        HarmonicSolver::Auto.resolve(&grid),
+        HarmonicSolver::Multigrid
+    );
+    let mut solvers = HarmonicSolvers::new(1e-10, harmonic_cage::DEFAULT_MEMORY_BUDGET, 1);
     solvers.multigrid.max_iterations = 1;
-    let (_, report, fallback) = GridSolver::Auto
+    let (_, report, fallback) = HarmonicSolver::Auto
         .solve(&solvers, &cage, &grid, &Progress::new())
         .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(report.solver, SolverKind::Cholesky);
@@ -188,12 +191,12 @@ fn auto_falls_back_to_the_direct_solver_and_says_why() {
         matches!(fallback, Some(SolveError::NotConverged { rounds: 1, .. })),
         "{fallback:?}"
     );
-    let chosen = GridSolver::Multigrid.solve(&solvers, &cage, &grid, &Progress::new());
+    let chosen = HarmonicSolver::Multigrid.solve(&solvers, &cage, &grid, &Progress::new());
     assert!(matches!(chosen, Err(SolveError::NotConverged { .. })));
     // Without the memory for the direct solve, Auto reports the multigrid error itself.
     let needed =
         harmonic_cage::estimated_solve_bytes(grid.cells_x as u64, grid.cells_y as u64, cage.len());
     solvers.cholesky.memory_budget = (needed - 1) as u64;
-    let refused = GridSolver::Auto.solve(&solvers, &cage, &grid, &Progress::new());
+    let refused = HarmonicSolver::Auto.solve(&solvers, &cage, &grid, &Progress::new());
     assert!(matches!(refused, Err(SolveError::NotConverged { .. })));
 }

@@ -8,7 +8,7 @@ use std::io::{Write, stdout};
 
 use glam::DVec2;
 use harmonic_cage::{
-    BindSettings, Cage, CholeskySolver, Coordinates, GradedSolver, Grid, GridSolver, Outside,
+    BindSettings, Cage, CholeskySolver, Coordinates, GradedSolver, Grid, HarmonicSolver, Outside,
     Resolution, Solver, bind,
 };
 use serde::Deserialize;
@@ -127,7 +127,7 @@ pub(super) fn convergence_table(format: Format, quick: bool) -> Result<(), Box<d
     }
     if !format.json() {
         let mut caption = format!(
-            "The uniform grid (the direct solver) and the graded mesh (`grid_solver: Graded`) at \
+            "The uniform grid (the direct solver) and the graded mesh (`harmonic_solver: Graded`) at \
              each resolution setting (`cells`: the grid's cells, the graded mesh's largest \
              triangles), one thread. *max* and *RMS*: the weights' error against a reference, the \
              graded mesh at {finest} cells, at 300 points all over the cage and at points 0.5 to \
@@ -207,10 +207,10 @@ pub(super) fn rebind_table(format: Format) -> Result<(), Box<dyn Error>> {
         writeln!(stdout(), "|---|---|---|---|")?;
     }
     for (solver, cells) in [
-        (GridSolver::Cholesky, 256),
-        (GridSolver::Multigrid, 256),
-        (GridSolver::Graded, 64),
-        (GridSolver::Graded, 96),
+        (HarmonicSolver::Cholesky, 256),
+        (HarmonicSolver::Multigrid, 256),
+        (HarmonicSolver::Graded, 64),
+        (HarmonicSolver::Graded, 96),
     ] {
         let settings = BindSettings {
             resolution: Resolution::CellsOnLongerSide(cells),

@@ -415,6 +415,7 @@ fn rig_file() -> CageFile {
         ],
     );
     CageFile {
+        version: harmonic_cage_rig::FORMAT_VERSION,
         cage: CAGE.to_vec(),
         mesh: None,
         sprite: Some(SpriteSpec {

@@ -1,27 +1,29 @@
-//! Saving a pose as a keyframe back into the character's cage file. [`write_keyframe`] is the
-//! part without Bevy state (a file, a pose, a clip, a time, a path), public so that the
-//! integration tests can check what the editor writes without opening a window.
+//! Saving a pose as a keyframe of the character's cage file: an [`Edit::SetKey`] of the editor's
+//! document, saved to the file's own path. [`write_keyframe`] is the same edit on a file with no
+//! Bevy state (a file, a pose, a clip, a time, a path), public so that the integration tests can
+//! check what the editor writes without opening a window.
 
 use bevy::prelude::*;
-use bevy_harmonic_cage::prelude::*;
-use bevy_harmonic_cage::{CageFile, ClipSpec, KeySpec};
+use bevy_harmonic_cage::CageFile;
 
-use crate::CHARACTER;
+use super::{Document, Edit};
 
-/// Adds (or replaces) the key at `time` of `clip` with `pose` and writes the file back.
+/// Sets the key at `time` of `clip` to `pose` in `document` and saves it to its path; the path
+/// written, or why not (the document is then as it was, or edited but not saved).
 pub(super) fn save_keyframe(
-    assets: &mut Assets<CageAsset>,
-    rig: &CageRig,
+    document: &mut Document,
     pose: &[Vec2],
     clip: &str,
     time: f32,
 ) -> std::result::Result<String, String> {
-    let asset = assets
-        .get(&rig.asset)
-        .ok_or("the cage file is not loaded")?;
-    let path = std::path::Path::new(&crate::asset_root()).join(CHARACTER);
-    write_keyframe(&asset.rig.file, pose, clip, time, &path)?;
-    Ok(path.display().to_string())
+    let edit = Edit::SetKey {
+        clip: clip.to_string(),
+        time,
+        pose: pose.to_vec(),
+    };
+    document.apply(&edit).map_err(|e| e.to_string())?;
+    document.save().map_err(|e| e.to_string())?;
+    Ok(document.path().display().to_string())
 }
 
 /// `file` with the key at `time` of `clip` set to `pose` (added, or replacing a key at that time;
@@ -34,37 +36,22 @@ pub fn write_keyframe(
     time: f32,
     path: &std::path::Path,
 ) -> std::result::Result<(), String> {
-    if clip.trim().is_empty() {
-        return Err("give the clip a name".into());
-    }
-    if pose.len() != file.cage.len() || !time.is_finite() || time < 0.0 {
+    if pose.len() != file.cage.len() {
         return Err(format!(
-            "a key needs {} vertices and a time of at least 0 (got {} and {time})",
+            "a key needs {} vertices (got {})",
             file.cage.len(),
             pose.len()
         ));
     }
     let mut file = file.clone();
-    let keys = &mut file
-        .clips
-        .entry(clip.to_string())
-        .or_insert_with(|| ClipSpec {
-            looping: false,
-            keys: Vec::new(),
-        })
-        .keys;
-    keys.retain(|k| (k.time - time).abs() > 1e-4);
-    let at = keys.partition_point(|k| k.time < time);
-    let rounded = |x: f32| (x * 100.0).round() / 100.0;
-    keys.insert(
-        at,
-        KeySpec {
-            time,
-            pose: pose.iter().map(|p| (rounded(p.x), rounded(p.y))).collect(),
-        },
-    );
+    Edit::SetKey {
+        clip: clip.to_string(),
+        time,
+        pose: pose.to_vec(),
+    }
+    .apply(&mut file)?;
     let text = format!(
-        "// Saved by the rigging editor (examples/character.rs).\n{}\n",
+        "// Saved by the harmonic_cage rigging editor.\n{}\n",
         file.to_ron()
     );
     let name = path.display().to_string();

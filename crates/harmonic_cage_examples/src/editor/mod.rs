@@ -4,26 +4,34 @@
 //! progress bar and the solve's figures, the same character bound with mean value coordinates side
 //! by side, and saving the pose as a keyframe back into the cage file.
 //!
-//! This module holds what the editor's parts share: the plugin, the [`Editor`] resource, the
-//! marker components of the twin and the overlays, the Tab toggle and what opening sets up. Each
-//! part is a child that reads these and uses no other part's items, except the panel calling the
-//! keyframe writer:
+//! Every change to the file goes through a [`Document`]: the cage file read from its own path,
+//! the rig it validates into, and the undo and redo stacks. An edit the loader would refuse is
+//! refused (its words in the panel), and what the game shows is the document's rig: the editor
+//! hands it to the cage asset, which the plugin re-binds off the main thread. Ctrl+Z undoes,
+//! Ctrl+Y (or Ctrl+Shift+Z) redoes, Ctrl+S saves back to the file's path.
 //!
+//! This module holds what the editor's parts share: the plugin, the [`Editor`] resource (with
+//! its document), the marker components of the twin and the overlays, the Tab toggle and what
+//! opening sets up. Each part is a child that reads these and uses no other part's items, except
+//! the panel calling the keyframe writer:
+//!
+//! - `document`: the file being edited ([`Document`], [`Edit`]), with no Bevy state;
 //! - `pose`: dragging and nudging vertices, the demo pose, the twin taking the player's pose;
-//! - `rest`: handing a dragged rest cage to the cage asset, so the character re-binds live;
+//! - `rest`: a dragged rest cage as an edit of the document, so the character re-binds live;
 //! - `overlays`: the heat map, the grid labels and the debug drawing's toggles;
-//! - `panel`: the egui window (overlays, solver, figures, keyframes);
-//! - `keyframes`: saving a pose into the cage file ([`write_keyframe`]).
+//! - `panel`: the egui window (overlays, solver, figures, keyframes, undo, save);
+//! - `keyframes`: saving a pose as a key of the file ([`write_keyframe`]).
 //!
 //! Whether the editor is open is the crate root's [`Mode`] (`Edit`), so the game can read it
 //! without depending on the editor.
 
+mod document;
 mod keyframes;
 mod overlays;
 mod panel;
-mod parts;
 mod pose;
 mod rest;
+mod rigging;
 
 use bevy::animation::AnimatedBy;
 use bevy::asset::RenderAssetUsages;
@@ -33,10 +41,11 @@ use bevy::prelude::*;
 use bevy::sprite_render::AlphaMode2d;
 use bevy_harmonic_cage::prelude::*;
 use bevy_harmonic_cage::{CageDebug, CageSystems};
-use harmonic_cage::{GridSolver, Method, Resolution};
+use harmonic_cage::{HarmonicSolver, Method, Resolution};
 
 use crate::{Mode, Player};
 
+pub use document::{Document, DocumentError, Edit};
 pub use keyframes::write_keyframe;
 pub use rest::{LIVE_CELLS, RestEdit, apply_rest_edit};
 
@@ -58,12 +67,14 @@ pub struct Editor {
     pub edit_rest: bool,
     dragging: bool,
     method: Method,
-    grid_solver: GridSolver,
+    harmonic_solver: HarmonicSolver,
     cells: u32,
     tolerance: f64,
     clip: String,
     key_time: f32,
     message: String,
+    /// The file being edited: opened for the player's cage file when first needed.
+    pub document: Option<Document>,
 }
 
 impl Default for Editor {
@@ -79,12 +90,13 @@ impl Default for Editor {
             edit_rest: false,
             dragging: false,
             method: Method::Harmonic,
-            grid_solver: GridSolver::default(),
+            harmonic_solver: HarmonicSolver::default(),
             cells: 128,
             tolerance: 1e-10,
             clip: "pose".into(),
             key_time: 0.0,
             message: String::new(),
+            document: None,
         }
     }
 }
@@ -125,7 +137,10 @@ impl Plugin for EditorPlugin {
             .insert_resource(DemoPose(self.demo))
             .init_resource::<RestEdit>()
             // Before the state transition, so Tab takes effect in the frame it is pressed.
-            .add_systems(PreUpdate, toggle.after(InputSystems))
+            .add_systems(
+                PreUpdate,
+                (toggle, history.run_if(editing.clone())).after(InputSystems),
+            )
             .add_systems(
                 Update,
                 (
@@ -149,7 +164,7 @@ impl Plugin for EditorPlugin {
             )
             .add_systems(
                 PostUpdate,
-                parts::draw_parts
+                rigging::draw_rigging
                     .run_if(editing.clone())
                     .after(bevy::transform::TransformSystems::Propagate),
             )
@@ -177,6 +192,108 @@ fn toggle(
         } else {
             Mode::Edit
         });
+    }
+}
+
+impl Editor {
+    /// The document of `rig`'s cage file, opened from its path under the asset folder the first
+    /// time (`None`, with the reason in the panel's message, when the file cannot be read: an
+    /// asset made in code has no path).
+    pub fn document_for(&mut self, server: &AssetServer, rig: &CageRig) -> Option<&mut Document> {
+        if self.document.is_none() {
+            let path = server.get_path(&rig.asset)?;
+            let file = std::path::Path::new(&crate::asset_root()).join(path.path());
+            match Document::open(&file, Default::default()) {
+                Ok(document) => self.document = Some(document),
+                Err(e) => {
+                    self.message = format!("cannot edit: {e}");
+                    return None;
+                }
+            }
+        }
+        self.document.as_mut()
+    }
+}
+
+/// Hands the document's rig to the player's cage asset (and the twin's, bound with mean value
+/// coordinates), so the character shows the file as edited; `cells` overrides the resolution
+/// (the live re-binds of a drag). The assets' findings are the document's, except while live.
+pub fn publish(
+    document: &Document,
+    cells: Option<u32>,
+    player: &CageRig,
+    twins: impl IntoIterator<Item = Handle<CageAsset>>,
+    assets: &mut Assets<CageAsset>,
+) {
+    let mut rig = document.rig().clone();
+    if let Some(cells) = cells {
+        rig.settings.resolution = Resolution::CellsOnLongerSide(cells);
+    }
+    let findings = cells.is_none().then(|| rig.findings());
+    let twins: Vec<_> = twins.into_iter().collect();
+    for (handle, method) in std::iter::once((&player.asset, None))
+        .chain(twins.iter().map(|t| (t, Some(Method::MeanValue))))
+    {
+        if let Some(mut asset) = assets.get_mut(handle) {
+            asset.rig = rig.clone();
+            if let Some(method) = method {
+                asset.rig.settings.method = method;
+            }
+            if let Some(findings) = &findings {
+                asset.findings = findings.clone();
+            }
+            asset.baked = None;
+        }
+    }
+}
+
+/// Ctrl+Z undoes the document's last edit, Ctrl+Y or Ctrl+Shift+Z redoes, Ctrl+S saves it to its
+/// file; what the game shows follows.
+fn history(
+    keys: Res<ButtonInput<KeyCode>>,
+    mut editor: ResMut<Editor>,
+    players: Query<&CageRig, With<Player>>,
+    twins: Query<&CageRig, With<Twin>>,
+    mut assets: ResMut<Assets<CageAsset>>,
+) {
+    let control = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]);
+    let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    let (undo, redo, save) = (
+        control && !shift && keys.just_pressed(KeyCode::KeyZ),
+        control
+            && (keys.just_pressed(KeyCode::KeyY) || (shift && keys.just_pressed(KeyCode::KeyZ))),
+        control && keys.just_pressed(KeyCode::KeyS),
+    );
+    if !(undo || redo || save) {
+        return;
+    }
+    let Ok(player) = players.single() else {
+        return;
+    };
+    let editor = &mut *editor;
+    let Some(document) = editor.document.as_mut() else {
+        return;
+    };
+    if save {
+        editor.message = match document.save() {
+            Ok(()) => format!("saved {}", document.path().display()),
+            Err(e) => format!("not saved: {e}"),
+        };
+        return;
+    }
+    let (what, done) = if undo {
+        (document.history().0.map(str::to_owned), document.undo())
+    } else {
+        (document.history().1.map(str::to_owned), document.redo())
+    };
+    if done {
+        let twins = twins.iter().map(|t| t.asset.clone());
+        publish(document, None, player, twins, &mut assets);
+        editor.message = format!(
+            "{} {}",
+            if undo { "undid" } else { "redid" },
+            what.unwrap_or_default()
+        );
     }
 }
 
@@ -221,6 +338,7 @@ fn follow_mode(
 fn prepare(
     mut commands: Commands,
     mut editor: ResMut<Editor>,
+    server: Res<AssetServer>,
     players: Query<(Entity, &CageRig, Option<&CageDebug>), With<Player>>,
     mut assets: ResMut<Assets<CageAsset>>,
     mut meshes: ResMut<Assets<Mesh>>,
@@ -235,14 +353,15 @@ fn prepare(
     let Some(asset) = assets.get(&rig.asset).cloned() else {
         return;
     };
+    editor.document_for(&server, rig);
     editor.method = asset.settings.method;
-    editor.grid_solver = asset.settings.solver;
+    editor.harmonic_solver = asset.settings.solver;
     editor.tolerance = asset.settings.tolerance;
     if let Resolution::CellsOnLongerSide(cells) = asset.settings.resolution {
         editor.cells = cells;
     }
     commands.entity(player).insert(CageDebug::default());
-    parts::spawn_markers(&mut commands, player, &asset);
+    rigging::spawn_markers(&mut commands, player, &asset);
     // The twin: the same file bound with mean value coordinates.
     let mut mvc = asset.clone();
     mvc.rig.settings.method = Method::MeanValue;

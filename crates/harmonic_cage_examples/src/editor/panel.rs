@@ -1,29 +1,31 @@
 //! The editor's egui window: the overlay checkboxes, the solver settings and a button that
 //! re-solves in the background (with a progress bar), the solve's figures, the smallest weight
-//! of the harmonic binding beside the mean value twin's, and the keyframe fields. Only the UI
-//! lives here; it changes the [`Editor`] resource and the cage asset, which the other parts read.
+//! of the harmonic binding beside the mean value twin's, the keyframe fields, and undo, redo and
+//! save. Only the UI lives here; it changes the [`Editor`] resource and its document, whose rig
+//! it hands to the cage asset.
 
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use bevy_harmonic_cage::RigProblems;
-use bevy_harmonic_cage::harmonic_cage_rig::Parts;
+use bevy_harmonic_cage::SolverSpec;
+use bevy_harmonic_cage::harmonic_cage_rig::Rigging;
 use bevy_harmonic_cage::prelude::*;
-use harmonic_cage::{Binding, GridSolver, Method, Resolution};
+use harmonic_cage::{Binding, HarmonicSolver, Method};
 
 use super::keyframes::save_keyframe;
-use super::{Editor, Twin};
+use super::{Edit, Editor, Twin, publish};
 use crate::Player;
 
 /// The file's groups (a click selects the group's first vertex), its sockets and its springs, by
 /// name.
-fn parts_list(ui: &mut egui::Ui, editor: &mut Editor, parts: &Parts, pose: &[Vec2]) {
-    if parts.groups.is_empty() && parts.sockets.is_empty() {
+fn rigging_list(ui: &mut egui::Ui, editor: &mut Editor, rigging: &Rigging, pose: &[Vec2]) {
+    if rigging.groups.is_empty() && rigging.sockets.is_empty() {
         return;
     }
     ui.separator();
     ui.strong("Groups and sockets");
     ui.horizontal_wrapped(|ui| {
-        for (name, vertices) in &parts.groups {
+        for (name, vertices) in &rigging.groups {
             let selected = vertices.contains(&editor.selected);
             let text = format!("{name} {vertices:?}");
             if ui.selectable_label(selected, text).clicked()
@@ -34,13 +36,13 @@ fn parts_list(ui: &mut egui::Ui, editor: &mut Editor, parts: &Parts, pose: &[Vec
             }
         }
     });
-    for (name, socket) in &parts.sockets {
+    for (name, socket) in &rigging.sockets {
         ui.label(format!(
             "socket {name}: at ({:.1}, {:.1}), pointing ({:.2}, {:.2})",
             socket.at.x, socket.at.y, socket.direction.x, socket.direction.y
         ));
     }
-    for (group, spring) in &parts.springs {
+    for (group, spring) in &rigging.springs {
         ui.label(format!(
             "spring on {group}: stiffness {}, damping {}",
             spring.stiffness, spring.damping
@@ -62,8 +64,9 @@ pub(super) fn panel(
         ),
         With<Player>,
     >,
-    twins: Query<(&RigStatus, Option<&RigBinding>), With<Twin>>,
+    twins: Query<(&CageRig, &RigStatus, Option<&RigBinding>), With<Twin>>,
     mut assets: ResMut<Assets<CageAsset>>,
+    server: Res<AssetServer>,
 ) -> Result {
     let Ok((rig, pose, status, binding, problems)) = players.single() else {
         return Ok(());
@@ -105,7 +108,7 @@ pub(super) fn panel(
                 format!("{count} containment problems (red)")
             });
             if let Some(asset) = assets.get(&rig.asset) {
-                parts_list(ui, editor, &asset.parts, &pose.0);
+                rigging_list(ui, editor, &asset.rigging, &pose.0);
             }
             ui.separator();
             ui.strong("Solver");
@@ -116,16 +119,16 @@ pub(super) fn panel(
                         ui.selectable_value(&mut editor.method, m, format!("{m:?}"));
                     }
                 });
-            egui::ComboBox::from_label("grid solver")
-                .selected_text(format!("{:?}", editor.grid_solver))
+            egui::ComboBox::from_label("harmonic solver")
+                .selected_text(format!("{:?}", editor.harmonic_solver))
                 .show_ui(ui, |ui| {
                     for s in [
-                        GridSolver::Auto,
-                        GridSolver::Cholesky,
-                        GridSolver::Multigrid,
-                        GridSolver::Graded,
+                        HarmonicSolver::Auto,
+                        HarmonicSolver::Cholesky,
+                        HarmonicSolver::Multigrid,
+                        HarmonicSolver::Graded,
                     ] {
-                        ui.selectable_value(&mut editor.grid_solver, s, format!("{s:?}"));
+                        ui.selectable_value(&mut editor.harmonic_solver, s, format!("{s:?}"));
                     }
                 });
             ui.add(
@@ -140,20 +143,23 @@ pub(super) fn panel(
                         ui.selectable_value(&mut editor.tolerance, t, format!("{t:.0e}"));
                     }
                 });
-            if ui.button("Re-solve in the background").clicked()
-                && let Some(mut asset) = assets.get_mut(&rig.asset)
-            {
-                // Changing the asset bumps its version: the plugin re-solves off the main thread and
-                // the mesh keeps its last good shape meanwhile.
-                asset.rig.settings.method = editor.method;
-                asset.rig.settings.solver = editor.grid_solver;
-                asset.rig.settings.resolution = Resolution::CellsOnLongerSide(editor.cells);
-                asset.rig.settings.tolerance = editor.tolerance;
-                asset.rig.file.solver.method = editor.method;
-                asset.rig.file.solver.grid_solver = editor.grid_solver;
-                asset.rig.file.solver.cells = editor.cells;
-                asset.rig.file.solver.tolerance = editor.tolerance;
-                asset.baked = None;
+            let twin_assets = || twins.iter().map(|(t, _, _)| t.asset.clone());
+            if ui.button("Re-solve in the background").clicked() {
+                let solver = SolverSpec {
+                    method: editor.method,
+                    cells: editor.cells,
+                    tolerance: editor.tolerance,
+                    harmonic_solver: editor.harmonic_solver,
+                };
+                let (message, document) = (&mut editor.message, &mut editor.document);
+                if let Some(document) = document.as_mut() {
+                    // Changing the asset bumps its version: the plugin re-solves off the main
+                    // thread and the mesh keeps its last good shape meanwhile.
+                    match document.apply(&Edit::SetSolver(solver)) {
+                        Ok(()) => publish(document, None, rig, twin_assets(), &mut assets),
+                        Err(e) => *message = format!("not changed: {e}"),
+                    }
+                }
             }
             match status {
                 RigStatus::Solving { progress } => {
@@ -194,7 +200,7 @@ pub(super) fn panel(
                         if let Some(why) = &b.fallback {
                             ui.label("fallback");
                             ui.label(format!("multigrid failed: {why}"))
-                                .on_hover_text("GridSolver::Auto solved directly instead");
+                                .on_hover_text("HarmonicSolver::Auto solved directly instead");
                             ui.end_row();
                         }
                         ui.label("interior nodes");
@@ -212,7 +218,7 @@ pub(super) fn panel(
                     ui.end_row();
                 });
             }
-            if let Ok((_, Some(twin))) = twins.single()
+            if let Ok((_, _, Some(twin))) = twins.single()
                 && let (Some(mvc), Some(harmonic)) =
                     (&twin.binding, binding.and_then(|b| b.binding.as_ref()))
             {
@@ -235,14 +241,56 @@ pub(super) fn panel(
             });
             ui.add(egui::Slider::new(&mut editor.key_time, 0.0..=5.0).text("time (s)"));
             if ui.button("Save pose as keyframe to the file").clicked() {
-                editor.message =
-                    match save_keyframe(&mut assets, rig, &pose.0, &editor.clip, editor.key_time) {
-                        Ok(path) => format!(
-                            "saved `{}` at {:.2} s to {path}",
-                            editor.clip, editor.key_time
-                        ),
+                let (clip, time) = (editor.clip.clone(), editor.key_time);
+                editor.message = match editor.document_for(&server, rig) {
+                    Some(document) => match save_keyframe(document, &pose.0, &clip, time) {
+                        Ok(path) => format!("saved `{clip}` at {time:.2} s to {path}"),
                         Err(e) => format!("not saved: {e}"),
-                    };
+                    },
+                    None => std::mem::take(&mut editor.message),
+                };
+            }
+            ui.separator();
+            if let Some(document) = editor.document.as_mut() {
+                let (undo, redo) = document.history();
+                let (undo, redo) = (undo.map(str::to_owned), redo.map(str::to_owned));
+                ui.horizontal(|ui| {
+                    let undo_text = undo
+                        .as_deref()
+                        .map_or("Undo".into(), |w| format!("Undo {w}"));
+                    if ui
+                        .add_enabled(undo.is_some(), egui::Button::new(undo_text))
+                        .clicked()
+                        && document.undo()
+                    {
+                        publish(document, None, rig, twin_assets(), &mut assets);
+                    }
+                    if ui
+                        .add_enabled(redo.is_some(), egui::Button::new("Redo"))
+                        .clicked()
+                        && document.redo()
+                    {
+                        publish(document, None, rig, twin_assets(), &mut assets);
+                    }
+                    if ui
+                        .add_enabled(document.is_dirty(), egui::Button::new("Save"))
+                        .clicked()
+                    {
+                        editor.message = match document.save() {
+                            Ok(()) => format!("saved {}", document.path().display()),
+                            Err(e) => format!("not saved: {e}"),
+                        };
+                    }
+                });
+                ui.label(format!(
+                    "{}{}",
+                    document.path().display(),
+                    if document.is_dirty() {
+                        " (unsaved changes)"
+                    } else {
+                        ""
+                    }
+                ));
             }
             if !editor.message.is_empty() {
                 ui.label(&editor.message);

@@ -27,7 +27,7 @@ pub(super) fn demo_pose(
     };
     let Some(leg) = assets
         .get(&rig.asset)
-        .and_then(|a| a.parts.groups.get("leg_l"))
+        .and_then(|a| a.rigging.groups.get("leg_l"))
     else {
         return;
     };

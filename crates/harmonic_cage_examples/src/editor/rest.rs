@@ -2,17 +2,19 @@
 //! moves the vertex in the rest cage and in the pose alike, so the pose keeps its offsets from the
 //! rest, and the character re-binds as the vertex moves.
 //!
-//! The edit goes into the cage asset, which the plugin re-binds off the main thread; a new edit
-//! is handed over only once the last one is bound (not every frame), so each re-bind runs to its
-//! end instead of being cancelled by the next frame's. While the mouse is down the re-binds use
+//! The edit goes into the editor's [`Document`](super::Document) (validated as the loader would:
+//! a rest cage that crosses itself, or leaves the mesh outside it, is refused there, its words in
+//! the panel; a whole drag is one undo step), and the document's rig into the cage asset, which
+//! the plugin re-binds off the main thread; a new edit is handed over only once the last one is
+//! bound (not every frame), so each re-bind runs to its end instead of being cancelled by the
+//! next frame's. While the mouse is down the re-binds use
 //! [`LIVE_CELLS`]; on release the rest cage is bound once more at the panel's resolution. The
 //! mean value twin takes the same rest cage.
 
 use bevy::prelude::*;
 use bevy_harmonic_cage::prelude::*;
-use harmonic_cage::{Cage, Resolution};
 
-use super::{Editor, Twin};
+use super::{Edit, Editor, Twin, publish};
 use crate::Player;
 
 /// The resolution of the re-binds while a rest vertex is dragged: the graded mesh at 64 cells
@@ -55,6 +57,7 @@ impl RestEdit {
 pub fn apply_rest_edit(
     mut editor: ResMut<Editor>,
     mut edit: ResMut<RestEdit>,
+    server: Res<AssetServer>,
     players: Query<(&CageRig, &RigStatus), With<Player>>,
     twins: Query<&CageRig, With<Twin>>,
     mut assets: ResMut<Assets<CageAsset>>,
@@ -79,28 +82,26 @@ pub fn apply_rest_edit(
     let Some(rest) = edit.rest.clone() else {
         return;
     };
-    let cage = match Cage::from_vec2(&rest) {
-        Ok(cage) => cage,
-        Err(e) => {
-            // A rest cage that crosses itself is not handed over; the drag can undo it.
-            editor.message = format!("rest cage not bound: {e}");
-            edit.pending = false;
-            return;
-        }
+    let cells = edit.dragging.then_some(LIVE_CELLS);
+    let editor = &mut *editor;
+    let Some(document) = editor.document_for(&server, rig) else {
+        edit.pending = false;
+        return;
     };
-    let cells = if edit.dragging {
-        LIVE_CELLS
+    // The hand-overs of one drag are one undo step: the first makes it, the others amend it.
+    let made = if edit.live {
+        document.amend(&Edit::SetRest(rest))
     } else {
-        editor.cells
+        document.apply(&Edit::SetRest(rest))
     };
-    for handle in std::iter::once(&rig.asset).chain(twins.iter().map(|t| &t.asset)) {
-        if let Some(mut asset) = assets.get_mut(handle) {
-            asset.rig.cage = cage.clone();
-            asset.rig.file.cage = rest.iter().map(|p| (p.x, p.y)).collect();
-            asset.rig.settings.resolution = Resolution::CellsOnLongerSide(cells);
-            asset.baked = None;
-        }
+    if let Err(e) = made {
+        // Refused (a rest cage that crosses itself, say): not handed over; the drag can undo it.
+        editor.message = format!("rest cage not bound: {e}");
+        edit.pending = false;
+        return;
     }
+    let twins = twins.iter().map(|t| t.asset.clone());
+    publish(document, cells, rig, twins, &mut assets);
     edit.pending = false;
     edit.live = edit.dragging;
     edit.awaiting = Some((0, false));

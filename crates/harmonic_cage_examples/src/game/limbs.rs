@@ -3,9 +3,15 @@
 //! the body), and the left arm aims at the mouse. Both are `CageIk` children of the player, moved
 //! in `CageSystems::Pose`: after the clip's pose is written, before the chains are solved, the
 //! same frame.
+//!
+//! The arm's aim is limited to its own side of the body ([`ARM_RANGE`]): a pointer across the
+//! body or over the head raises the arm as near as the range allows, rather than swinging it
+//! through the chest and the face. Should a pose still fold (the containment check's
+//! `CageProblem`), the arm backs off toward the animated pose and returns as the poses come clean.
 
 use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
+use bevy_harmonic_cage::ProblemStage;
 use bevy_harmonic_cage::prelude::*;
 
 use super::level::ground_at;
@@ -18,9 +24,17 @@ pub(super) struct Foot {
     group: &'static str,
 }
 
-/// The left arm's aim (`shoulder_l -> hand_l`).
+/// The left arm's aim (`shoulder_l -> hand_l`), and how far it may go toward its target now (1:
+/// all the way; halved by each folded pose, regained over a quarter of a second of clean ones).
 #[derive(Component)]
-pub(super) struct Aim;
+pub(super) struct Aim {
+    reach: f32,
+}
+
+/// How far the arm may turn from its rest direction (down and out), radians counter-clockwise:
+/// out to the side and a little above the horizontal (-1.5: the cage's arm lobe turned further
+/// crosses the neck), and only a little toward the body (0.25).
+pub const ARM_RANGE: JointLimits = JointLimits::Aim(-1.3, 0.25);
 
 /// The player's feet are this far either side of its centre, at rest.
 pub(super) const FOOT_SPREAD: f32 = 24.0;
@@ -42,27 +56,43 @@ pub(super) fn spawn_limbs(commands: &mut Commands, player: Entity) {
     }
     commands.spawn((
         Name::new("aim"),
-        Aim,
-        CageIk::aim("shoulder_l", "hand_l").with_weight(0.0),
+        Aim { reach: 1.0 },
+        arm_aim().with_weight(0.0),
         ChildOf(player),
     ));
+}
+
+/// The left arm's aim chain as the game sets it up: the shoulder turning the hand, within
+/// [`ARM_RANGE`].
+pub fn arm_aim() -> CageIk {
+    CageIk::aim("shoulder_l", "hand_l").with_limits(ARM_RANGE)
 }
 
 fn centroid(pose: &[Vec2], group: &[usize]) -> Vec2 {
     group.iter().filter_map(|&v| pose.get(v)).sum::<Vec2>() / group.len().max(1) as f32
 }
 
-/// Where the screenshot mode aims the arm (`HARMONIC_CAGE_AIM=x,y`, world units), if set.
+/// Where the screenshot mode aims the arm, if set: at a world point (`HARMONIC_CAGE_AIM=x,y`),
+/// or where the pointer would be in the window (`HARMONIC_CAGE_POINTER=x,y`, window pixels from
+/// the top left), as if the mouse were there.
 #[derive(Resource, Default)]
-pub(super) struct FixedAim(pub Option<Vec2>);
+pub(super) struct FixedAim {
+    world: Option<Vec2>,
+    pointer: Option<Vec2>,
+}
 
 impl FixedAim {
     pub(super) fn from_env() -> Self {
-        let parsed = std::env::var("HARMONIC_CAGE_AIM").ok().and_then(|v| {
-            let (x, y) = v.split_once(',')?;
-            Some(Vec2::new(x.trim().parse().ok()?, y.trim().parse().ok()?))
-        });
-        Self(parsed)
+        let read = |name: &str| {
+            std::env::var(name).ok().and_then(|v| {
+                let (x, y) = v.split_once(',')?;
+                Some(Vec2::new(x.trim().parse().ok()?, y.trim().parse().ok()?))
+            })
+        };
+        Self {
+            world: read("HARMONIC_CAGE_AIM"),
+            pointer: read("HARMONIC_CAGE_POINTER"),
+        }
     }
 }
 
@@ -80,8 +110,8 @@ pub(super) fn drive_limbs(
         (Without<Player>, Without<Aim>),
     >,
     mut aims: Query<
-        (&ChildOf, &mut Transform, &mut CageIk),
-        (With<Aim>, Without<Player>, Without<Foot>),
+        (&ChildOf, &Aim, &mut Transform, &mut CageIk),
+        (Without<Player>, Without<Foot>),
     >,
 ) {
     let playing = *mode.get() == Mode::Play;
@@ -91,7 +121,7 @@ pub(super) fn drive_limbs(
         };
         let Some(group) = cages
             .get(&rig.asset)
-            .and_then(|c| c.parts.groups.get(foot.group))
+            .and_then(|c| c.rigging.groups.get(foot.group))
         else {
             continue;
         };
@@ -105,14 +135,13 @@ pub(super) fn drive_limbs(
         target.translation = (animated + Vec2::new(0.0, rise)).extend(0.0);
         chain.weight = if playing { 1.0 } else { 0.0 };
     }
-    let cursor = fixed.0.or_else(|| {
+    let cursor = fixed.world.or_else(|| {
         let window = windows.single().ok()?;
         let (camera, at) = cameras.single().ok()?;
-        camera
-            .viewport_to_world_2d(at, window.cursor_position()?)
-            .ok()
+        let pointer = fixed.pointer.or_else(|| window.cursor_position())?;
+        camera.viewport_to_world_2d(at, pointer).ok()
     });
-    for (child_of, mut target, mut chain) in &mut aims {
+    for (child_of, aim, mut target, mut chain) in &mut aims {
         let Ok((_, _, body)) = players.get(child_of.parent()) else {
             continue;
         };
@@ -122,6 +151,28 @@ pub(super) fn drive_limbs(
         if let Some(local) = aimed.filter(|p| p.is_finite()) {
             target.translation = local.extend(0.0);
         }
-        chain.weight = if aimed.is_some() { 1.0 } else { 0.0 };
+        chain.weight = if aimed.is_some() { aim.reach } else { 0.0 };
+    }
+}
+
+/// A folded pose of the player (the pose check's `CageProblem`) halves how far the arm reaches
+/// for its target; clean frames give the reach back.
+pub(super) fn back_off_folds(
+    time: Res<Time>,
+    mut problems: MessageReader<CageProblem>,
+    players: Query<(), With<Player>>,
+    mut aims: Query<(&ChildOf, &mut Aim)>,
+) {
+    let folded: Vec<Entity> = problems
+        .read()
+        .filter(|p| p.stage == ProblemStage::Pose && players.contains(p.entity))
+        .map(|p| p.entity)
+        .collect();
+    for (child_of, mut aim) in &mut aims {
+        aim.reach = if folded.contains(&child_of.parent()) {
+            aim.reach * 0.5
+        } else {
+            (aim.reach + 4.0 * time.delta_secs()).min(1.0)
+        };
     }
 }

@@ -21,6 +21,7 @@ use crate::Mode;
 // Re-exported from the crate root (where the editor reads them too), at their old paths.
 pub use crate::{CHARACTER, Player};
 pub use level::{GROUND, HILL, ground_at};
+pub use limbs::{ARM_RANGE, arm_aim};
 
 /// Level, player, flag, crowd and help.
 pub struct GamePlugin {
@@ -43,6 +44,10 @@ impl Plugin for GamePlugin {
             )
             .add_systems(Update, control_player.run_if(in_state(Mode::Play)))
             .add_systems(PostUpdate, limbs::drive_limbs.in_set(CageSystems::Pose))
+            .add_systems(
+                PostUpdate,
+                limbs::back_off_folds.after(CageSystems::Validate),
+            )
             .add_systems(bevy_egui::EguiPrimaryContextPass, help);
     }
 }

@@ -5,10 +5,9 @@
 
 use bevy::prelude::*;
 use bevy_harmonic_cage::harmonic_cage::{
-    BindSettings, Cage, GridSolver, Outside, Resolution, bind,
+    BindSettings, Cage, HarmonicSolver, Outside, Resolution, bind,
 };
 use bevy_harmonic_cage::prelude::*;
-use bevy_harmonic_cage::{CageAssetPlugin, CageRigPlugin};
 use harmonic_cage_examples::editor::{Editor, LIVE_CELLS, RestEdit, apply_rest_edit};
 use harmonic_cage_examples::{CHARACTER, Player};
 
@@ -22,8 +21,7 @@ fn app() -> App {
             ..default()
         },
         bevy::mesh::MeshPlugin,
-        CageAssetPlugin,
-        CageRigPlugin,
+        HarmonicCagePlugins,
     ))
     .init_resource::<Editor>()
     .init_resource::<RestEdit>()
@@ -197,7 +195,7 @@ fn dragging_a_rest_vertex_rebinds_live_and_keeps_the_pose_relative_to_the_rest()
         let cage = Cage::from_vec2(&wanted).unwrap();
         let settings = BindSettings {
             resolution: Resolution::CellsOnLongerSide(cells),
-            solver: GridSolver::Graded,
+            solver: HarmonicSolver::Graded,
             outside: Outside::Error,
             ..BindSettings::default()
         };

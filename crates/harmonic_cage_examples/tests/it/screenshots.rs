@@ -266,3 +266,41 @@ fn a_foot_stands_on_the_ground_where_it_is_not_flat() {
         );
     }
 }
+
+/// The player's pose problems a run of the game printed at its screenshot's frame.
+fn pose_problems(name: &str) -> usize {
+    let dir = std::env::var("HARMONIC_CAGE_SCREENSHOTS").expect("the screenshots' folder");
+    let text = std::fs::read_to_string(PathBuf::from(dir).join(format!("{name}.txt"))).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix("player pose problems: "))
+        .unwrap_or_else(|| panic!("{name}.txt counts no problems: {text}"))
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_pointer_in_the_middle_of_the_window_folds_nothing() {
+    // Where Xvfb or a window manager puts the pointer at launch: to the right of the player at
+    // chest height, across the body from the aiming arm.
+    for name in ["centre", "game", "walk"] {
+        assert_eq!(pose_problems(name), 0, "{name}: the player's pose folded");
+    }
+    let centre = Picture::load("centre.png");
+    // The face is whole (no arm across it) and the shirt stays on the character.
+    let face = centre.count((330, 350), (355, 372), SKIN, 30);
+    assert!(face > 20 * 17 / 2, "face: {face} skin pixels");
+    let torso = centre.count((320, 360), (412, 452), SHIRT, 30);
+    assert!(
+        torso > 40 * 40 * 7 / 10,
+        "torso: {torso} shirt pixels of 1600"
+    );
+    let (xs, ys) = PLAYER_BOX;
+    let inside = centre.count(xs, ys, SHIRT, 30);
+    let all = centre.everywhere(SHIRT, 30);
+    assert!(
+        inside as f64 >= 0.98 * all as f64,
+        "{inside} of {all} shirt pixels"
+    );
+}

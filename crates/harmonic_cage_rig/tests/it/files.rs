@@ -165,6 +165,7 @@ mod no_panic {
             triangles in proptest::collection::vec((0u32..10, 0u32..10, 0u32..10), 0..6),
         ) {
             let file = harmonic_cage_rig::CageFile {
+                version: harmonic_cage_rig::FORMAT_VERSION,
                 cage,
                 mesh: Some(harmonic_cage_rig::MeshSpec { positions: mesh, triangles, uvs: None }),
                 sprite: None,
@@ -185,14 +186,14 @@ mod no_panic {
 
 #[test]
 fn the_grid_solver_is_read_and_keys_the_baked_weights() {
-    use harmonic_cage::GridSolver;
+    use harmonic_cage::HarmonicSolver;
     let auto = load(&format!("({SQUARE}, {MESH})")).unwrap();
-    assert_eq!(auto.settings.solver, GridSolver::Graded);
+    assert_eq!(auto.settings.solver, HarmonicSolver::Graded);
     let chosen = load(&format!(
         "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Multigrid))"
     ))
     .unwrap();
-    assert_eq!(chosen.settings.solver, GridSolver::Multigrid);
+    assert_eq!(chosen.settings.solver, HarmonicSolver::Multigrid);
     let same_grid = load(&format!(
         "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10))"
     ))
@@ -213,7 +214,7 @@ fn the_grid_solver_is_read_and_keys_the_baked_weights() {
         "({SQUARE}, {MESH}, solver: (method: Harmonic, cells: 64, tolerance: 1e-10, grid_solver: Graded))"
     ))
     .unwrap();
-    assert_eq!(graded.settings.solver, GridSolver::Graded);
+    assert_eq!(graded.settings.solver, HarmonicSolver::Graded);
     assert_ne!(graded.bake_key(), chosen.bake_key());
     let (binding, report) = harmonic_cage::bind_with_progress(
         &graded.cage,
@@ -229,4 +230,47 @@ fn the_grid_solver_is_read_and_keys_the_baked_weights() {
     ))
     .unwrap_err();
     assert!(err.to_string().contains("Lu"), "{err}");
+}
+
+#[test]
+fn the_solver_field_reads_under_its_old_name_too() {
+    for solver in ["Auto", "Cholesky", "Multigrid", "Graded"] {
+        let read = |field: &str| {
+            let text = format!("({SQUARE}, {MESH}, solver: ({field}: {solver}))");
+            parse("t.cage.ron", &text).unwrap().solver
+        };
+        assert_eq!(read("harmonic_solver"), read("grid_solver"), "{solver}");
+        assert_eq!(
+            format!("{:?}", read("harmonic_solver").harmonic_solver),
+            solver
+        );
+    }
+    // Both at once is one field given twice.
+    let both = format!("({SQUARE}, {MESH}, solver: (harmonic_solver: Auto, grid_solver: Graded))");
+    assert!(parse("t.cage.ron", &both).is_err());
+}
+
+#[test]
+fn a_file_without_a_version_is_version_one_and_a_newer_one_is_refused_by_name() {
+    let plain = parse("t.cage.ron", &format!("({SQUARE}, {MESH})")).unwrap();
+    assert_eq!(plain.version, 1);
+    assert_eq!(harmonic_cage_rig::FORMAT_VERSION, 1);
+    // A file written now says its version, and reads back equal.
+    assert!(plain.to_ron().contains("version: 1"));
+    assert_eq!(parse("t.cage.ron", &plain.to_ron()).unwrap(), plain);
+    for (version, said) in [
+        (0, "version 0"),
+        (2, "newer"),
+        (4294967295u32, "version 4294967295"),
+    ] {
+        let text = format!("(version: {version}, {SQUARE}, {MESH})");
+        let file = parse("t.cage.ron", &text).unwrap();
+        let error = Rig::from_file("t.cage.ron", file, None, &Limits::default()).unwrap_err();
+        let message = error.to_string();
+        assert!(
+            matches!(&error, CageFileError::Setting { field, .. } if field == "version")
+                && message.contains(said),
+            "{message}"
+        );
+    }
 }

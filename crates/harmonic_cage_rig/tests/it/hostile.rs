@@ -201,7 +201,7 @@ const FIELDS: &[(&str, &[&str])] = &[
     (
         "",
         &[
-            "cage", "mesh", "sprite", "texture", "solver", "outside", "clips",
+            "version", "cage", "mesh", "sprite", "texture", "solver", "outside", "clips",
         ],
     ),
     ("mesh", &["positions", "triangles", "uvs"]),
@@ -209,7 +209,10 @@ const FIELDS: &[(&str, &[&str])] = &[
         "sprite",
         &["image", "size", "center", "spacing", "threshold"],
     ),
-    ("solver", &["method", "cells", "tolerance", "grid_solver"]),
+    (
+        "solver",
+        &["method", "cells", "tolerance", "harmonic_solver"],
+    ),
 ];
 
 /// A file with `field: value` added to the struct at `place` (the top level when empty).

@@ -4,5 +4,5 @@ mod clips;
 mod common;
 mod files;
 mod hostile;
-mod parts;
+mod rigging;
 mod sprite;

@@ -93,9 +93,10 @@ pub fn wait_ready(app: &mut App, rig: Entity) {
     );
 }
 
-/// The rig's pose as it stands.
+/// The rig's pose as its mesh follows it (the constrained pose: the animated one after handles,
+/// IK and springs).
 pub fn pose(app: &App, rig: Entity) -> Vec<Vec2> {
-    app.world().get::<CagePose>(rig).unwrap().0.clone()
+    app.world().get::<ConstrainedPose>(rig).unwrap().0.clone()
 }
 
 /// The centroid of `group` (vertex indices) in `points`.

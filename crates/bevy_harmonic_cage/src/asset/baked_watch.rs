@@ -14,12 +14,12 @@ use bevy::prelude::*;
 use bevy::tasks::{IoTaskPool, Task, futures::check_ready};
 use harmonic_cage_rig::baked_path;
 
-use crate::asset::CageAsset;
-use crate::rig::CageSettings;
+use super::CageAsset;
+use crate::schedule::CageSettings;
 
 /// The looks under way, one per cage asset without a baked file, and when the last round began.
 #[derive(Resource, Default)]
-pub(crate) struct BakedWatch {
+pub(super) struct BakedWatch {
     looking: HashMap<AssetId<CageAsset>, Task<bool>>,
     last_round: Option<f64>,
 }
@@ -30,7 +30,7 @@ fn baked_beside(path: &AssetPath<'_>) -> Option<AssetPath<'static>> {
     path.resolve_embed_str(&baked_path(&name)).ok()
 }
 
-pub(crate) fn watch_baked(
+pub(super) fn watch_baked(
     mut watch: ResMut<BakedWatch>,
     assets: Res<Assets<CageAsset>>,
     server: Res<AssetServer>,

@@ -13,7 +13,7 @@ use harmonic_cage_rig::{
     CageFile, CageFileError, Limits, MeshSpec, Rig, SolverSpec, SpriteError, SpriteSpec,
 };
 
-use crate::asset::CageAsset;
+use super::CageAsset;
 
 impl CageAsset {
     /// A rig of `mesh` (a triangle list with positions; its UVs are kept) inside the cage
@@ -86,7 +86,7 @@ impl CageAsset {
         sprite: SpriteSpec,
         solver: SolverSpec,
     ) -> Result<Self, CageFileError> {
-        let mask = crate::texture::alpha_of(image).map_err(|source| CageFileError::Sprite {
+        let mask = super::image::alpha_of(image).map_err(|source| CageFileError::Sprite {
             file: name.to_string(),
             image: sprite.image.clone(),
             source: SpriteError::Image(source),
@@ -105,6 +105,7 @@ impl CageAsset {
 /// A file of `cage` and `solver`, with neither mesh nor sprite yet.
 fn file(cage: &[Vec2], solver: SolverSpec) -> CageFile {
     CageFile {
+        version: harmonic_cage_rig::FORMAT_VERSION,
         cage: cage.iter().map(|p| (p.x, p.y)).collect(),
         mesh: None,
         sprite: None,

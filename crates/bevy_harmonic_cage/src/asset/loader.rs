@@ -1,142 +1,84 @@
-//! The `.cage.ron` asset and its loader. The file format and its validation live in the Bevy-free
-//! [`harmonic_cage_rig`] crate (so the command-line tool reads files the same way); this module
-//! wraps a validated [`Rig`] as a Bevy asset, reads the image it may name through the asset
-//! system (decoded once: the sprite's alpha and the texture sub-asset), picks up baked weights
-//! saved next to it, and takes [`CageLoaderSettings`] from `load_builder().with_settings(..)` or a `.meta` file.
+//! The loader of `.cage.ron` files, and the settings a game loads them with.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use bevy::animation::AnimationClip;
-use bevy::animation::graph::{AnimationGraph, AnimationNodeIndex};
-
 use bevy::asset::io::Reader;
-use bevy::asset::{Asset, AssetLoader, AssetPath, Assets, Handle, LoadContext};
-use bevy::image::Image;
+use bevy::asset::{AssetLoader, AssetPath, LoadContext, UnapprovedPathMode};
 use bevy::log::warn;
 use bevy::reflect::TypePath;
-use harmonic_cage::{Binding, GridSolver, Method};
-use harmonic_cage_rig::{
-    CageFileError, Finding, Limits, Rig, SpriteError, baked_path, parse, parse_bytes,
-};
+use harmonic_cage::{HarmonicSolver, Method};
+use harmonic_cage_rig::{CageFileError, Limits, Rig, SpriteError, baked_path, parse_bytes};
 use serde::{Deserialize, Serialize};
 
-/// A loaded, validated cage file: the [`Rig`] (cage, mesh, settings, clips), the path of its
-/// texture, and the baked weights found next to it, if they match. Derefs to the [`Rig`].
-#[derive(Asset, TypePath, Debug, Clone)]
-pub struct CageAsset {
-    /// The validated file.
-    pub rig: Rig,
-    /// The sprite image or texture the file names, decoded (once, also for the sprite's alpha)
-    /// as the labelled sub-asset `FILE#texture`: a material for the rig takes this handle. `None`
-    /// when the file names no image (or was made in code without one).
-    #[dependency]
-    pub texture: Option<Handle<Image>>,
-    /// The image's asset path, resolved against the cage file's folder.
-    pub image_path: Option<AssetPath<'static>>,
-    /// Weights read from the baked file next to the cage file, when it exists and matches.
-    pub baked: Option<Arc<Binding>>,
-    /// Why a baked file next to the cage file was not used (stale, corrupted, ...), if one exists:
-    /// `baked weights `hero.cage.weights`: ...`, as `validate` says it.
-    pub baked_refused: Option<String>,
-    /// What the file is wrong about without being refused ([`Rig::findings`]), found when it
-    /// was loaded (off the main thread: the clip checks visit every pair of cage vertex and edge).
-    pub findings: Vec<Finding>,
-    /// Whether baked weights next to the file are used ([`CageLoaderSettings::use_baked`]), and
-    /// so looked for when they appear later.
-    pub use_baked: bool,
-    /// Each clip as a Bevy [`AnimationClip`] over the rig's pose ([`CagePoseCurve`](crate::CagePoseCurve)),
-    /// by name: the labelled sub-assets `FILE#Clip/NAME`. Empty for an asset made in code until
-    /// [`CageAsset::add_animation`].
-    pub animation_clips: BTreeMap<String, Handle<AnimationClip>>,
-    /// Every clip under the root of one [`AnimationGraph`], the sub-asset `FILE#Graph`: give it
-    /// to a rig's `AnimationGraphHandle` and play [`CageAsset::clip_nodes`] with its
-    /// `AnimationPlayer`. `None` for an asset made in code until [`CageAsset::add_animation`].
-    pub animation_graph: Option<Handle<AnimationGraph>>,
-    /// The node of each clip in [`CageAsset::animation_graph`], by name.
-    pub clip_nodes: BTreeMap<String, AnimationNodeIndex>,
+use super::CageAsset;
+
+/// Loads `.cage.ron` files. (Its type path, which `.meta` files name, is
+/// `bevy_harmonic_cage::asset::CageAssetLoader`.)
+///
+/// The paths a file names (its image, its baked weights) obey the game's
+/// `AssetPlugin::unapproved_path_mode`, as Bevy's own loads do: a path that leaves the asset
+/// source (`../secret.png`, an absolute path) is refused under `Forbid` (Bevy's default), and
+/// under `Deny` unless the load's [`CageLoaderSettings::allow_unapproved_paths`] says otherwise;
+/// `Allow` reads it. [`CageAssetPlugin`](super::CageAssetPlugin) reads the mode from the app's
+/// `AssetPlugin` (added before it, as in `DefaultPlugins`).
+#[derive(Debug, Default, TypePath)]
+#[type_path = "bevy_harmonic_cage::asset"]
+pub struct CageAssetLoader {
+    unapproved: PathPolicy,
 }
 
-impl std::ops::Deref for CageAsset {
-    type Target = Rig;
-    fn deref(&self) -> &Rig {
-        &self.rig
-    }
+/// What a loader does with a path that leaves the asset source: Bevy's `UnapprovedPathMode`,
+/// which is neither `Debug` nor comparable.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+enum PathPolicy {
+    Allow,
+    Deny,
+    #[default]
+    Forbid,
 }
 
-impl CageAsset {
-    /// Parses and validates a cage file's text (with no sprite image and no baked weights). `file`
-    /// names it in errors.
-    pub fn from_ron(file: &str, text: &str) -> Result<Self, CageFileError> {
-        let rig = Rig::from_file(file, parse(file, text)?, None, &Limits::default())?;
-        Ok(Self::from_rig(rig))
-    }
-
-    /// Wraps a validated rig, with its findings.
-    pub fn from_rig(rig: Rig) -> Self {
+impl CageAssetLoader {
+    /// A loader that treats paths leaving the asset source as `mode` says.
+    pub fn new(mode: &UnapprovedPathMode) -> Self {
         Self {
-            findings: rig.findings(),
-            rig,
-            texture: None,
-            image_path: None,
-            baked: None,
-            baked_refused: None,
-            use_baked: true,
-            animation_clips: BTreeMap::new(),
-            animation_graph: None,
-            clip_nodes: BTreeMap::new(),
+            unapproved: match mode {
+                UnapprovedPathMode::Allow => PathPolicy::Allow,
+                UnapprovedPathMode::Deny => PathPolicy::Deny,
+                UnapprovedPathMode::Forbid => PathPolicy::Forbid,
+            },
         }
     }
 
-    /// Gives an asset made in code its clips as Bevy animation, as the loader gives a file's:
-    /// one [`AnimationClip`] per clip and a graph holding them all.
-    pub fn add_animation(
-        &mut self,
-        clips: &mut Assets<AnimationClip>,
-        graphs: &mut Assets<AnimationGraph>,
-    ) {
-        let graph = self.make_animation(|_, clip| clips.add(clip));
-        self.animation_graph = Some(graphs.add(graph));
-    }
-
-    /// The clips, each handed to `add_clip` with its label, and the graph of them all (for the
-    /// caller to add and set as [`CageAsset::animation_graph`]).
-    fn make_animation(
-        &mut self,
-        mut add_clip: impl FnMut(String, AnimationClip) -> Handle<AnimationClip>,
-    ) -> AnimationGraph {
-        self.animation_clips = self
-            .rig
-            .clips
-            .iter()
-            .map(|(name, clip)| {
-                let animation = crate::CagePoseCurve::new(clip.clone()).into_animation_clip();
-                (name.clone(), add_clip(format!("Clip/{name}"), animation))
-            })
-            .collect();
-        let (graph, nodes) = AnimationGraph::from_clips(self.animation_clips.values().cloned());
-        self.clip_nodes = self.animation_clips.keys().cloned().zip(nodes).collect();
-        graph
-    }
-
-    /// The lines a binding of this asset reports ([`crate::RigWarning`]): each finding and a
-    /// refused baked file, prefixed with the file's name as `harmonic-cage validate` prints them.
-    pub fn warning_messages(&self) -> impl Iterator<Item = String> + '_ {
-        let name = &self.rig.name;
-        self.findings
-            .iter()
-            .map(move |f| format!("{name}: {f}"))
-            .chain(
-                self.baked_refused
-                    .iter()
-                    .map(move |why| format!("{name}: {why} (the game solves instead)")),
-            )
+    /// `path` (named `named` in the file `file`), or why it may not be read.
+    fn approved(
+        &self,
+        settings: &CageLoaderSettings,
+        file: &str,
+        named: &str,
+        path: AssetPath<'static>,
+    ) -> Result<AssetPath<'static>, CageFileError> {
+        let allowed = match self.unapproved {
+            PathPolicy::Allow => true,
+            PathPolicy::Deny => settings.allow_unapproved_paths,
+            PathPolicy::Forbid => false,
+        };
+        if allowed || !path.is_unapproved() {
+            return Ok(path);
+        }
+        Err(CageFileError::UnapprovedPath {
+            file: file.to_string(),
+            path: named.to_string(),
+            why: match self.unapproved {
+                PathPolicy::Deny => {
+                    "the game's `AssetPlugin::unapproved_path_mode` is `Deny` and the load's \
+                     `CageLoaderSettings::allow_unapproved_paths` is off"
+                }
+                _ => "the game's `AssetPlugin::unapproved_path_mode` is `Forbid`",
+            }
+            .to_string(),
+        })
     }
 }
-
-/// Loads `.cage.ron` files.
-#[derive(Debug, Default, TypePath)]
-pub struct CageAssetLoader;
 
 /// How a cage file is loaded: overrides of the file's solver settings, whether baked weights next
 /// to it are used, and the [`Limits`] it is read within. Given to
@@ -164,8 +106,10 @@ pub struct CageLoaderSettings {
     pub cells: Option<u32>,
     /// The solve's relative residual, instead of the file's `solver.tolerance`.
     pub tolerance: Option<f64>,
-    /// The grid solver, instead of the file's `solver.grid_solver`.
-    pub grid_solver: Option<GridSolver>,
+    /// The harmonic solver, instead of the file's `solver.harmonic_solver` (`.meta` files
+    /// written before the rename say `grid_solver`, read the same).
+    #[serde(alias = "grid_solver")]
+    pub harmonic_solver: Option<HarmonicSolver>,
     /// Use the baked weights next to the file when they match it (the default); `false` always
     /// solves.
     pub use_baked: bool,
@@ -175,6 +119,11 @@ pub struct CageLoaderSettings {
     pub max_sprite_nodes: u64,
     /// Largest estimated solve, in bytes ([`Limits::memory_budget`]).
     pub memory_budget: u64,
+    /// Read paths the file names that leave the asset source (`../art/hero.png`) when the
+    /// game's `AssetPlugin::unapproved_path_mode` is `Deny` (as Bevy's
+    /// `LoadBuilder::override_unapproved` does for its own loads). Off by default; under
+    /// `Forbid` such paths are refused whatever this says, under `Allow` read.
+    pub allow_unapproved_paths: bool,
 }
 
 impl Default for CageLoaderSettings {
@@ -184,11 +133,12 @@ impl Default for CageLoaderSettings {
             method: None,
             cells: None,
             tolerance: None,
-            grid_solver: None,
+            harmonic_solver: None,
             use_baked: true,
             max_image_pixels: limits.max_image_pixels,
             max_sprite_nodes: limits.max_sprite_nodes,
             memory_budget: limits.memory_budget,
+            allow_unapproved_paths: false,
         }
     }
 }
@@ -208,7 +158,7 @@ impl CageLoaderSettings {
         solver.method = self.method.unwrap_or(solver.method);
         solver.cells = self.cells.unwrap_or(solver.cells);
         solver.tolerance = self.tolerance.unwrap_or(solver.tolerance);
-        solver.grid_solver = self.grid_solver.unwrap_or(solver.grid_solver);
+        solver.harmonic_solver = self.harmonic_solver.unwrap_or(solver.harmonic_solver);
     }
 }
 
@@ -251,7 +201,10 @@ impl AssetLoader for CageAssetLoader {
         settings.apply(&mut parsed.solver);
         let image_path = parsed
             .image()
-            .map(|image| beside(load_context, image))
+            .map(|image| {
+                let path = beside(load_context, image)?;
+                self.approved(settings, &file, image, path)
+            })
             .transpose()?;
         // The image, read as a loader dependency (editing it reloads the cage file) and decoded
         // once: its alpha for a sprite, the texture for every file that names one.
@@ -270,7 +223,7 @@ impl AssetLoader for CageAssetLoader {
                     file: path.to_string(),
                     source: std::io::Error::other(e.to_string()),
                 })?;
-            let (image, alpha) = crate::texture::decode(&bytes, &limits, parsed.sprite.is_some())
+            let (image, alpha) = super::image::decode(&bytes, &limits, parsed.sprite.is_some())
                 .map_err(|e| refused(e.into()))?;
             texture = Some(load_context.add_labeled_asset("texture".to_string(), image));
             mask = alpha;
@@ -287,9 +240,14 @@ impl AssetLoader for CageAssetLoader {
             .path()
             .file_name()
             .map(|n| n.to_string_lossy().into_owned());
-        let baked = beside(load_context, &baked_path(&name.unwrap_or_default()))?;
+        let baked_name = baked_path(&name.unwrap_or_default());
+        let baked = beside(load_context, &baked_name)?;
+        // Baked weights beside a file read from outside the asset source are not looked for
+        // unless such paths may be read (they are optional: the rig solves instead).
+        let baked = self.approved(settings, &file, &baked_name, baked).ok();
         // A missing baked file is the usual case and not worth a word; a refused one is.
         if settings.use_baked
+            && let Some(baked) = baked
             && let Ok(bytes) = load_context.read_asset_bytes(baked.clone()).await
         {
             match asset.rig.read_baked(&bytes) {

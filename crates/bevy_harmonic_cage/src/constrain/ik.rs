@@ -1,4 +1,4 @@
-//! The IK stage (in [`CageSystems::Constrain`](super::CageSystems::Constrain), after the
+//! IK chains (in [`CageSystems::Constrain`](crate::CageSystems::Constrain), after the
 //! handles): each [`CageIk`] child of a rig bends its chain of groups toward the child's place.
 //!
 //! A chain's joints are its groups' centroids in the pose so far; its bones keep their rest
@@ -12,25 +12,55 @@
 
 use bevy::prelude::*;
 
-use super::constrain::{
+use super::components::{CageIk, JointLimits};
+use super::{
     ConstrainedRigs, StartsAtRest, blend_factor, centroid, for_each_constrained, rest_centroid,
 };
 use crate::asset::CageAsset;
-use crate::messages::PartWarnings;
-use crate::parts::CageIk;
+use crate::messages::{ChildWarnings, WarningKind};
+
+/// The two-bone solve with no limit on the bend.
+#[cfg(test)]
+fn solve_two_bone(root: Vec2, upper: f32, lower: f32, target: Vec2, bend: f32) -> (Vec2, Vec2) {
+    solve_two_bone_within(
+        root,
+        upper,
+        lower,
+        target,
+        bend,
+        (0.0, std::f32::consts::PI),
+    )
+}
+
+/// The root-end distance of a two-bone chain bent by `bend` radians at its middle joint (0: the
+/// bones in line).
+fn reach_at(upper: f32, lower: f32, bend: f32) -> f32 {
+    (upper * upper + lower * lower + 2.0 * upper * lower * bend.cos())
+        .max(0.0)
+        .sqrt()
+}
 
 /// The two-bone chain's middle and end joints for a root at `root`, bones `upper` and `lower`
 /// long, reaching for `target`, the middle joint bending to the left of the root-target line for
-/// `bend >= 0` and to the right otherwise. A target nearer than `|upper - lower|` or farther than
-/// `upper + lower` is moved onto that range along the root-target line (on the root itself, the
-/// chain points along +x). (A [`CageIk`] with no side named finds its side in its rest pose
-/// first.)
-pub fn solve_two_bone(root: Vec2, upper: f32, lower: f32, target: Vec2, bend: f32) -> (Vec2, Vec2) {
+/// `bend >= 0` and to the right otherwise, by an angle within `(least, most)` (radians, within
+/// `0..=pi`; 0 is straight). A target nearer than the most bend reaches, or farther than the least
+/// bend reaches (with no limit: `|upper - lower|` and `upper + lower`), is moved onto that range
+/// along the root-target line (on the root itself, the chain points along +x). (A [`CageIk`]
+/// with no side named finds its side in its rest pose first.)
+fn solve_two_bone_within(
+    root: Vec2,
+    upper: f32,
+    lower: f32,
+    target: Vec2,
+    bend: f32,
+    (least, most): (f32, f32),
+) -> (Vec2, Vec2) {
     let offset = target - root;
     let toward = offset.normalize_or(Vec2::X);
+    let (near, far) = (reach_at(upper, lower, most), reach_at(upper, lower, least));
     let distance = offset
         .length()
-        .clamp((upper - lower).abs(), upper + lower)
+        .clamp(near.min(far), far.max(near))
         .max(f32::MIN_POSITIVE);
     // The law of cosines at the root: the upper bone's angle from the root-target line.
     let cos = ((upper * upper + distance * distance - lower * lower) / (2.0 * upper * distance))
@@ -48,32 +78,62 @@ fn turn(from: Vec2, to: Vec2) -> Vec2 {
 }
 
 /// The groups of `chain` in the file, or why not.
-fn groups<'a>(asset: &'a CageAsset, chain: &[String]) -> Result<Vec<&'a [usize]>, String> {
+fn groups<'a>(
+    asset: &'a CageAsset,
+    chain: &[String],
+) -> Result<Vec<&'a [usize]>, (WarningKind, String)> {
     if !(2..=3).contains(&chain.len()) {
-        return Err(format!("has {} groups (two or three)", chain.len()));
+        return Err((
+            WarningKind::ChainLength {
+                groups: chain.len(),
+            },
+            format!("has {} groups (two or three)", chain.len()),
+        ));
     }
     chain
         .iter()
         .map(|name| {
             asset
-                .parts
+                .rigging
                 .groups
                 .get(name)
                 .map(Vec::as_slice)
-                .ok_or_else(|| format!("names group `{name}`, which the file does not have"))
+                .ok_or_else(|| {
+                    (
+                        WarningKind::UnknownGroup {
+                            group: name.clone(),
+                        },
+                        format!("names group `{name}`, which the file does not have"),
+                    )
+                })
         })
         .collect()
 }
 
+/// The direction (an angle) an aim takes for `wanted` when its rest direction is `rest` and it
+/// may turn from it by `(least, most)`: `wanted` when within, else the nearer end of the range
+/// (by the smaller turn).
+pub(crate) fn aim_within(rest: f32, wanted: f32, (least, most): (f32, f32)) -> f32 {
+    use std::f32::consts::{PI, TAU};
+    let turn = (wanted - rest + PI).rem_euclid(TAU) - PI;
+    if most - least >= TAU || (least..=most).contains(&turn) {
+        return wanted;
+    }
+    // Outside: the end of the range nearer around the circle.
+    let apart = |end: f32| {
+        let d = (turn - end).rem_euclid(TAU);
+        d.min(TAU - d)
+    };
+    rest + if apart(least) <= apart(most) {
+        least
+    } else {
+        most
+    }
+}
+
 /// Moves `pose` by one chain reaching for `target`, `weight` of the way.
-fn reach(
-    asset: &CageAsset,
-    groups: &[&[usize]],
-    target: Vec2,
-    bend: f32,
-    weight: f32,
-    pose: &mut [Vec2],
-) {
+fn reach(asset: &CageAsset, groups: &[&[usize]], target: Vec2, chain: &CageIk, pose: &mut [Vec2]) {
+    let (bend, weight) = (chain.bend, chain.weight);
     let joints: Vec<Vec2> = groups.iter().map(|g| centroid(pose, g)).collect();
     let rest_joints: Vec<Vec2> = groups.iter().map(|g| rest_centroid(asset, g)).collect();
     let root = joints[0];
@@ -90,12 +150,21 @@ fn reach(
         } else {
             bend
         };
-        let (middle, end) = solve_two_bone(root, upper, lower, target, bend);
+        let bends = match chain.limits {
+            Some(limits @ JointLimits::Bend(..)) => limits.range(),
+            _ => (0.0, std::f32::consts::PI),
+        };
+        let (middle, end) = solve_two_bone_within(root, upper, lower, target, bend, bends);
         moves.push((1, middle, turn(joints[1] - root, middle - root)));
         moves.push((2, end, turn(joints[2] - joints[1], end - middle)));
     } else {
         let length = rest_joints[0].distance(rest_joints[1]);
-        let end = root + (target - root).normalize_or(Vec2::X) * length;
+        let mut toward = (target - root).normalize_or(Vec2::X);
+        if let Some(limits @ JointLimits::Aim(..)) = chain.limits {
+            let rest = (rest_joints[1] - rest_joints[0]).to_angle();
+            toward = Vec2::from_angle(aim_within(rest, toward.to_angle(), limits.range()));
+        }
+        let end = root + toward * length;
         moves.push((1, end, turn(joints[1] - root, end - root)));
     }
     let weight = blend_factor(weight);
@@ -128,7 +197,7 @@ pub(super) fn apply_ik(
     mut rigs: ConstrainedRigs,
     chains: Query<(Entity, &CageIk, &Transform)>,
     assets: Res<Assets<CageAsset>>,
-    mut warnings: PartWarnings,
+    mut warnings: ChildWarnings,
 ) {
     for_each_constrained(&mut rigs, &assets, |rig, asset, children, out| {
         for (entity, chain, transform) in chains.iter_many(children) {
@@ -137,17 +206,20 @@ pub(super) fn apply_ik(
                 if target.is_finite() {
                     Ok(groups)
                 } else {
-                    Err("has a target at no finite place: not applied".to_string())
+                    Err((
+                        WarningKind::NotFinite,
+                        "has a target at no finite place: not applied".to_string(),
+                    ))
                 }
             });
             match groups {
-                Ok(groups) => reach(asset, &groups, target, chain.bend, chain.weight, out),
-                Err(why) => {
+                Ok(groups) => reach(asset, &groups, target, chain, out),
+                Err((kind, why)) => {
                     let message = format!(
                         "{}: IK chain {:?} (on entity {entity}) {why}",
                         asset.name, chain.chain
                     );
-                    warnings.once(rig, entity, message);
+                    warnings.once(rig, entity, kind, message);
                 }
             }
         }
@@ -201,6 +273,62 @@ mod tests {
                 // Out of reach: on the root-target line, as far as the bones allow.
                 let toward = (target - root).normalize();
                 assert!((end - root).normalize().distance(toward) < 1e-3);
+            }
+        }
+    }
+
+    #[test]
+    fn a_bend_range_holds_the_middle_joint_within_it_at_every_distance() {
+        for (root, upper, lower, bend, target) in cases() {
+            for (least, most) in [(0.0, 3.2), (0.3, 2.0), (0.8, 0.8), (0.0, 1.2), (1.5, 3.0)] {
+                let (middle, end) =
+                    solve_two_bone_within(root, upper, lower, target, bend, (least, most));
+                let limb = upper + lower;
+                assert!((middle.distance(root) - upper).abs() < 1e-3 * limb);
+                assert!((end.distance(middle) - lower).abs() < 1e-3 * limb);
+                // The bend: the angle between the bones' directions.
+                let angle = (middle - root).angle_to(end - middle).abs();
+                let most = most.min(std::f32::consts::PI);
+                assert!(
+                    angle >= least - 2e-2 && angle <= most + 2e-2,
+                    "bend {angle} outside {least}..{most}"
+                );
+                // Within the range's reach the target is reached.
+                let (near, far) = (reach_at(upper, lower, most), reach_at(upper, lower, least));
+                let distance = target.distance(root);
+                if distance > near + 1e-3 * limb && distance < far - 1e-3 * limb {
+                    assert!(
+                        end.distance(target) < 1e-2 * limb,
+                        "{target} reached at {end}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_aim_range_keeps_the_direction_within_it_and_passes_what_is_inside() {
+        use std::f32::consts::{PI, TAU};
+        let turn_of = |rest: f32, got: f32| (got - rest + PI).rem_euclid(TAU) - PI;
+        for i in 0..24 {
+            let rest = -PI + TAU * i as f32 / 24.0;
+            for (least, most) in [(-2.8, 0.25), (-0.5, 0.5), (0.0, 1.0), (-3.5, 3.5)] {
+                for j in 0..72 {
+                    let wanted = TAU * j as f32 / 72.0 - PI;
+                    let got = aim_within(rest, wanted, (least, most));
+                    let turn = turn_of(rest, got);
+                    let inside = |t: f32| {
+                        (least..=most).contains(&t)
+                            || (least..=most).contains(&(t + TAU))
+                            || (least..=most).contains(&(t - TAU))
+                    };
+                    assert!(
+                        inside(turn) || (turn - least).abs() < 1e-4 || (turn - most).abs() < 1e-4
+                    );
+                    if inside(turn_of(rest, wanted)) {
+                        assert!((Vec2::from_angle(got) - Vec2::from_angle(wanted)).length() < 1e-4);
+                    }
+                }
             }
         }
     }

@@ -13,7 +13,7 @@ use harmonic_cage_rig::{AlphaMask, ImageError, Limits};
 
 /// Decodes `bytes` within `limits`: the texture, and (when `with_alpha`: a sprite's image) its
 /// alpha, row 0 at the top (an image without alpha is opaque).
-pub(crate) fn decode(
+pub(super) fn decode(
     bytes: &[u8],
     limits: &Limits,
     with_alpha: bool,
@@ -49,7 +49,7 @@ pub(crate) fn decode(
 }
 
 /// The alpha of an image already in memory (a rig made in code from an `Image`).
-pub(crate) fn alpha_of(image: &Image) -> Result<AlphaMask, ImageError> {
+pub(super) fn alpha_of(image: &Image) -> Result<AlphaMask, ImageError> {
     let decoded = image
         .clone()
         .try_into_dynamic()

@@ -1,4 +1,4 @@
-//! The solve stage ([`CageSystems::Solve`](super::CageSystems::Solve)): binding a mesh to its
+//! The solve stage ([`CageSystems::Solve`](crate::CageSystems::Solve)): binding a mesh to its
 //! cage is the one slow step (a harmonic solve takes from milliseconds to seconds), so it runs
 //! on Bevy's async compute pool and never stalls a frame. There is one solve per cage asset
 //! version, shared by every rig of that asset, so a hundred rigs of one file solve once and share
@@ -11,6 +11,11 @@
 //! running solves' progress, [`collect_solves`] cancels and forgets what is no longer wanted and
 //! polls the running ones, and [`apply_solves`] hands a finished result to each rig still waiting
 //! for it. [`SolveStats`] counts what they did.
+//!
+//! What a rig is bound with is its [`Bound`] component (the weights, the sockets' weights, the
+//! per-frame check made for them): inserted anew for every binding, so the deform and validate
+//! stages see a new binding as a changed component, and removed when the rig's handle is
+//! swapped for another file's.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -18,26 +23,96 @@ use std::sync::Arc;
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use harmonic_cage::{
-    BindReport, Binding, Clearance, PoseCheck, Progress, RigError, SolveError, bind_with_progress,
+    BindReport, Binding, PoseCheck, Progress, RigError, SolveError, bind_with_progress,
 };
 
-use super::label::{CageVersions, build_mesh};
 use crate::asset::CageAsset;
-use crate::components::{BoundSockets, CageRig, RigBinding, RigState, RigStatus};
 use crate::error::CageRigError;
 use crate::messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning};
+use crate::prepare::{CageVersions, Prepared, build_mesh};
+use crate::rig::{CageRig, RigBinding, RigStatus};
+use crate::schedule::{self, CageSystems};
+use harmonic_cage_rig::Socket;
+
+/// The solve stage, in [`CageSystems::Solve`]: the background solves, [`SolveStats`], and each
+/// rig's binding and [`RigBinding`].
+pub struct CageSolvePlugin;
+
+impl Plugin for CageSolvePlugin {
+    fn build(&self, app: &mut App) {
+        schedule::configure(app);
+        app.register_required_components::<CageRig, Applied>()
+            .init_resource::<Solves>()
+            .register_type::<SolveStats>()
+            .init_resource::<SolveStats>()
+            .add_systems(
+                PostUpdate,
+                (drop_swapped, start_solves, collect_solves, apply_solves)
+                    .chain()
+                    .in_set(CageSystems::Solve),
+            );
+    }
+}
+
+/// What a rig is bound with: the binding in use (the last good one during a re-solve), the
+/// sockets bound with it, and the per-frame check made for it. Read by the deform, socket and
+/// validate stages.
+#[derive(Component, Debug)]
+pub(crate) struct Bound {
+    /// The mesh's weights.
+    pub binding: Arc<Binding>,
+    /// The sockets bound with it.
+    pub sockets: Arc<BoundSockets>,
+    /// Per-frame containment checks for the bound mesh (made for its binding, so that poses
+    /// that cannot have problems are skipped).
+    pub check: Arc<PoseCheck>,
+}
+
+/// The sockets a rig's binding was made with: their names and definitions (in name order) and
+/// the binding of their frame points, three rows per socket.
+#[derive(Debug)]
+pub(crate) struct BoundSockets {
+    /// Names, sorted.
+    pub names: Vec<String>,
+    /// The sockets, in the same order.
+    pub sockets: Vec<Socket>,
+    /// The frame points' weights.
+    pub binding: Binding,
+}
+
+impl BoundSockets {
+    /// The index of socket `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.binary_search_by(|n| n.as_str().cmp(name)).ok()
+    }
+}
+
+/// The asset version last handed to a rig, bound or failed: each is handed once (a failed solve
+/// is not retried until the file changes).
+#[derive(Component, Debug, Default)]
+struct Applied(Option<(AssetId<CageAsset>, u64)>);
+
+/// Drops the binding of a rig whose handle was swapped for another file's (a costume change):
+/// nothing of the old one applies. The mesh keeps its last shape until the new file binds.
+fn drop_swapped(mut commands: Commands, rigs: Query<(Entity, &CageRig, Has<Bound>, &Applied)>) {
+    for (entity, rig, bound, applied) in &rigs {
+        if bound && applied.0.is_some_and(|(id, _)| id != rig.asset.id()) {
+            commands.entity(entity).remove::<(Bound, RigBinding)>();
+        }
+    }
+}
 
 /// What a finished solve gives every rig of one asset version: rigs sharing a cage file share one
 /// solve, one weight table and, if it failed, one error.
 #[derive(Clone)]
 struct Solved {
     version: u64,
-    result: Result<Bound, Arc<CageRigError>>,
+    result: Result<Finished, Arc<CageRigError>>,
 }
 
 /// A finished binding as rigs take it.
 #[derive(Clone)]
-struct Bound {
+struct Finished {
     /// The mesh's weights.
     binding: Arc<Binding>,
     /// The sockets' frame points' weights.
@@ -63,7 +138,7 @@ struct Running {
 /// Solves per cage asset: at most one running (for the newest version seen), and the last result;
 /// and the cancelled ones still finishing their current step.
 #[derive(Resource, Default)]
-pub(super) struct Solves {
+pub(crate) struct Solves {
     running: HashMap<AssetId<CageAsset>, Running>,
     done: HashMap<AssetId<CageAsset>, Solved>,
     stopping: Vec<Running>,
@@ -105,7 +180,7 @@ fn spawn_solve(asset: &CageAsset, version: u64) -> Running {
     let (points, triangles) = (asset.bound_points(), asset.triangles.clone());
     let mesh_vertices = asset.positions.len();
     let (names, sockets) = asset
-        .parts
+        .rigging
         .sockets
         .iter()
         .map(|(name, socket)| (name.clone(), *socket))
@@ -141,19 +216,19 @@ fn spawn_solve(asset: &CageAsset, version: u64) -> Running {
 
 /// Marks rigs whose binding is older than their asset as solving, starts the asset's solve when
 /// none is done or running for its current version, and shows the running solve's progress.
-pub(super) fn start_solves(
-    mut rigs: Query<(&CageRig, &RigState, &mut RigStatus)>,
+fn start_solves(
+    mut rigs: Query<(&CageRig, &Applied, &mut RigStatus)>,
     assets: Res<Assets<CageAsset>>,
     versions: Res<CageVersions>,
     mut solves: ResMut<Solves>,
     mut stats: ResMut<SolveStats>,
 ) {
-    for (rig, state, mut status) in &mut rigs {
+    for (rig, applied, mut status) in &mut rigs {
         let id = rig.asset.id();
         let version = versions.get(id);
         // Version 0: the asset arrived this frame and is counted the next (Bevy announces it
         // after the plugin's stages).
-        if version == 0 || state.bound == Some((id, version)) {
+        if version == 0 || applied.0 == Some((id, version)) {
             continue;
         }
         let Some(asset) = assets.get(id) else {
@@ -185,7 +260,7 @@ pub(super) fn start_solves(
 /// Forgets the results and cancels the solves of assets no longer in use (or of versions no
 /// longer current), then polls the running solves: a finished one becomes the asset's result if
 /// it is still current.
-pub(super) fn collect_solves(
+fn collect_solves(
     mut solves: ResMut<Solves>,
     mut stats: ResMut<SolveStats>,
     assets: Res<Assets<CageAsset>>,
@@ -247,7 +322,7 @@ pub(super) fn collect_solves(
                     solve_seconds: solve.map_or(0.0, |s| s.seconds),
                     bind_seconds: report.map_or(0.0, |r| r.seconds),
                 };
-                Bound {
+                Finished {
                     binding,
                     sockets: Arc::new(sockets),
                     check: Arc::new(check),
@@ -267,9 +342,9 @@ pub(super) fn collect_solves(
 }
 
 /// Gives each rig whose binding is out of date its asset's finished result.
-pub(super) fn apply_solves(
+fn apply_solves(
     mut commands: Commands,
-    mut rigs: Query<(Entity, &CageRig, &mut RigState, &mut RigStatus)>,
+    mut rigs: Query<(Entity, &CageRig, &Prepared, &mut Applied, &mut RigStatus)>,
     assets: Res<Assets<CageAsset>>,
     solves: Res<Solves>,
     mut meshes: ResMut<Assets<Mesh>>,
@@ -278,18 +353,25 @@ pub(super) fn apply_solves(
     mut warnings: MessageWriter<RigWarning>,
     mut ready: MessageWriter<RigReady>,
 ) {
-    for (entity, rig, mut state, mut status) in &mut rigs {
+    for (entity, rig, prepared, mut applied, mut status) in &mut rigs {
         let id = rig.asset.id();
         let (Some(solved), Some(asset)) = (solves.done.get(&id), assets.get(id)) else {
             continue;
         };
-        if state.bound == Some((id, solved.version)) {
+        if applied.0 == Some((id, solved.version)) {
             continue;
         }
-        state.bound = Some((id, solved.version));
+        applied.0 = Some((id, solved.version));
         match &solved.result {
-            Ok(bound) => {
-                commands.entity(entity).insert(bound.info.clone());
+            Ok(finished) => {
+                commands.entity(entity).insert((
+                    finished.info.clone(),
+                    Bound {
+                        binding: finished.binding.clone(),
+                        sockets: finished.sockets.clone(),
+                        check: finished.check.clone(),
+                    },
+                ));
                 for problem in &asset.warnings {
                     problems.write(CageProblem {
                         entity,
@@ -297,21 +379,19 @@ pub(super) fn apply_solves(
                         kind: problem.clone(),
                     });
                 }
-                for message in asset.warning_messages() {
-                    warnings.write(RigWarning { entity, message });
+                for (kind, message) in asset.warning_messages() {
+                    warnings.write(RigWarning {
+                        entity,
+                        kind,
+                        message,
+                    });
                 }
                 // Every new binding is of a new file or version, whose mesh (triangles, UVs, even
                 // the vertex count) may differ: the rig's own mesh is rebuilt from it.
-                if let Some(handle) = &state.mesh {
+                if let Some(handle) = &prepared.mesh {
                     meshes.insert(handle.id(), build_mesh(asset)).ok();
                 }
-                state.pose_check = Some(bound.check.clone());
-                state.clearance = Clearance::default();
-                state.binding = Some(bound.binding.clone());
-                state.sockets = Some(bound.sockets.clone());
-                state.dirty = true;
-                state.revalidate = true;
-                *status = match &state.refused {
+                *status = match &prepared.refused {
                     Some(error) => RigStatus::Stale {
                         error: error.clone(),
                     },

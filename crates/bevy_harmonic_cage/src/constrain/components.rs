@@ -1,44 +1,8 @@
-//! The components that put the file's named parts to work, each on a child entity of the rig:
-//! [`CageSocket`] (the plugin places it where the deformation puts a socket), [`CageHandle`] (it
-//! places a group) and [`CageIk`] (a chain of groups reaching for it); and [`SpringsOff`], on the
-//! rig itself, which holds its file's springs still. The stages that use them are
-//! `rig::sockets`, `rig::handles`, `rig::ik` and `rig::springs`.
+//! The components that constrain a rig's pose: [`CageHandle`] (a child entity that places a
+//! group of the file) and [`CageIk`] (a child entity a chain of groups reaches for), and
+//! [`SpringsOff`], on the rig itself, which holds its file's springs still.
 
 use bevy::prelude::*;
-
-/// A socket of the rig's file on a child entity of the rig: the plugin writes the entity's
-/// `Transform` (relative to the rig) each frame the pose changes, from the deformation: the socket
-/// point's deformed position, the rotation of the deformation's local frame there (at rest, the
-/// socket's direction), and, if `scale` is set, its stretch along and across that direction. It
-/// is written after [`CageSystems::Deform`](crate::CageSystems::Deform) and before Bevy's
-/// transform propagation, so a sprite parented to it is drawn at the socket the same frame.
-/// The `Transform`'s `z` is the game's.
-#[derive(Component, Reflect, Debug, Clone, PartialEq)]
-#[reflect(Component)]
-#[require(Transform)]
-pub struct CageSocket {
-    /// The socket's name in the file (`sockets: { "grip_r": ... }`).
-    pub name: String,
-    /// Whether the deformation's stretch is written into the `Transform`'s scale (off: the scale
-    /// is the game's).
-    pub scale: bool,
-}
-
-impl CageSocket {
-    /// The socket `name`, its scale left to the game.
-    pub fn new(name: impl Into<String>) -> Self {
-        Self {
-            name: name.into(),
-            scale: false,
-        }
-    }
-
-    /// Writes the deformation's stretch into the scale too.
-    pub fn with_scale(mut self) -> Self {
-        self.scale = true;
-        self
-    }
-}
 
 /// A handle on a group of the rig's file, on a child entity of the rig: its `Transform`
 /// (relative to the rig) places the group rigidly, its translation where the group's rest
@@ -89,6 +53,10 @@ impl CageHandle {
 /// groups go `weight` of the way from the pose to the solution. Applied in
 /// [`CageSystems::Constrain`](crate::CageSystems::Constrain), after the handles.
 ///
+/// Joint limits keep a chain to the poses its art allows: [`CageIk::limits`] bounds a two-bone
+/// chain's bend and an aim's direction, so a target the chain may not reach (an arm asked to
+/// point through the face) is reached as near as the limits allow, without a fold.
+///
 /// A chain spawned without a `Transform` of its own (the identity) starts with its target at the
 /// end group's rest centroid.
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
@@ -99,8 +67,11 @@ pub struct CageIk {
     pub chain: Vec<String>,
     /// Which way the middle joint bends, seen from the root looking at the target: positive to
     /// the left (counter-clockwise), negative to the right, `0.0` (the default) the side the rest
-    /// pose bends to (a knee drawn bent forward keeps bending forward). Only its sign counts.
+    /// pose bends to (a knee drawn bent forward keeps bending forward). Only its sign counts. A
+    /// system may flip it at any time ([`CageIk::set_bend`]); the next frame bends the other way.
     pub bend: f32,
+    /// The joint limits, radians: `None` (the default) for none.
+    pub limits: Option<JointLimits>,
     /// How far the chain goes from the animated pose to the solution: 0 to 1 (the default).
     pub weight: f32,
     /// Whether the plugin has placed a chain spawned at the identity at its end's rest.
@@ -119,6 +90,7 @@ impl CageIk {
         Self {
             chain: vec![root.into(), middle.into(), end.into()],
             bend: 0.0,
+            limits: None,
             weight: 1.0,
             placed: false,
         }
@@ -129,6 +101,7 @@ impl CageIk {
         Self {
             chain: vec![root.into(), end.into()],
             bend: 0.0,
+            limits: None,
             weight: 1.0,
             placed: false,
         }
@@ -150,6 +123,56 @@ impl CageIk {
     pub fn with_weight(mut self, weight: f32) -> Self {
         self.weight = weight;
         self
+    }
+
+    /// The same chain within `limits`.
+    pub fn with_limits(mut self, limits: JointLimits) -> Self {
+        self.limits = Some(limits);
+        self
+    }
+
+    /// Bends to the left for `side > 0`, to the right for `side < 0`, as the rest pose does for
+    /// `0` (in place, for a system that switches sides as the character turns).
+    pub fn set_bend(&mut self, side: f32) {
+        self.bend = side;
+    }
+}
+
+/// Limits on a [`CageIk`] chain, in radians. Each range is `(least, most)`; a range given the
+/// wrong way round is read the right way round.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq)]
+pub enum JointLimits {
+    /// A two-bone chain's bend at its middle joint: 0 with the bones in line, up to pi folded
+    /// back, on the side [`CageIk::bend`] names. A target too near for the most bend, or too far
+    /// for the least, is reached as near as the range allows, along the root-target line (a knee
+    /// kept from locking straight: `Bend(0.1, 2.6)`).
+    Bend(f32, f32),
+    /// An aim's direction, turned from the end's direction in the rest pose (counter-clockwise
+    /// positive): a target outside the range is aimed at as near as the range allows, by the
+    /// smaller turn (an arm kept on its own side of the body: `Aim(-1.5, 0.25)`).
+    Aim(f32, f32),
+}
+
+impl JointLimits {
+    /// The range, least first, within what the angle can be (a bend within `0..=pi`).
+    pub(crate) fn range(self) -> (f32, f32) {
+        let ordered = |a: f32, b: f32| {
+            let (a, b) = (
+                if a.is_finite() { a } else { 0.0 },
+                if b.is_finite() { b } else { 0.0 },
+            );
+            (a.min(b), a.max(b))
+        };
+        match self {
+            JointLimits::Bend(a, b) => {
+                let (a, b) = ordered(a, b);
+                (
+                    a.clamp(0.0, std::f32::consts::PI),
+                    b.clamp(0.0, std::f32::consts::PI),
+                )
+            }
+            JointLimits::Aim(a, b) => ordered(a, b),
+        }
     }
 }
 

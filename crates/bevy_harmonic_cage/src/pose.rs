@@ -1,14 +1,26 @@
-//! The cage pose as Bevy animates it: each clip of a cage file is an [`AnimationClip`] (the
-//! labelled sub-asset `FILE#Clip/NAME`) holding one [`CagePoseCurve`], and every clip of the file
-//! sits under the root of one [`AnimationGraph`] (`FILE#Graph`). Bevy's `AnimationPlayer`,
-//! `AnimationGraph` and `AnimationTransitions` then play, blend, layer and crossfade cage poses
-//! exactly as they do transforms, and fire a clip's events at its times.
+//! The cage pose, and how Bevy animates it.
+//!
+//! A rig has two poses, one point per cage vertex each: [`CagePose`], what animation and game
+//! code write (the input), and [`ConstrainedPose`], what the constraint stage makes of it
+//! (handles, IK, springs; the output, which the mesh is deformed with). Keeping them apart makes
+//! the constrained pose a function of the animated one: nothing a constraint did sticks once the
+//! constraint is gone, and a game reads either.
+//!
+//! Each clip of a cage file is an [`AnimationClip`] (the labelled sub-asset `FILE#Clip/NAME`)
+//! holding one [`CagePoseCurve`], and every clip of the file sits under the root of one
+//! [`AnimationGraph`] (`FILE#Graph`). Bevy's `AnimationPlayer`, `AnimationGraph` and
+//! `AnimationTransitions` then play, blend, layer and crossfade cage poses exactly as they do
+//! transforms, and fire a clip's events at its times.
 //!
 //! A pose is a list of points, blended point by point: a blend of two clips at weight `w` is the
 //! linear blend of their poses; an additive layer adds its pose times its weight (so an additive
 //! clip is authored as offsets from zero). The curve samples a clip the way the file defines it
 //! ([`Clip::sample`]: linear between keys, wrapped for looping clips), so Bevy plays the same poses
 //! `harmonic-cage validate` checked.
+//!
+//! A curve animates one target: [`cage_pose_target`] (a rig's own pose, the one every rig
+//! carries unless the game gives it another) or [`cage_pose_target_named`] (one of several poses
+//! a single `AnimationPlayer` drives: the parts of one character, each its own target).
 
 use std::any::{Any, TypeId};
 use std::sync::Arc;
@@ -20,13 +32,43 @@ use bevy::math::curve::Interval;
 use bevy::prelude::*;
 use harmonic_cage_rig::Clip;
 
-use crate::components::CagePose;
+/// The animated pose of a rig: one point per cage vertex, what clips, game code and the editor
+/// write. Starts as the rest cage, and becomes the rest cage again when a reload changes the
+/// cage's vertex count. A pose of any other wrong length is reported as a
+/// [`RigFailed`](crate::RigFailed) message and replaced by the rest pose. The constraint stage
+/// reads it and never writes it; the mesh follows [`ConstrainedPose`].
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub struct CagePose(pub Vec<Vec2>);
 
-/// The animation target every cage clip animates: the [`CagePose`] of the entity that carries this
-/// id (the plugin gives every [`CageRig`](crate::CageRig) it, with `AnimatedBy` naming the rig
-/// itself, so an `AnimationPlayer` on the rig plays its clips).
+/// The pose the mesh is deformed with: the [`CagePose`] after the rig's
+/// [`CageHandle`](crate::CageHandle)s, [`CageIk`](crate::CageIk) chains and springs, written by
+/// [`CageSystems::Constrain`](crate::CageSystems::Constrain) every frame the result changes (a
+/// rig with none of them gets its `CagePose` as it is, the same frame). Read it after that set:
+/// the sockets, the containment check and the debug drawing all see this pose. Writing it is the
+/// constraint stage's business (whatever else writes it is overwritten).
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub struct ConstrainedPose(pub Vec<Vec2>);
+
+/// The name every cage pose target starts from.
+const TARGET: &str = "bevy_harmonic_cage::CagePose";
+
+/// The animation target of a rig's own pose: the [`CagePose`] of the entity that carries this id
+/// (every [`CageRig`](crate::CageRig) does unless the game inserts another id, with `AnimatedBy`
+/// naming the rig itself, so an `AnimationPlayer` on the rig plays its clips). The clips a file's
+/// loader makes animate it.
 pub fn cage_pose_target() -> AnimationTargetId {
-    AnimationTargetId::from_name(&Name::new("bevy_harmonic_cage::CagePose"))
+    AnimationTargetId::from_name(&Name::new(TARGET))
+}
+
+/// The animation target of a pose named `name`: for several poses driven by one
+/// `AnimationPlayer` (the parts of one character, each a rig whose `AnimatedBy` names the same
+/// player), each rig carries its own id and a clip holds one curve per target
+/// ([`CagePoseCurve::add_to`]). Distinct names give distinct targets, none equal to
+/// [`cage_pose_target`].
+pub fn cage_pose_target_named(name: &str) -> AnimationTargetId {
+    AnimationTargetId::from_iter([TARGET, name])
 }
 
 /// One clip of a cage file as an [`AnimationCurve`] over the rig's [`CagePose`]: the file's keys,
@@ -52,8 +94,14 @@ impl CagePoseCurve {
     /// An [`AnimationClip`] holding this curve for [`cage_pose_target`], as long as the clip.
     pub fn into_animation_clip(self) -> AnimationClip {
         let mut clip = AnimationClip::default();
-        clip.add_curve_to_target(cage_pose_target(), self);
+        self.add_to(&mut clip, cage_pose_target());
         clip
+    }
+
+    /// Adds this curve to `clip`, animating `target` (one clip may hold a curve per target: the
+    /// poses of several rigs that one `AnimationPlayer` drives).
+    pub fn add_to(self, clip: &mut AnimationClip, target: AnimationTargetId) {
+        clip.add_curve_to_target(target, self);
     }
 }
 

@@ -18,13 +18,13 @@ const GROUP_COLOUR: Color = Color::srgb(0.16, 0.63, 0.24);
 
 /// A marker for each of the file's sockets, under the player.
 pub(super) fn spawn_markers(commands: &mut Commands, player: Entity, asset: &CageAsset) {
-    for name in asset.parts.sockets.keys() {
+    for name in asset.rigging.sockets.keys() {
         commands.spawn((SocketMarker, CageSocket::new(name.clone()), ChildOf(player)));
     }
 }
 
 /// Draws the sockets (a ring and an arrow along the direction) and the selected group.
-pub(super) fn draw_parts(
+pub(super) fn draw_rigging(
     mut gizmos: Gizmos,
     editor: Res<Editor>,
     markers: Query<&GlobalTransform, With<SocketMarker>>,
@@ -44,7 +44,7 @@ pub(super) fn draw_parts(
     };
     // The smallest group holding the selected vertex (a hand rather than its arm).
     let group = asset
-        .parts
+        .rigging
         .groups
         .values()
         .filter(|vertices| vertices.contains(&editor.selected))

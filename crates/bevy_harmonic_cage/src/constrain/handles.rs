@@ -1,21 +1,19 @@
-//! The handle stage (in [`CageSystems::Constrain`](super::CageSystems::Constrain)): moves the
+//! Handles (in [`CageSystems::Constrain`](crate::CageSystems::Constrain), first): move the
 //! groups that [`CageHandle`] children of a rig hold, after animation and game code have written
 //! the frame's pose and before it is deformed.
 //!
 //! A handle places its group rigidly: vertex `v` of the group goes to `t + R (rest_v - c)`, `c`
 //! the group's rest centroid and `t`, `R` the handle's translation and rotation in the rig's space,
 //! and the pose moves `weight` of the way from the animated position to there. It works on the
-//! constraint stage's buffer (see `rig::constrain`), so the result is a function of the animated
+//! constraint stage's buffer (see [`super`]), so the result is a function of the animated
 //! pose and the handles.
 
 use bevy::prelude::*;
 
-use super::constrain::{
-    ConstrainedRigs, StartsAtRest, blend_factor, for_each_constrained, rest_centroid,
-};
+use super::components::CageHandle;
+use super::{ConstrainedRigs, StartsAtRest, blend_factor, for_each_constrained, rest_centroid};
 use crate::asset::CageAsset;
-use crate::messages::PartWarnings;
-use crate::parts::CageHandle;
+use crate::messages::{ChildWarnings, WarningKind};
 
 impl StartsAtRest for CageHandle {
     fn placed(&self) -> bool {
@@ -28,7 +26,7 @@ impl StartsAtRest for CageHandle {
 
     /// The group's rest centroid, about which the handle turns it.
     fn rest_point(&self, asset: &CageAsset) -> Option<Vec2> {
-        let group = asset.parts.groups.get(&self.group)?;
+        let group = asset.rigging.groups.get(&self.group)?;
         Some(rest_centroid(asset, group))
     }
 }
@@ -37,24 +35,34 @@ pub(super) fn apply_handles(
     mut rigs: ConstrainedRigs,
     handles: Query<(Entity, &CageHandle, &Transform)>,
     assets: Res<Assets<CageAsset>>,
-    mut warnings: PartWarnings,
+    mut warnings: ChildWarnings,
 ) {
     for_each_constrained(&mut rigs, &assets, |rig, asset, children, out| {
         for (entity, handle, transform) in handles.iter_many(children) {
             let at = transform.translation.truncate();
-            let group = asset.parts.groups.get(&handle.group);
+            let group = asset.rigging.groups.get(&handle.group);
             let Some(group) = group.filter(|_| at.is_finite()) else {
-                let message = match group {
-                    None => format!(
-                        "{}: handle `{}` (on entity {entity}) names a group the file does not have",
-                        asset.name, handle.group
+                let (kind, message) = match group {
+                    None => (
+                        WarningKind::UnknownGroup {
+                            group: handle.group.clone(),
+                        },
+                        format!(
+                            "{}: handle `{}` (on entity {entity}) names a group the file does not \
+                             have",
+                            asset.name, handle.group
+                        ),
                     ),
-                    Some(_) => format!(
-                        "{}: handle `{}` (on entity {entity}) is not at a finite place: not applied",
-                        asset.name, handle.group
+                    Some(_) => (
+                        WarningKind::NotFinite,
+                        format!(
+                            "{}: handle `{}` (on entity {entity}) is not at a finite place: not \
+                             applied",
+                            asset.name, handle.group
+                        ),
                     ),
                 };
-                warnings.once(rig, entity, message);
+                warnings.once(rig, entity, kind, message);
                 continue;
             };
             let weight = blend_factor(handle.weight);

@@ -1,4 +1,4 @@
-//! The spring stage (in [`CageSystems::Constrain`](super::CageSystems::Constrain), last): the
+//! Springs (in [`CageSystems::Constrain`](crate::CageSystems::Constrain), last): the
 //! file's springs make their groups' vertices trail the pose as the rig moves, in the world, so a
 //! rig that walks, turns or is carried swings its hair or scarf behind it.
 //!
@@ -15,20 +15,58 @@
 use bevy::math::Affine3A;
 use bevy::prelude::*;
 
+use super::Constraining;
+use super::components::SpringsOff;
 use crate::asset::CageAsset;
-use crate::components::{CageRig, RigState, SpringMotion};
-use crate::parts::SpringsOff;
+use crate::prepare::Prepared;
+use crate::rig::CageRig;
 
 /// The springs' time step, in seconds.
 pub const STEP: f32 = 1.0 / 240.0;
 /// The most steps one frame advances (a quarter of a second).
 pub const MOST_STEPS: u32 = 60;
 
-/// The rig's placement in the world now: its parent's last propagated placement and its own
-/// `Transform` as it is this frame (a rig moved in `Update` is followed the same frame).
-fn placement(transform: &Transform, parent: Option<&GlobalTransform>) -> Affine3A {
-    let own = transform.compute_affine();
-    parent.map_or(own, |p| p.affine() * own)
+/// The motion of a rig's springs: per sprung cage vertex, its stiffness and damping, and its
+/// position, velocity and last target in world space.
+#[derive(Component, Debug, Default)]
+pub(crate) struct SpringMotion {
+    /// The asset and version the springs were started for.
+    started_for: Option<(AssetId<CageAsset>, u64)>,
+    /// Each sprung cage vertex, with its spring's stiffness and damping.
+    vertices: Vec<(usize, f32, f32)>,
+    /// Where each is, in the world.
+    position: Vec<Vec2>,
+    /// How fast each moves.
+    velocity: Vec<Vec2>,
+    /// Where the pose put each last frame.
+    target: Vec<Vec2>,
+    /// Time not yet stepped (less than a step).
+    carry: f32,
+}
+
+/// Most ancestors a rig's placement is composed through (a deeper hierarchy is a cycle or a
+/// mistake; the springs then see the placement up to there).
+const MOST_ANCESTORS: usize = 64;
+
+/// The rig's placement in the world as of this frame: its own `Transform` composed with every
+/// ancestor's, as they are now (Bevy propagates `GlobalTransform` only after the plugin's stages,
+/// so the propagated one is last frame's: a rig carried by a moving parent would swing a frame
+/// late).
+fn placement(
+    transform: &Transform,
+    child_of: Option<&ChildOf>,
+    ancestors: &Query<(&Transform, Option<&ChildOf>)>,
+) -> Affine3A {
+    let mut world = transform.compute_affine();
+    let mut up = child_of.map(ChildOf::parent);
+    for _ in 0..MOST_ANCESTORS {
+        let Some((transform, child_of)) = up.and_then(|parent| ancestors.get(parent).ok()) else {
+            break;
+        };
+        world = transform.compute_affine() * world;
+        up = child_of.map(ChildOf::parent);
+    }
+    world
 }
 
 fn to_world(placement: &Affine3A, p: Vec2) -> Vec2 {
@@ -39,8 +77,8 @@ fn to_world(placement: &Affine3A, p: Vec2) -> Vec2 {
 /// pose puts it.
 fn start(motion: &mut SpringMotion, asset: &CageAsset, pose: &[Vec2], placement: &Affine3A) {
     let mut sprung = std::collections::BTreeMap::new();
-    for (group, spring) in &asset.parts.springs {
-        for &v in asset.parts.groups.get(group).into_iter().flatten() {
+    for (group, spring) in &asset.rigging.springs {
+        for &v in asset.rigging.groups.get(group).into_iter().flatten() {
             sprung.insert(v, (spring.stiffness, spring.damping));
         }
     }
@@ -61,39 +99,41 @@ pub(super) fn apply_springs(
         &CageRig,
         &Transform,
         Option<&ChildOf>,
-        &mut RigState,
+        &Prepared,
+        &mut Constraining,
+        &mut SpringMotion,
         Has<SpringsOff>,
     )>,
-    parents: Query<&GlobalTransform>,
+    ancestors: Query<(&Transform, Option<&ChildOf>)>,
     assets: Res<Assets<CageAsset>>,
 ) {
     let dt = time.delta_secs();
-    for (rig, transform, child_of, mut state, springs_off) in &mut rigs {
+    for (rig, transform, child_of, prepared, mut buffer, mut motion, springs_off) in &mut rigs {
         if springs_off {
             // Held still: they start afresh on the pose when let go.
-            state.springs.started_for = None;
+            if motion.started_for.is_some() {
+                motion.started_for = None;
+            }
             continue;
         }
-        if !state.constraining {
+        if !buffer.active {
             continue;
         }
         let Some(asset) = assets
             .get(&rig.asset)
-            .filter(|a| !a.parts.springs.is_empty())
+            .filter(|a| !a.rigging.springs.is_empty())
         else {
             continue;
         };
-        let parent = child_of.and_then(|c| parents.get(c.parent()).ok());
-        let placement = placement(transform, parent);
+        let placement = placement(transform, child_of, &ancestors);
         let inverse = placement.inverse();
         if !placement.is_finite() || !inverse.is_finite() {
             continue; // a rig scaled to nothing has no world to swing in
         }
-        let state = &mut *state;
-        let motion = &mut state.springs;
-        if motion.started_for != state.prepared {
-            start(motion, asset, &state.working, &placement);
-            motion.started_for = state.prepared;
+        let (working, motion) = (&mut buffer.working, &mut *motion);
+        if motion.started_for != prepared.version {
+            start(motion, asset, working, &placement);
+            motion.started_for = prepared.version;
         }
         // The frame's steps, and where each falls in the frame (for the target's interpolation).
         let ahead = motion.carry + dt.max(0.0);
@@ -105,7 +145,7 @@ pub(super) fn apply_springs(
             ahead - steps as f32 * STEP
         };
         for (i, &(v, k, c)) in motion.vertices.iter().enumerate() {
-            let (from, to) = (motion.target[i], to_world(&placement, state.working[v]));
+            let (from, to) = (motion.target[i], to_world(&placement, working[v]));
             let (mut x, mut u) = (motion.position[i], motion.velocity[i]);
             for s in 0..steps {
                 let at = if dt > 0.0 {
@@ -120,7 +160,7 @@ pub(super) fn apply_springs(
             motion.position[i] = x;
             motion.velocity[i] = u;
             motion.target[i] = to;
-            state.working[v] = to_world(&inverse, x);
+            working[v] = to_world(&inverse, x);
         }
     }
 }

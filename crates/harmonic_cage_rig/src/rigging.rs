@@ -71,7 +71,7 @@ impl Socket {
 
 /// The groups, sockets and springs of a rig, by name.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Parts {
+pub struct Rigging {
     /// Cage vertex indices by group name, in the file's order.
     pub groups: BTreeMap<String, Vec<usize>>,
     /// Sockets by name.
@@ -103,7 +103,7 @@ pub const MAX_NAME_LENGTH: usize = 64;
 /// bytes, groups non-empty with every index a cage vertex and none twice, sockets finite, inside
 /// the rest cage (not on its boundary) and with a non-zero direction. The first problem as
 /// `(part, problem)`, `part` as the file names it (`group `hand_r``, `socket `grip``).
-pub(crate) fn parts(file: &CageFile, cage: &Cage) -> Result<Parts, (String, String)> {
+pub(crate) fn rigging(file: &CageFile, cage: &Cage) -> Result<Rigging, (String, String)> {
     let named = |kind: &str, name: &str| -> Result<String, (String, String)> {
         let part = format!("{kind} `{name}`");
         if name.is_empty() || name.len() > MAX_NAME_LENGTH {
@@ -213,7 +213,7 @@ pub(crate) fn parts(file: &CageFile, cage: &Cage) -> Result<Parts, (String, Stri
             },
         );
     }
-    Ok(Parts {
+    Ok(Rigging {
         groups,
         sockets,
         springs,

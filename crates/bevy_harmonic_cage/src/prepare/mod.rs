@@ -1,9 +1,13 @@
-//! The label stage ([`CageSystems::Label`](super::CageSystems::Label)): counts the versions of
-//! each cage asset as Bevy announces them, and gets every rig ready to be posed before anything
-//! is solved: its own mesh (rigs sharing a file must not share a mesh, since each is deformed
-//! differently), a rest pose, and a word to the game when the file failed to load or a pose of
-//! the wrong length was written. Starting the solves is the solve stage's work; this stage only
-//! counts the versions it reads.
+//! The prepare stage ([`CageSystems::Prepare`](crate::CageSystems::Prepare)): counts the versions
+//! of each cage asset as Bevy announces them, and gets every rig ready to be posed before
+//! anything is solved: its own mesh (rigs sharing a file must not share a mesh, since each is
+//! deformed differently), a rest pose, and a word to the game when the file failed to load or a
+//! pose of the wrong length was written. Starting the solves is the solve stage's work; this
+//! stage only counts the versions it reads.
+//!
+//! What it keeps on a rig is [`Prepared`]; the later stages read it (the version a rig is
+//! prepared for, its own mesh, whether the file's newest version was refused), and only this
+//! stage writes it.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -13,22 +17,58 @@ use bevy::mesh::{Indices, Mesh2d, PrimitiveTopology};
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
-use crate::components::{CagePose, CageRig, RigBinding, RigState, RigStatus};
 use crate::error::CageRigError;
 use crate::messages::RigFailed;
+use crate::pose::CagePose;
+use crate::rig::{CageRig, RigStatus};
+use crate::schedule::{self, CageSystems};
+
+/// The prepare stage: the versions of each cage asset, and each rig's own mesh and rest pose, in
+/// [`CageSystems::Prepare`].
+pub struct CagePreparePlugin;
+
+impl Plugin for CagePreparePlugin {
+    fn build(&self, app: &mut App) {
+        schedule::configure(app);
+        app.register_required_components::<CageRig, Prepared>()
+            .init_resource::<CageVersions>()
+            .add_systems(
+                PostUpdate,
+                (track_versions, prepare_rigs)
+                    .chain()
+                    .in_set(CageSystems::Prepare),
+            );
+    }
+}
+
+/// What the prepare stage keeps on a rig: read by the later stages, written by this one only.
+#[derive(Component, Debug, Default)]
+pub(crate) struct Prepared {
+    /// The mesh this rig owns (its `Mesh2d`, which the deform stage rewrites in place).
+    pub mesh: Option<Handle<Mesh>>,
+    /// The asset and version the mesh and pose were last prepared for.
+    pub version: Option<(AssetId<CageAsset>, u64)>,
+    /// The rest pose of the version last prepared: a pose still equal to it follows the rest cage
+    /// of the next version.
+    rest: Vec<Vec2>,
+    /// The failed load of the rig's file last reported (so that it is reported once), while the
+    /// file's newest version is refused: a binding of an older version that finishes meanwhile
+    /// is [`RigStatus::Stale`].
+    pub refused: Option<Arc<CageRigError>>,
+}
 
 /// Versions of each cage asset: bumped whenever it is (re)loaded, so rigs know when to re-solve.
 #[derive(Resource, Default)]
-pub(super) struct CageVersions(HashMap<AssetId<CageAsset>, u64>);
+pub(crate) struct CageVersions(HashMap<AssetId<CageAsset>, u64>);
 
 impl CageVersions {
     /// The asset's current version (0: not announced yet).
-    pub(super) fn get(&self, id: AssetId<CageAsset>) -> u64 {
+    pub(crate) fn get(&self, id: AssetId<CageAsset>) -> u64 {
         self.0.get(&id).copied().unwrap_or(0)
     }
 }
 
-pub(super) fn track_versions(
+fn track_versions(
     mut events: MessageReader<AssetEvent<CageAsset>>,
     mut versions: ResMut<CageVersions>,
 ) {
@@ -46,7 +86,7 @@ pub(super) fn track_versions(
 }
 
 /// A mesh for the rig's rest shape, kept in the main world so it can be rewritten every frame.
-pub(super) fn build_mesh(asset: &CageAsset) -> Mesh {
+pub(crate) fn build_mesh(asset: &CageAsset) -> Mesh {
     let positions: Vec<[f32; 3]> = asset.positions.iter().map(|p| [p.x, p.y, 0.0]).collect();
     let count = positions.len();
     let mut mesh = Mesh::new(
@@ -67,12 +107,12 @@ pub(super) fn build_mesh(asset: &CageAsset) -> Mesh {
 /// Gets each rig ready for the version of the file its handle points at: its own mesh, a pose
 /// for the current cage, and the word to the game when the file failed to load (at first, or
 /// on a reload while the last good version stays in use).
-pub(super) fn prepare_rigs(
+fn prepare_rigs(
     mut commands: Commands,
     mut rigs: Query<(
         Entity,
         &CageRig,
-        &mut RigState,
+        &mut Prepared,
         &mut RigStatus,
         &mut CagePose,
     )>,
@@ -87,13 +127,11 @@ pub(super) fn prepare_rigs(
     refused.clear();
     for (entity, rig, mut state, mut status, mut pose) in &mut rigs {
         let id = rig.asset.id();
-        if state.prepared.is_some_and(|(prepared, _)| prepared != id) {
+        if state.version.is_some_and(|(prepared, _)| prepared != id) {
             // The handle was swapped for another file's (a costume change): nothing of the old
-            // binding applies. The mesh keeps its last shape until the new file binds, and the
-            // pose starts again from the new rest cage.
-            state.forget_binding();
-            commands.entity(entity).remove::<RigBinding>();
-            state.prepared = None;
+            // binding applies (the solve stage drops it). The mesh keeps its last shape until the
+            // new file binds, and the pose starts again from the new rest cage.
+            state.version = None;
             state.rest.clear();
             pose.0.clear();
             *status = RigStatus::Pending;
@@ -135,7 +173,7 @@ pub(super) fn prepare_rigs(
             state.mesh = Some(handle);
         }
         let current = (id, versions.get(id));
-        let fresh = state.prepared != Some(current);
+        let fresh = state.version != Some(current);
         if pose.0.len() != asset.cage.len() {
             // An empty pose (a new rig) or one sized for the cage before a reload is expected;
             // any other length was written by game code, and is reported before it is replaced.
@@ -157,7 +195,7 @@ pub(super) fn prepare_rigs(
                 pose.0 = rest.clone();
             }
             state.rest = rest;
-            state.prepared = Some(current);
+            state.version = Some(current);
         }
     }
 }
@@ -166,7 +204,7 @@ pub(super) fn prepare_rigs(
 /// `set_status` with the shared error.
 fn report_refused(
     entity: Entity,
-    state: &mut RigState,
+    state: &mut Prepared,
     load: &Arc<AssetLoadError>,
     failed: &mut MessageWriter<RigFailed>,
     set_status: impl FnOnce(Arc<CageRigError>),

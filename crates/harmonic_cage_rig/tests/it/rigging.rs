@@ -35,7 +35,7 @@ fn the_characters_groups_and_sockets_are_read_by_name() {
         uvs: None,
     });
     let rig = Rig::from_file("character", explicit, None, &Limits::default()).unwrap();
-    let names: Vec<&str> = rig.parts.groups.keys().map(String::as_str).collect();
+    let names: Vec<&str> = rig.rigging.groups.keys().map(String::as_str).collect();
     assert_eq!(
         names,
         [
@@ -57,16 +57,16 @@ fn the_characters_groups_and_sockets_are_read_by_name() {
             "shoulder_r"
         ]
     );
-    assert_eq!(rig.parts.groups["hand_r"], [17, 18]);
+    assert_eq!(rig.rigging.groups["hand_r"], [17, 18]);
     // The IK chains' joints and the sprung ponytail.
-    assert_eq!(rig.parts.groups["hip_l"], [7, 11]);
-    assert_eq!(rig.parts.groups["knee_l"], [8]);
-    assert_eq!(rig.parts.groups["ponytail"], [23, 24]);
-    assert!(rig.parts.springs.contains_key("ponytail"));
-    let grip = rig.parts.sockets["grip_r"];
+    assert_eq!(rig.rigging.groups["hip_l"], [7, 11]);
+    assert_eq!(rig.rigging.groups["knee_l"], [8]);
+    assert_eq!(rig.rigging.groups["ponytail"], [23, 24]);
+    assert!(rig.rigging.springs.contains_key("ponytail"));
+    let grip = rig.rigging.sockets["grip_r"];
     assert_eq!(grip.at, Vec2::new(68.0, -3.0));
     assert!((grip.direction - Vec2::new(1.0, -1.0).normalize()).length() < 1e-6);
-    assert_eq!(rig.parts.sockets["head_top"].direction, Vec2::Y);
+    assert_eq!(rig.rigging.sockets["head_top"].direction, Vec2::Y);
 }
 
 #[test]
@@ -124,7 +124,7 @@ fn malformed_parts_are_refused_naming_the_part() {
     for (parts, said) in cases {
         let err = with(parts).unwrap_err();
         assert!(
-            matches!(err, CageFileError::Part { .. }) && err.to_string().starts_with(said),
+            matches!(err, CageFileError::Rigging { .. }) && err.to_string().starts_with(said),
             "{parts}: {err}"
         );
     }
@@ -164,13 +164,13 @@ fn parts_survive_a_write_and_a_read() {
         "groups: { \"left\": [5, 6, 7], \"right\": [1, 2] }, sockets: { \"tip\": (at: (0.5, 7.5), direction: (0.0, 2.0)), \"base\": (at: (1.2, 0.5)) }, springs: { \"left\": (stiffness: 80.0, damping: 4.5) }",
     )
     .unwrap();
-    assert_eq!(rig.parts.springs["left"].stiffness, 80.0);
-    assert_eq!(rig.parts.springs["left"].damping, 4.5);
+    assert_eq!(rig.rigging.springs["left"].stiffness, 80.0);
+    assert_eq!(rig.rigging.springs["left"].damping, 4.5);
     let again = parse("again", &rig.file.to_ron()).unwrap();
     assert_eq!(again, rig.file);
-    assert_eq!(rig.parts.groups["left"], [5, 6, 7]);
-    assert_eq!(rig.parts.sockets["tip"].direction, Vec2::Y);
-    assert_eq!(rig.parts.sockets["base"].direction, Vec2::X);
+    assert_eq!(rig.rigging.groups["left"], [5, 6, 7]);
+    assert_eq!(rig.rigging.sockets["tip"].direction, Vec2::Y);
+    assert_eq!(rig.rigging.sockets["base"].direction, Vec2::X);
 }
 
 proptest! {
@@ -198,7 +198,7 @@ proptest! {
         let inside = cage.locate(p, BOUNDARY_TOLERANCE * cage.diagonal()) == Location::Inside;
         prop_assert_eq!(result.is_ok(), inside, "({}, {}): {:?}", x, y, result.as_ref().err().map(|e| e.to_string()));
         if let Ok(rig) = result {
-            let socket = rig.parts.sockets["s"];
+            let socket = rig.rigging.sockets["s"];
             prop_assert!(socket.reach > 0.0);
             prop_assert!(f64::from(socket.reach) <= harmonic_cage_rig::SOCKET_REACH * cage.diagonal() + 1e-9);
             let [at, along, across] = socket.frame_points();

@@ -31,9 +31,9 @@ use bevy::animation::graph::{AnimationGraphHandle, AnimationNodeIndex};
 use bevy::platform::collections::HashSet;
 
 use crate::asset::CageAsset;
-use crate::components::CageRig;
-use crate::messages::RigWarning;
-use crate::rig::CageSystems;
+use crate::messages::{RigWarning, WarningKind};
+use crate::rig::{CageRig, RigStatus};
+use crate::schedule::{self, CageSystems};
 
 /// Plays clips of the rig's cage file into its [`CagePose`](crate::CagePose), through the rig's
 /// `AnimationPlayer` (added with it) and the file's graph (set by the player).
@@ -126,11 +126,12 @@ impl ClipPlayer {
 }
 
 /// Registers [`ClipPlayer`] and drives players in `PostUpdate`, in [`CageSystems::Animate`]
-/// (which [`CageRigPlugin`](crate::CageRigPlugin) orders before Bevy's `AnimationSystems`).
+/// (ordered before Bevy's `AnimationSystems`).
 pub struct CageClipPlugin;
 
 impl Plugin for CageClipPlugin {
     fn build(&self, app: &mut App) {
+        schedule::configure(app);
         app.register_type::<ClipPlayer>()
             .add_systems(PostUpdate, play_clips.in_set(CageSystems::Animate));
     }
@@ -154,6 +155,7 @@ fn play_clips(
     mut players: Query<(
         Entity,
         &CageRig,
+        &RigStatus,
         &mut ClipPlayer,
         &mut AnimationPlayer,
         Option<&AnimationGraphHandle>,
@@ -180,8 +182,10 @@ fn play_clips(
         }
     }
     let dt = time.delta_secs();
-    for (entity, rig, mut player, mut animation, graph) in &mut players {
-        if player.playing {
+    for (entity, rig, status, mut player, mut animation, graph) in &mut players {
+        // Time starts when the rig does: a clip is at its beginning the frame its rig first
+        // follows its pose, however long the file took to load and bind.
+        if player.playing && status.is_bound() {
             let step = dt * player.speed;
             player.time += step;
             if let Some((_, t)) = player.fading_from.as_mut() {
@@ -214,25 +218,37 @@ fn play_clips(
         let Some(asset) = asset else {
             continue;
         };
-        let mut tell = |message: String| {
+        let mut tell = |kind: WarningKind, message: String| {
             if told.insert((entity, message.clone())) {
                 warn!("cage rig {entity}: {message}");
-                warnings.write(RigWarning { entity, message });
+                warnings.write(RigWarning {
+                    entity,
+                    kind,
+                    message,
+                });
             }
         };
         let Some(handle) = &asset.animation_graph else {
-            tell(format!(
-                "{}: a ClipPlayer needs the asset's animation graph, which an asset made in \
+            tell(
+                WarningKind::NoAnimationGraph,
+                format!(
+                    "{}: a ClipPlayer needs the asset's animation graph, which an asset made in \
                  code has only after `CageAsset::add_animation`",
-                asset.name
-            ));
+                    asset.name
+                ),
+            );
             continue;
         };
         if nodes.is_none() {
-            tell(format!(
-                "{}: the ClipPlayer plays clip `{}`, which the file does not have",
-                asset.name, player.clip
-            ));
+            tell(
+                WarningKind::UnknownClip {
+                    clip: player.clip.clone(),
+                },
+                format!(
+                    "{}: the ClipPlayer plays clip `{}`, which the file does not have",
+                    asset.name, player.clip
+                ),
+            );
         }
         if !show {
             continue;

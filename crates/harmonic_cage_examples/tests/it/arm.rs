@@ -1,0 +1,126 @@
+//! The game's aiming arm, headless: the pointer anywhere (a full circle around the shoulder, at
+//! several distances, the character at rest and through its clips) raises no `CageProblem`:
+//! the arm's limits keep it on its own side of the body instead of folding it across the chest
+//! and the face. Without the limits the same sweep folds the cage (the sweep can fail).
+
+use bevy::prelude::*;
+use bevy_harmonic_cage::prelude::*;
+use bevy_harmonic_cage::{JointLimits, ProblemStage};
+use harmonic_cage_examples::CHARACTER;
+use harmonic_cage_examples::game::arm_aim;
+
+#[derive(Resource, Default)]
+struct Problems(Vec<CageProblem>);
+
+fn count(mut reader: MessageReader<CageProblem>, mut seen: ResMut<Problems>) {
+    seen.0.extend(
+        reader
+            .read()
+            .filter(|p| p.stage == ProblemStage::Pose)
+            .cloned(),
+    );
+}
+
+/// The pose problems over the sweep (clip time, pointer distance and angle in degrees, the first
+/// problem), with the arm set up as `chain`, for the clip `clip` at six times through it (none:
+/// the rest pose).
+fn sweep(chain: CageIk, clip: Option<&str>) -> Vec<(f32, f32, f32, String)> {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        AssetPlugin {
+            file_path: concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets").into(),
+            watch_for_changes_override: Some(false),
+            ..default()
+        },
+        bevy::mesh::MeshPlugin,
+        bevy::animation::AnimationPlugin,
+        bevy::transform::TransformPlugin,
+        HarmonicCagePlugins,
+    ))
+    .init_resource::<Problems>()
+    .add_systems(Last, count);
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load(CHARACTER);
+    let mut player = ClipPlayer::new(clip.unwrap_or("idle"));
+    player.playing = false;
+    let rig = app
+        .world_mut()
+        .spawn((CageRig::new(handle.clone()), SpringsOff))
+        .id();
+    if clip.is_some() {
+        app.world_mut().entity_mut(rig).insert(player);
+    }
+    for _ in 0..3000 {
+        app.update();
+        if app.world().get::<RigStatus>(rig) == Some(&RigStatus::Ready) {
+            break;
+        }
+        std::thread::yield_now();
+    }
+    assert_eq!(app.world().get::<RigStatus>(rig), Some(&RigStatus::Ready));
+    let aim = app.world_mut().spawn((chain, ChildOf(rig))).id();
+    app.update();
+    let shoulder = {
+        let assets = app.world().resource::<Assets<CageAsset>>();
+        let asset = assets.get(&handle).unwrap();
+        let group = &asset.rigging.groups["shoulder_l"];
+        let rest = asset.rest_pose();
+        group.iter().map(|&v| rest[v]).sum::<Vec2>() / group.len() as f32
+    };
+    app.world_mut().resource_mut::<Problems>().0.clear();
+    let mut found = Vec::new();
+    // Six times through the clip (its duration from the file), or the rest pose.
+    let duration = clip.map_or(0.0, |name| {
+        let assets = app.world().resource::<Assets<CageAsset>>();
+        assets.get(&handle).unwrap().clips[name].duration()
+    });
+    let times: Vec<f32> = if clip.is_some() {
+        (0..6).map(|i| duration * (i as f32 + 0.5) / 6.0).collect()
+    } else {
+        vec![0.0]
+    };
+    for &t in &times {
+        if clip.is_some() {
+            app.world_mut().get_mut::<ClipPlayer>(rig).unwrap().time = t;
+        }
+        for radius in [30.0, 600.0] {
+            for k in 0..144 {
+                let at =
+                    shoulder + Vec2::from_angle(k as f32 * std::f32::consts::TAU / 144.0) * radius;
+                app.world_mut()
+                    .get_mut::<Transform>(aim)
+                    .unwrap()
+                    .translation = at.extend(0.0);
+                app.update();
+                let seen = std::mem::take(&mut app.world_mut().resource_mut::<Problems>().0);
+                if let Some(problem) = seen.first() {
+                    found.push((t, radius, k as f32 * 2.5, format!("{:?}", problem.kind)));
+                }
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn the_aiming_arm_never_folds_the_cage_wherever_the_pointer_is() {
+    let found = sweep(arm_aim(), None);
+    assert!(found.is_empty(), "at rest: {found:?}");
+    for clip in ["idle", "walk", "jump"] {
+        let found = sweep(arm_aim(), Some(clip));
+        assert!(found.is_empty(), "through `{clip}`: {found:?}");
+    }
+}
+
+#[test]
+fn without_its_limits_the_same_sweep_folds_the_cage() {
+    let mut free = arm_aim();
+    free.limits = None;
+    assert!(
+        !sweep(free, None).is_empty(),
+        "the sweep finds the fold the limits prevent"
+    );
+    let mut wide = arm_aim();
+    wide.limits = Some(JointLimits::Aim(-3.1, 3.1));
+    assert!(!sweep(wide, None).is_empty());
+}
