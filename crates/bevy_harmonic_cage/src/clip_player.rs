@@ -245,8 +245,9 @@ fn play_clips(
                     clip: player.clip.clone(),
                 },
                 format!(
-                    "{}: the ClipPlayer plays clip `{}`, which the file does not have",
-                    asset.name, player.clip
+                    "{}: the ClipPlayer plays clip {}, which the file does not have",
+                    asset.name,
+                    harmonic_cage_rig::quoted(&player.clip)
                 ),
             );
         }

@@ -12,6 +12,7 @@ use crate::messages::{ChildWarnings, WarningKind};
 use crate::rig::CageRig;
 use crate::schedule::{self, CageSystems};
 use crate::solve::Bound;
+use harmonic_cage_rig::quoted;
 
 /// The socket stage, in [`CageSystems::Sockets`].
 pub struct CageSocketsPlugin;
@@ -74,8 +75,8 @@ fn place_sockets(
                 .get(&rig.asset)
                 .map_or("the cage file", |a| a.name.as_str());
             let message = format!(
-                "{file}: socket `{}` (on entity {entity}) is not in the file (it has {})",
-                socket.name,
+                "{file}: socket {} (on entity {entity}) is not in the file (it has {})",
+                quoted(&socket.name),
                 if bound.names.is_empty() {
                     "no sockets".to_string()
                 } else {

@@ -90,7 +90,7 @@ pub enum SettingsError {
     },
     /// The grid would need more memory than the budget allows.
     #[error(
-        "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs about {needed_human} ({needed_bytes} bytes), over the memory budget of {} ({budget_bytes} bytes): lower `cells`, or raise `memory_budget`",
+        "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs about {needed_human} ({needed_bytes} bytes), over the memory budget of {} ({budget_bytes} bytes): lower `cells`, or raise the memory budget (`memory_budget` of `BindSettings` in code, of `CageLoaderSettings` in a Bevy game; `--memory-budget` on the command line)",
         human_bytes(*budget_bytes as u128)
     )]
     OverMemoryBudget {

@@ -6,6 +6,7 @@
 //!                            [--tolerance T] [--solver auto|cholesky|multigrid|graded] [--threads N]
 //!                            [--outside error|clamp|extrapolate] [--memory-budget MIB] --out W.csv
 //! harmonic-cage bake RIG.cage.ron [--out FILE] [--memory-budget MIB]
+//! harmonic-cage validate FILE... [--memory-budget MIB]
 //! harmonic-cage validate FILE...
 //! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh|rigging]
 //!                      --out PNG
@@ -62,6 +63,10 @@ enum Command {
         /// The files to check.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Largest solve accepted, in MiB (default 1024, what a game's bind may take): files
+        /// whose solve is estimated over it are refused, as the game's loader refuses them.
+        #[arg(long, value_name = "MIB")]
+        memory_budget: Option<u64>,
     },
     /// Draw the (posed) mesh, its cage and overlays to a PNG, on the CPU.
     Render(render::RenderArgs),
@@ -89,7 +94,13 @@ fn main() -> ExitCode {
             out,
             memory_budget,
         } => bake::run(&rig, out, input::budget_bytes(memory_budget)),
-        Command::Validate { files } => return ExitCode::from(validate::run(&files) as u8),
+        Command::Validate {
+            files,
+            memory_budget,
+        } => {
+            let budget = input::budget_bytes(memory_budget);
+            return ExitCode::from(validate::run(&files, budget) as u8);
+        }
         Command::Render(args) => render::run(args),
         Command::Bench {
             json,

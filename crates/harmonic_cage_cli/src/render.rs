@@ -35,6 +35,9 @@ pub struct RenderArgs {
     /// The PNG to write.
     #[arg(long)]
     pub out: PathBuf,
+    /// Largest solve accepted, in MiB (default 1024, what a game's bind may take).
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget: Option<u64>,
     /// Size of the longer side of the image, in pixels.
     #[arg(long, default_value_t = 800)]
     pub size: u32,
@@ -134,7 +137,10 @@ fn heat(w: f32) -> (u8, u8, u8) {
 }
 
 pub fn run(args: RenderArgs) -> Result<(), InputError> {
-    let limits = Limits::default();
+    let limits = Limits {
+        memory_budget: crate::input::budget_bytes(args.memory_budget),
+        ..Limits::default()
+    };
     let rig = Rig::load(&args.rig, &limits)?;
     let overlays = overlays(&args.overlay, rig.cage.len())?;
     // Baked weights next to the file are used the way the game uses them: when they match, and
@@ -382,8 +388,8 @@ pub const GROUP_COLOUR: (u8, u8, u8) = (40, 160, 60);
 pub const SOCKET_COLOUR: (u8, u8, u8) = (30, 90, 220);
 
 /// The `rigging` overlay: every group's vertices on the posed cage, and every socket where the
-/// pose takes it (its point and a point a little along its direction bound like the mesh, then
-/// deformed), with a tick along its posed direction.
+/// pose takes it (its frame points bound like the mesh, then deformed: the socket's frame, as the
+/// game places a `CageSocket`), with a tick along its posed direction.
 fn draw_rigging(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> Result<(), String> {
     let dot = |pixmap: &mut Pixmap, p: Vec2, r: f32, (cr, cg, cb): (u8, u8, u8)| {
         let (x, y) = view.px(p.as_dvec2());
@@ -405,12 +411,12 @@ fn draw_rigging(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> R
     if rig.rigging.sockets.is_empty() {
         return Ok(());
     }
-    let step = 1e-3 * rig.cage.diagonal() as f32;
-    let points: Vec<glam::DVec2> = rig
-        .rigging
-        .sockets
-        .values()
-        .flat_map(|s| [s.at, s.at + s.direction * step].map(|p| p.as_dvec2()))
+    // The sockets' own frame points (their reach shrinks near the boundary, so all three are
+    // inside the cage), bound and deformed as the game does, and each socket's frame from them.
+    let sockets: Vec<_> = rig.rigging.sockets.values().collect();
+    let points: Vec<glam::DVec2> = sockets
+        .iter()
+        .flat_map(|s| s.frame_points().map(|p| p.as_dvec2()))
         .collect();
     let bound = harmonic_cage::bind(&rig.cage, &points, &rig.settings)
         .map_err(|e| format!("sockets: {e}"))?;
@@ -422,11 +428,11 @@ fn draw_rigging(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> R
         width: 2.5,
         ..Stroke::default()
     };
-    for pair in posed.chunks_exact(2) {
-        let direction = (pair[1] - pair[0]).normalize_or_zero();
-        let tick = pair[0] + direction * (18.0 / view.scale as f32);
-        line(pixmap, view, pair[0], tick, &paint, &stroke);
-        dot(pixmap, pair[0], 5.0, SOCKET_COLOUR);
+    for (socket, frame) in sockets.iter().zip(posed.chunks_exact(3)) {
+        let frame = socket.frame([frame[0], frame[1], frame[2]]);
+        let tick = frame.position + Vec2::from_angle(frame.rotation) * (18.0 / view.scale as f32);
+        line(pixmap, view, frame.position, tick, &paint, &stroke);
+        dot(pixmap, frame.position, 5.0, SOCKET_COLOUR);
     }
     Ok(())
 }

@@ -18,12 +18,12 @@ pub enum Verdict {
 
 /// Checks every file and prints its problems; returns the worst verdict. A reader that stops
 /// early (`| head`) ends the printing, not the checking.
-pub fn run(files: &[PathBuf]) -> Verdict {
+pub fn run(files: &[PathBuf], memory_budget: u64) -> Verdict {
     let mut worst = Verdict::Clean;
     let mut out = std::io::stdout().lock();
     let mut printing = true;
     for file in files {
-        let (verdict, lines) = check(file);
+        let (verdict, lines) = check(file, memory_budget);
         for line in lines {
             printing = printing && writeln!(out, "{line}").is_ok();
         }
@@ -37,9 +37,12 @@ pub fn run(files: &[PathBuf]) -> Verdict {
 /// would warn about or fail on later: mesh edges outside the cage, triangles against the
 /// majority's winding, clips whose interpolation folds the cage, a baked weights file it would
 /// refuse, and the solve's estimated memory and time.
-pub fn check(path: &PathBuf) -> (Verdict, Vec<String>) {
+pub fn check(path: &PathBuf, memory_budget: u64) -> (Verdict, Vec<String>) {
     let name = path.display().to_string();
-    let limits = Limits::default();
+    let limits = Limits {
+        memory_budget,
+        ..Limits::default()
+    };
     let bytes = match std::fs::read(path) {
         Ok(bytes) => bytes,
         Err(e) => {
@@ -165,7 +168,8 @@ fn texture_problem(rig: &Rig, name: &str, limits: &Limits) -> Option<String> {
     let path = sibling(name, texture);
     let problem = match std::fs::read(&path) {
         Ok(bytes) => AlphaMask::from_png(&bytes, limits).err()?.to_string(),
-        Err(e) => e.to_string(),
+        Err(e) => format!("{path}: {e}"),
     };
-    Some(format!("{name}: texture `{path}`: {problem}"))
+    // The texture as the file names it, as the game's loader says it.
+    Some(format!("{name}: texture `{texture}`: {problem}"))
 }

@@ -8,6 +8,11 @@ use crate::file::{CageFile, FORMAT_VERSION};
 /// nodes, past any memory budget; a larger value is a typo (or `u32::MAX`), not a resolution.
 pub const MAX_CELLS: u32 = 1 << 16;
 
+/// The smallest `solver.tolerance` a file may ask for: every solver reaches it (the core's tests
+/// solve to it with the direct and the multigrid solver), where a tolerance near double
+/// precision's round-off (about 1e-15 relative) would fail the solve after it ran.
+pub const MIN_TOLERANCE: f64 = 1e-13;
+
 /// The first setting out of range, as `(field, problem)`.
 pub(crate) fn check_settings(file: &CageFile) -> Result<(), (String, String)> {
     if !(1..=FORMAT_VERSION).contains(&file.version) {
@@ -38,6 +43,16 @@ pub(crate) fn check_settings(file: &CageFile) -> Result<(), (String, String)> {
         return Err((
             "solver.tolerance".into(),
             format!("must be a number between 0 and 1 (exclusive), got {tolerance}"),
+        ));
+    }
+    if tolerance < MIN_TOLERANCE {
+        return Err((
+            "solver.tolerance".into(),
+            format!(
+                "must be at least {MIN_TOLERANCE:e}, got {tolerance:e}: the solve's residual does \
+                 not fall below about 1e-15 in double precision, so a smaller tolerance fails \
+                 the solve"
+            ),
         ));
     }
     points("cage", &file.cage)?;
@@ -98,7 +113,7 @@ fn points(field: &str, points: &[(f32, f32)]) -> Result<(), (String, String)> {
 
 /// How to say a value: an infinity in a file of `f32`s is almost always a number too large for
 /// `f32` (about 3.4e38), which the parser rounds to infinity.
-fn got(value: f32) -> String {
+pub(crate) fn got(value: f32) -> String {
     if value.is_infinite() {
         format!("got {value} (a number beyond f32's range, about 3.4e38, reads as infinity)")
     } else {

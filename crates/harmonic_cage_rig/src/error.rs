@@ -5,6 +5,7 @@ use glam::Vec2;
 use harmonic_cage::{CageError, Problem, SettingsError};
 use thiserror::Error;
 
+use crate::image::ImageError;
 use crate::sprite::SpriteError;
 
 /// Why a cage file was refused. Every variant names the file.
@@ -79,6 +80,16 @@ pub enum CageFileError {
         /// What is wrong.
         source: SpriteError,
     },
+    /// The image an explicit mesh's `texture` names could not be used.
+    #[error("{file}: texture `{image}`: {source}")]
+    Texture {
+        /// The cage file.
+        file: String,
+        /// The image, as the file names it.
+        image: String,
+        /// What is wrong.
+        source: ImageError,
+    },
     /// The file is not UTF-8 text.
     #[error("{file}: {message}")]
     Encoding {
@@ -150,6 +161,7 @@ impl CageFileError {
             | CageFileError::Mesh { file, .. }
             | CageFileError::MeshShape { file, .. }
             | CageFileError::Sprite { file, .. }
+            | CageFileError::Texture { file, .. }
             | CageFileError::Encoding { file, .. }
             | CageFileError::Setting { file, .. }
             | CageFileError::Solver { file, .. }

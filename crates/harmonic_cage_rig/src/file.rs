@@ -41,7 +41,7 @@ pub struct CageFile {
     #[serde(
         default,
         skip_serializing_if = "BTreeMap::is_empty",
-        deserialize_with = "unique_names"
+        deserialize_with = "unique_index_lists"
     )]
     pub groups: BTreeMap<String, Vec<u32>>,
     /// Named points in rest space (`"grip_r": (at: (40.0, 10.0), direction: (1.0, 0.0))`): where
@@ -124,7 +124,11 @@ pub struct SpriteSpec {
     /// The part of the image this sprite is, in pixels: `(x, y, width, height)` from the image's
     /// top-left corner, so that one sheet holds many parts. The whole image when absent. `size`
     /// is the size of this part in world units, and the mesh's UVs point into the sheet.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_rect"
+    )]
     pub rect: Option<(u32, u32, u32, u32)>,
 }
 
@@ -222,7 +226,10 @@ where
             let mut names = BTreeMap::new();
             while let Some((name, value)) = map.next_entry::<String, V>()? {
                 if names.contains_key(&name) {
-                    return Err(serde::de::Error::custom(format!("`{name}` is named twice")));
+                    return Err(serde::de::Error::custom(format!(
+                        "{} is named twice",
+                        crate::names::quoted(&name)
+                    )));
                 }
                 names.insert(name, value);
             }
@@ -230,6 +237,36 @@ where
         }
     }
     deserializer.deserialize_map(Names(std::marker::PhantomData))
+}
+
+/// A whole number in a list or tuple (a group's vertex index, a `rect`'s pixel), read as
+/// [`whole_number`] reads a count.
+struct Whole(u32);
+
+impl<'de> Deserialize<'de> for Whole {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        whole_number(deserializer).map(Whole)
+    }
+}
+
+/// [`unique_names`] of lists of whole numbers (the groups' vertex indices: `1.5` is named as
+/// what it is).
+fn unique_index_lists<'de, D: Deserializer<'de>>(
+    deserializer: D,
+) -> Result<BTreeMap<String, Vec<u32>>, D::Error> {
+    let lists: BTreeMap<String, Vec<Whole>> = unique_names(deserializer)?;
+    Ok(lists
+        .into_iter()
+        .map(|(name, list)| (name, list.into_iter().map(|w| w.0).collect()))
+        .collect())
+}
+
+/// A `rect` of whole pixels (`(0.5, 0, 8, 8)` is named as what it is).
+fn whole_rect<'de, D: Deserializer<'de>>(
+    deserializer: D,
+) -> Result<Option<(u32, u32, u32, u32)>, D::Error> {
+    let rect: Option<(Whole, Whole, Whole, Whole)> = Deserialize::deserialize(deserializer)?;
+    Ok(rect.map(|(x, y, w, h)| (x.0, y.0, w.0, h.0)))
 }
 
 /// A count read as any number and then checked: RON reads `1.5` where an integer is expected as

@@ -8,6 +8,10 @@ use crate::limits::Limits;
 /// Why an image was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ImageError {
+    /// Its first bytes are those of no image format the reader decodes (a text file, a format
+    /// the game's image features leave out). The same words from every reader of the file.
+    #[error("not an image in a format this reader decodes (its first bytes match none)")]
+    Unrecognised,
     /// Not a PNG this crate can read, or a damaged one.
     #[error("cannot decode the image: {0}")]
     Decode(String),
@@ -28,10 +32,16 @@ pub enum ImageError {
 
 /// The size a PNG's header claims, checked against `limits`; nothing but the header is read.
 pub fn check_png(bytes: &[u8], limits: &Limits) -> Result<(u32, u32), ImageError> {
+    if !bytes.starts_with(&PNG_SIGNATURE) {
+        return Err(ImageError::Unrecognised);
+    }
     let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     let reader = decoder.read_info().map_err(decode)?;
     within(reader.info().size(), limits)
 }
+
+/// The first eight bytes of every PNG file.
+const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
 
 fn within((width, height): (u32, u32), limits: &Limits) -> Result<(u32, u32), ImageError> {
     if width as u64 * height as u64 > limits.max_image_pixels {

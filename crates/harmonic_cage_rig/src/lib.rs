@@ -85,13 +85,14 @@ mod findings;
 mod image;
 mod limits;
 mod mesh;
+mod names;
 mod parse;
 mod paths;
 mod rig;
 mod rigging;
 mod sprite;
 
-pub use check::MAX_CELLS;
+pub use check::{MAX_CELLS, MIN_TOLERANCE};
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
 pub use error::CageFileError;
@@ -102,6 +103,7 @@ pub use file::{
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
 pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
+pub use names::{SHOWN_NAME_CHARS, quoted};
 pub use parse::{parse, parse_bytes};
 pub use paths::{baked_path, sibling};
 pub use rig::Rig;

@@ -64,6 +64,19 @@ impl Rig {
             Some(sprite) => Some(read(&sibling(&name, &sprite.image))?),
             None => None,
         };
+        // A mesh's texture is decoded too (as a game's loader decodes it), so what refuses it
+        // refuses the file here as there.
+        if let (None, Some(texture)) = (&parsed.sprite, &parsed.texture) {
+            let bytes = read(&sibling(&name, texture))?;
+            AlphaMask::from_png(&bytes, limits).map_err(|e| CageFileError::Texture {
+                file: name.clone(),
+                image: texture.clone(),
+                source: match e {
+                    crate::sprite::SpriteError::Image(e) => e,
+                    other => crate::image::ImageError::Decode(other.to_string()),
+                },
+            })?;
+        }
         Self::from_file(&name, parsed, image.as_deref(), limits)
     }
 

@@ -7,7 +7,9 @@ use std::collections::BTreeMap;
 use glam::Vec2;
 use harmonic_cage::{BOUNDARY_TOLERANCE, Cage, Location};
 
+use crate::check::got;
 use crate::file::CageFile;
+use crate::names::quoted;
 
 /// A named point in rest space, and its direction there (unit length).
 ///
@@ -105,7 +107,7 @@ pub const MAX_NAME_LENGTH: usize = 64;
 /// `(part, problem)`, `part` as the file names it (`group `hand_r``, `socket `grip``).
 pub(crate) fn rigging(file: &CageFile, cage: &Cage) -> Result<Rigging, (String, String)> {
     let named = |kind: &str, name: &str| -> Result<String, (String, String)> {
-        let part = format!("{kind} `{name}`");
+        let part = format!("{kind} {}", quoted(name));
         if name.is_empty() || name.len() > MAX_NAME_LENGTH {
             return Err((part, format!("a name needs 1 to {MAX_NAME_LENGTH} bytes")));
         }
@@ -142,15 +144,20 @@ pub(crate) fn rigging(file: &CageFile, cage: &Cage) -> Result<Rigging, (String, 
     for (name, spec) in &file.sockets {
         let part = named("socket", name)?;
         let at = Vec2::new(spec.at.0, spec.at.1);
-        let direction = spec.direction.map_or(Vec2::X, |(x, y)| Vec2::new(x, y));
-        if !at.is_finite() || !direction.is_finite() || direction.length() == 0.0 {
-            return Err((
-                part,
-                format!(
-                    "`at` and `direction` must be finite, the direction not zero (got {at} and {direction})"
-                ),
-            ));
+        if let Some(bad) = [at.x, at.y].into_iter().find(|v| !v.is_finite()) {
+            return Err((part, format!("`at` must be finite, {}", got(bad))));
         }
+        // Normalised in f64: any finite non-zero vector is a direction, however short or long
+        // (its length in f32 may underflow to zero or overflow to infinity).
+        let (dx, dy) = spec.direction.unwrap_or((1.0, 0.0));
+        let wide = glam::DVec2::new(f64::from(dx), f64::from(dy));
+        if let Some(bad) = [dx, dy].into_iter().find(|v| !v.is_finite()) {
+            return Err((part, format!("`direction` must be finite, {}", got(bad))));
+        }
+        if wide == glam::DVec2::ZERO {
+            return Err((part, "`direction` must not be zero, got (0, 0)".into()));
+        }
+        let direction = (wide / wide.length()).as_vec2();
         let tolerance = BOUNDARY_TOLERANCE * cage.diagonal();
         let room = match cage.locate(at.as_dvec2(), tolerance) {
             Location::Inside => cage.closest_boundary_point(at.as_dvec2()).distance,
@@ -178,31 +185,34 @@ pub(crate) fn rigging(file: &CageFile, cage: &Cage) -> Result<Rigging, (String, 
             name.clone(),
             Socket {
                 at,
-                direction: direction.normalize(),
+                direction,
                 reach: (SOCKET_REACH * cage.diagonal()).min(0.5 * room) as f32,
             },
         );
     }
     let mut springs = BTreeMap::new();
     for (name, spec) in &file.springs {
-        let part = format!("spring `{name}`");
+        let part = format!("spring {}", quoted(name));
         if !groups.contains_key(name) {
             return Err((
                 part,
-                format!("moves group `{name}`, which the file does not have"),
+                format!("moves group {}, which the file does not have", quoted(name)),
             ));
         }
         let (k, c) = (spec.stiffness, spec.damping);
         if !(k.is_finite() && k > 0.0 && k <= MAX_STIFFNESS) {
             return Err((
                 part,
-                format!("`stiffness` must be above 0 and at most {MAX_STIFFNESS:e} (got {k})"),
+                format!(
+                    "`stiffness` must be above 0 and at most {MAX_STIFFNESS:e}, {}",
+                    got(k)
+                ),
             ));
         }
         if !(c.is_finite() && (0.0..=MAX_DAMPING).contains(&c)) {
             return Err((
                 part,
-                format!("`damping` must be from 0 to {MAX_DAMPING:e} (got {c})"),
+                format!("`damping` must be from 0 to {MAX_DAMPING:e}, {}", got(c)),
             ));
         }
         springs.insert(

@@ -24,6 +24,9 @@ pub(super) fn decode(
             .with_guessed_format()
             .map_err(|e| ImageError::Decode(e.to_string()))
     };
+    if reader()?.format().is_none() {
+        return Err(ImageError::Unrecognised);
+    }
     let (width, height) = reader()?.into_dimensions().map_err(failed)?;
     if u64::from(width) * u64::from(height) > limits.max_image_pixels {
         return Err(ImageError::TooLarge {

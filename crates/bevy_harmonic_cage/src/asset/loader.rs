@@ -7,7 +7,9 @@ use bevy::asset::{AssetLoader, AssetPath, LoadContext, UnapprovedPathMode};
 use bevy::log::warn;
 use bevy::reflect::TypePath;
 use harmonic_cage::{HarmonicSolver, Method};
-use harmonic_cage_rig::{CageFileError, Limits, Rig, SpriteError, baked_path, parse_bytes};
+use harmonic_cage_rig::{
+    CageFileError, ImageError, Limits, Rig, SpriteError, baked_path, parse_bytes,
+};
 use serde::{Deserialize, Serialize};
 
 use super::CageAsset;
@@ -211,10 +213,19 @@ impl AssetLoader for CageAssetLoader {
         let (mut texture, mut mask) = (None, None);
         if let Some(path) = &image_path {
             let named = parsed.image().unwrap_or_default().to_string();
-            let refused = |source: SpriteError| CageFileError::Sprite {
-                file: file.clone(),
-                image: named.clone(),
-                source,
+            // Named as the file names it: a sprite's image, or a mesh's texture.
+            let sprite = parsed.sprite.is_some();
+            let refused = |source: ImageError| match sprite {
+                true => CageFileError::Sprite {
+                    file: file.clone(),
+                    image: named.clone(),
+                    source: SpriteError::Image(source),
+                },
+                false => CageFileError::Texture {
+                    file: file.clone(),
+                    image: named.clone(),
+                    source,
+                },
             };
             let bytes = load_context
                 .read_asset_bytes(path.clone())
@@ -223,8 +234,7 @@ impl AssetLoader for CageAssetLoader {
                     file: path.to_string(),
                     source: std::io::Error::other(e.to_string()),
                 })?;
-            let (image, alpha) = super::image::decode(&bytes, &limits, parsed.sprite.is_some())
-                .map_err(|e| refused(e.into()))?;
+            let (image, alpha) = super::image::decode(&bytes, &limits, sprite).map_err(refused)?;
             texture = Some(load_context.add_labeled_asset("texture".to_string(), image));
             mask = alpha;
         }

@@ -14,6 +14,7 @@ use super::components::CageHandle;
 use super::{ConstrainedRigs, StartsAtRest, blend_factor, for_each_constrained, rest_centroid};
 use crate::asset::CageAsset;
 use crate::messages::{ChildWarnings, WarningKind};
+use harmonic_cage_rig::quoted;
 
 impl StartsAtRest for CageHandle {
     fn placed(&self) -> bool {
@@ -48,17 +49,19 @@ pub(super) fn apply_handles(
                             group: handle.group.clone(),
                         },
                         format!(
-                            "{}: handle `{}` (on entity {entity}) names a group the file does not \
+                            "{}: handle {} (on entity {entity}) names a group the file does not \
                              have",
-                            asset.name, handle.group
+                            asset.name,
+                            quoted(&handle.group)
                         ),
                     ),
                     Some(_) => (
                         WarningKind::NotFinite,
                         format!(
-                            "{}: handle `{}` (on entity {entity}) is not at a finite place: not \
+                            "{}: handle {} (on entity {entity}) is not at a finite place: not \
                              applied",
-                            asset.name, handle.group
+                            asset.name,
+                            quoted(&handle.group)
                         ),
                     ),
                 };

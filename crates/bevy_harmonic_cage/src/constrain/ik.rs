@@ -18,6 +18,7 @@ use super::{
 };
 use crate::asset::CageAsset;
 use crate::messages::{ChildWarnings, WarningKind};
+use harmonic_cage_rig::quoted;
 
 /// The two-bone solve with no limit on the bend.
 #[cfg(test)]
@@ -103,7 +104,7 @@ fn groups<'a>(
                         WarningKind::UnknownGroup {
                             group: name.clone(),
                         },
-                        format!("names group `{name}`, which the file does not have"),
+                        format!("names group {}, which the file does not have", quoted(name)),
                     )
                 })
         })

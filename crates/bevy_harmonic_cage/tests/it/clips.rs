@@ -193,3 +193,40 @@ fn game_code_in_the_pose_set_sees_the_clip_pose_and_is_deformed_the_same_frame()
         );
     }
 }
+
+#[test]
+fn a_clip_starts_at_its_beginning_when_its_rig_first_follows_its_pose() {
+    // The player is on the rig from the start, while the file loads and solves (however many
+    // frames that takes, with frames of 0.1 s): the clip's time stays at 0 until the rig is
+    // bound, then runs from there.
+    let dir = asset_dir("clip_start");
+    std::fs::write(dir.join("u.cage.ron"), clips_file()).unwrap();
+    let mut app = app(&dir);
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_millis(
+        100,
+    )));
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("u.cage.ron");
+    let rig = app
+        .world_mut()
+        .spawn((CageRig::new(handle.clone()), ClipPlayer::new("lean")))
+        .id();
+    let mut waited = 0;
+    while status(&app, rig) != RigStatus::Ready {
+        app.update();
+        waited += 1;
+        let time = app.world().get::<ClipPlayer>(rig).unwrap().time;
+        if status(&app, rig) != RigStatus::Ready {
+            assert_eq!(time, 0.0, "frame {waited}: not bound yet");
+        }
+        assert!(waited < 3000, "{:?}", status(&app, rig));
+        std::thread::yield_now();
+    }
+    assert!(waited > 1, "the load and the solve took frames");
+    assert_eq!(app.world().get::<ClipPlayer>(rig).unwrap().time, 0.0);
+    for k in 1..=5 {
+        app.update();
+        let time = app.world().get::<ClipPlayer>(rig).unwrap().time;
+        assert!((time - 0.1 * k as f32).abs() < 1e-5, "{time}");
+        assert_eq!(pose(&app, rig), sample(&app, &handle, "lean", time));
+    }
+}

@@ -511,3 +511,41 @@ fn bake_writes_weights_the_rig_accepts() {
     let solved = loaded.bind().unwrap();
     assert_eq!(binding.weights(), solved.weights());
 }
+
+#[test]
+fn every_command_that_solves_takes_the_memory_budget_and_the_refusal_names_it() {
+    // The flag's file: about 11.9 MiB of solve. Under an 8 MiB budget validate and render refuse
+    // it in the loader's words, naming the flag; at the default budget both accept it.
+    let flag = "assets/flag.cage.ron";
+    let out = run(&["validate", "--memory-budget", "8", flag]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("over the memory budget of 8.0 MiB") && text.contains("`--memory-budget`"),
+        "{text}"
+    );
+    assert_eq!(run(&["validate", flag]).status.code(), Some(0));
+    let dir = scratch("budget");
+    let png = dir.join("flag.png");
+    let png = png.to_str().unwrap();
+    let out = run(&["render", flag, "--memory-budget", "8", "--out", png]);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{said}");
+    assert!(said.contains("over the memory budget of 8.0 MiB"), "{said}");
+    assert!(!dir.join("flag.png").exists());
+    let out = run(&["render", flag, "--memory-budget", "64", "--out", png]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The over-budget file of tests/broken reads under a budget that fits it.
+    let broken = "tests/broken/over_budget.cage.ron";
+    assert_eq!(run(&["validate", broken]).status.code(), Some(1));
+    assert_eq!(
+        run(&["validate", "--memory-budget", "200000", broken])
+            .status
+            .code(),
+        Some(0)
+    );
+}

@@ -269,6 +269,8 @@ fn every_setting_is_range_checked_at_load_naming_the_field() {
         (solver("tolerance: -1e-3"), "solver.tolerance"),
         (solver("tolerance: NaN"), "solver.tolerance"),
         (solver("tolerance: inf"), "solver.tolerance"),
+        (solver("tolerance: 1e-300"), "solver.tolerance"),
+        (solver("tolerance: 1e-14"), "solver.tolerance"),
         (solver("cells: 2"), "solver.cells"),
         (solver("cells: 3"), "solver.cells"),
         (solver("cells: 4294967295"), "solver.cells"),
@@ -322,6 +324,10 @@ fn every_setting_is_range_checked_at_load_naming_the_field() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("f32's range"), "{err}");
+    // A tolerance below what the solve reaches says so (the solve would run, then fail).
+    let err = load(&solver("tolerance: 1e-300"), None).unwrap_err();
+    assert!(err.to_string().contains("must be at least 1e-13"), "{err}");
+    assert!(load(&solver("tolerance: 1e-13"), None).is_ok());
     // A count written with a fraction names the real mistake.
     let err = parse("t", &solver("cells: 1.5")).unwrap_err();
     assert!(err.to_string().contains("whole number, got 1.5"), "{err}");

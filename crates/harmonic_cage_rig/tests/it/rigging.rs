@@ -98,7 +98,7 @@ fn malformed_parts_are_refused_naming_the_part() {
         ),
         (
             "sockets: { \"flat\": (at: (0.5, 5.0), direction: (0.0, 0.0)) }",
-            "t.cage.ron: socket `flat`: `at` and `direction` must be finite, the direction not zero",
+            "t.cage.ron: socket `flat`: `direction` must not be zero, got (0, 0)",
         ),
         (
             "springs: { \"tail\": (stiffness: 10.0, damping: 1.0) }",
@@ -110,11 +110,11 @@ fn malformed_parts_are_refused_naming_the_part() {
         ),
         (
             "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 2e6, damping: 1.0) }",
-            "t.cage.ron: spring `leg`: `stiffness` must be above 0 and at most 1e6 (got 2000000)",
+            "t.cage.ron: spring `leg`: `stiffness` must be above 0 and at most 1e6, got 2000000",
         ),
         (
             "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 10.0, damping: -1.0) }",
-            "t.cage.ron: spring `leg`: `damping` must be from 0 to 1e4 (got -1)",
+            "t.cage.ron: spring `leg`: `damping` must be from 0 to 1e4, got -1",
         ),
         (
             "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: NaN, damping: 1.0) }",
@@ -209,4 +209,95 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn numbers_beyond_f32_and_fractions_where_whole_numbers_go_are_named_as_such() {
+    let beyond = "a number beyond f32's range, about 3.4e38, reads as infinity";
+    let cases = [
+        (
+            "groups: { \"leg\": [6, 1.5] }",
+            "expected a whole number, got 1.5",
+        ),
+        ("sockets: { \"far\": (at: (1e39, 5.0)) }", beyond),
+        (
+            "sockets: { \"far\": (at: (0.5, 5.0), direction: (1e39, 0.0)) }",
+            beyond,
+        ),
+        (
+            "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 1e39, damping: 1.0) }",
+            beyond,
+        ),
+        (
+            "groups: { \"leg\": [6, 7] }, springs: { \"leg\": (stiffness: 1.0, damping: 1e39) }",
+            beyond,
+        ),
+    ];
+    for (parts, said) in cases {
+        let err = with(parts).unwrap_err().to_string();
+        assert!(err.contains(said), "{parts}: {err}");
+    }
+    // A sheet's rect in pixels, as whole numbers.
+    let file = format!(
+        "({U}, sprite: (image: \"t.png\", size: (1.0, 1.0), spacing: 0.1, rect: (0, 0.5, 4, 4)))"
+    );
+    let err = parse("t.cage.ron", &file).unwrap_err().to_string();
+    assert!(err.contains("expected a whole number, got 0.5"), "{err}");
+}
+
+#[test]
+fn any_finite_non_zero_vector_is_a_direction() {
+    // Normalised in f64: lengths that underflow or overflow in f32 still give a unit direction.
+    for (x, y) in [
+        (1e-30f32, 0.0f32),
+        (0.0, -1e-38),
+        (3e38, 3e38),
+        (-3.4e38, 1.0),
+        (1e-45, 1e-45),
+        (2.0, 0.0),
+    ] {
+        let rig = with(&format!(
+            "sockets: {{ \"s\": (at: (0.5, 5.0), direction: ({x:e}, {y:e})) }}"
+        ))
+        .unwrap_or_else(|e| panic!("({x}, {y}): {e}"));
+        let direction = rig.rigging.sockets["s"].direction;
+        let expected = DVec2::new(f64::from(x), f64::from(y)).normalize().as_vec2();
+        assert!(
+            (direction.length() - 1.0).abs() < 1e-6,
+            "({x}, {y}): {direction}"
+        );
+        assert!(
+            direction.distance(expected) < 1e-6,
+            "({x}, {y}): {direction}"
+        );
+    }
+}
+
+#[test]
+fn names_are_escaped_and_shortened_in_messages() {
+    // An escape sequence (it would clear a terminal) and a name ten thousand bytes long.
+    let cases = [
+        ("a\u{1b}[2Jb".to_string(), "`a\\u{1b}[2Jb`"),
+        ("tab\there".to_string(), "`tab\\there`"),
+        ("back`tick".to_string(), "`back\\`tick`"),
+    ];
+    for (name, shown) in cases {
+        let err = with(&format!("groups: {{ {name:?}: [9] }}"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(shown), "{err}");
+        assert!(!err.chars().any(|c| c.is_control()), "{err:?}");
+    }
+    let long = "y".repeat(10_000);
+    let err = with(&format!("groups: {{ {long:?}: [1] }}"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.len() < 300, "{} bytes", err.len());
+    assert!(err.contains("... (10000 bytes)"), "{err}");
+    let twice = format!("({U}, {MESH}, groups: {{ \"a\\u{{1b}}\": [1], \"a\\u{{1b}}\": [2] }})");
+    let err = parse("t.cage.ron", &twice).unwrap_err().to_string();
+    assert!(
+        err.contains("is named twice") && !err.chars().any(|c| c.is_control()),
+        "{err:?}"
+    );
 }

@@ -144,8 +144,18 @@ fn bad_sprites_are_typed_errors() {
         tessellate(&cage, &clear, &spec(0.1), &Limits::default()),
         Err(SpriteError::Empty)
     );
+    // Not a PNG at all: named as no image format, the words the plugin uses too.
     assert!(matches!(
         AlphaMask::from_png(b"not a png", &Limits::default()),
+        Err(SpriteError::Image(
+            harmonic_cage_rig::ImageError::Unrecognised
+        ))
+    ));
+    // A PNG's signature with a broken header after it: a decoding error.
+    let mut damaged = b"\x89PNG\r\n\x1a\n".to_vec();
+    damaged.extend_from_slice(b"garbage after the signature");
+    assert!(matches!(
+        AlphaMask::from_png(&damaged, &Limits::default()),
         Err(SpriteError::Image(harmonic_cage_rig::ImageError::Decode(_)))
     ));
     assert!(AlphaMask::new(2, 2, vec![0; 3]).is_none());
