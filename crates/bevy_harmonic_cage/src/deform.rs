@@ -7,8 +7,9 @@
 //! read); the copy into the meshes is sequential (the mesh assets are one resource) and
 //! allocates nothing per frame.
 //!
-//! A GPU deformation would replace this plugin ([`CageDeformPlugin`]) with one that writes the
-//! same [`Deformed`] points for the sockets and checks.
+//! The stage is its own plugin ([`CageDeformPlugin`]) so that another deformation (the GPU path
+//! the crowds need) can take its place inside the crate, writing the same `Deformed` points for
+//! the sockets and the checks.
 
 use std::sync::Arc;
 

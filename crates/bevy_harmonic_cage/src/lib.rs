@@ -73,9 +73,12 @@
 //! pose is a function of the animated one.
 //!
 //! Each stage is a plugin of [`HarmonicCagePlugins`], keeping its working state in a component
-//! of its own module, so a stage can be replaced without touching the others
-//! (`HarmonicCagePlugins.build().disable::<CageDeformPlugin>()`, then a plugin of your own in
-//! `CageSystems::Deform`).
+//! of its own module, so a stage can be left out without touching the others
+//! (`HarmonicCagePlugins.build().disable::<CageValidatePlugin>()`: no per-frame check, and no
+//! check state on the rigs). A stage that reads and writes only public components (constrain,
+//! validate) can be replaced by a plugin of the game's in the same set; the solve, deform and
+//! socket stages hand each other the binding and the deformed points inside the crate, where a
+//! replacement (the planned GPU deformation) goes.
 //!
 //! ## Modules
 //! Following the pipeline, each importing only from the ones above it:

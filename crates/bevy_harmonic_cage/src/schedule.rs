@@ -29,8 +29,9 @@
 //! [`HarmonicCagePlugins`](crate::HarmonicCagePlugins) (`CagePreparePlugin`, `CageConstrainPlugin`,
 //! `CageSolvePlugin`, `CageDeformPlugin`, `CageSocketsPlugin`, `CageValidatePlugin`; the clip
 //! player's `CageClipPlugin` fills `Animate`), which keeps what it needs from frame to frame in a
-//! component of its own module. A stage can be replaced: disable its plugin in the group and add
-//! one whose systems run in the same set and read and write the same public components.
+//! component of its own module. A stage can be left out (disable its plugin in the group), and one
+//! that reads and writes only public components replaced by a plugin whose systems run in the same
+//! set (the crate docs say which).
 
 use bevy::app::AnimationSystems;
 use bevy::asset::AssetEventSystems;
