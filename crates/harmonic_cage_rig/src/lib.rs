@@ -5,7 +5,8 @@
 //!
 //! A file holds a rest cage, the mesh it deforms (explicit triangles, or a sprite image tessellated
 //! inside the cage), solver settings, the policy for mesh vertices outside the cage, named clips
-//! of keyframed cage poses, and named parts (groups of cage vertices, sockets in rest space):
+//! of keyframed cage poses, and its rigging (named groups of cage vertices, sockets in rest space,
+//! springs):
 //!
 //! ```ron
 //! (

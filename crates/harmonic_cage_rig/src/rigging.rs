@@ -1,6 +1,6 @@
-//! A rig's named parts: groups of cage vertices, sockets (named points in rest space) and springs
-//! on groups, checked against the rest cage when the file is read, so that code, the editor and handles name them
-//! rather than hard-code vertex indices.
+//! A rig's rigging: named groups of cage vertices, sockets (named points in rest space) and
+//! springs on groups, checked against the rest cage when the file is read, so that code, the
+//! editor and handles name them rather than hard-code vertex indices.
 
 use std::collections::BTreeMap;
 
@@ -101,7 +101,7 @@ pub const MAX_DAMPING: f32 = 1e4;
 /// Longest name a group or socket may have, in bytes.
 pub const MAX_NAME_LENGTH: usize = 64;
 
-/// The file's parts, checked against `cage`: names non-empty and at most [`MAX_NAME_LENGTH`]
+/// The file's rigging, checked against `cage`: names non-empty and at most [`MAX_NAME_LENGTH`]
 /// bytes, groups non-empty with every index a cage vertex and none twice, sockets finite, inside
 /// the rest cage (not on its boundary) and with a non-zero direction. The first problem as
 /// `(part, problem)`, `part` as the file names it (`group `hand_r``, `socket `grip``).

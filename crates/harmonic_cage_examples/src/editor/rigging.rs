@@ -1,7 +1,7 @@
-//! The file's named parts, drawn while the editor is open: each socket where the deformation puts
-//! it, with its direction (the editor gives the player a `CageSocket` child per socket of the
-//! file, and draws at the child's place), and the vertices of the group holding the selected
-//! vertex (the panel's group list selects one).
+//! The file's rigging (groups and sockets), drawn while the editor is open: each socket where the
+//! deformation puts it, with its direction (the editor gives the player a `CageSocket` child per
+//! socket of the file, and draws at the child's place), and the vertices of the group holding the
+//! selected vertex (the panel's group list selects one).
 
 use bevy::prelude::*;
 use bevy_harmonic_cage::prelude::*;
