@@ -88,9 +88,18 @@ pub enum SettingsError {
         /// The value that was given.
         value: u64,
     },
+    /// No grid node (or graded mesh point) lies strictly inside the cage: the settings' grid is
+    /// too coarse for it. The same words as [`SolveError::NoInteriorNodes`], which the solve
+    /// itself raises; this one is the check before it.
+    #[error("no grid node lies inside the cage: use a finer grid (spacing {spacing})")]
+    NoInteriorNodes {
+        /// The grid spacing used.
+        spacing: f64,
+    },
     /// The grid would need more memory than the budget allows.
     #[error(
-        "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs about {needed_human} ({needed_bytes} bytes), over the memory budget of {} ({budget_bytes} bytes): lower `cells`, or raise the memory budget (`memory_budget` of `BindSettings` in code, of `CageLoaderSettings` in a Bevy game; `--memory-budget` on the command line)",
+        "a grid of {cells_x} x {cells_y} cells for {vertices} cage vertices needs {} {needed_human} ({needed_bytes} bytes), over the memory budget of {} ({budget_bytes} bytes): lower `cells`, or raise the memory budget (`memory_budget` of `BindSettings` in code, of `CageLoaderSettings` in a Bevy game; `--memory-budget` on the command line)",
+        if *at_least { "at least" } else { "about" },
         human_bytes(*budget_bytes as u128)
     )]
     OverMemoryBudget {
@@ -106,6 +115,9 @@ pub enum SettingsError {
         needed_human: String,
         /// The budget in force.
         budget_bytes: u64,
+        /// Whether `needed_bytes` is only a lower bound: the grid or mesh was too large to count
+        /// its unknowns within the budget, so counting stopped.
+        at_least: bool,
     },
     /// The grid does not cover the cage: vertex `vertex` lies on or beyond the grid's border.
     #[error("cage vertex {vertex} at ({x}, {y}) is not strictly inside the grid")]

@@ -158,14 +158,12 @@ pub use coordinates::mean_value::MeanValueCoordinates;
 pub use coordinates::{BOUNDARY_TOLERANCE, Coordinates, HarmonicField, Outside, reproduce};
 pub use error::{CageError, LookupError, SettingsError, SolveError, human_bytes};
 pub use grid::labels::{Label, Labels};
-pub use grid::{
-    DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_multigrid_bytes, estimated_solve_bytes,
-};
+pub use grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution};
 pub use progress::Progress;
 pub use solve::{
     CholeskySolver, GradedSolver, MULTIGRID_FROM_NODES, MultigridSolver, PrototypeField,
-    PrototypeSolver, SolveReport, Solver, SolverKind, estimated_graded_bytes,
-    estimated_graded_points,
+    PrototypeSolver, SolveReport, SolveSize, Solver, SolverKind, cholesky_bytes, cholesky_seconds,
+    graded_bytes, graded_seconds, multigrid_bytes, multigrid_seconds,
 };
 pub use validate::{
     Clearance, EXTENT_SLACK, FirstFault, MeshMismatch, MotionError, MotionFault, PoseCheck,

@@ -10,7 +10,7 @@
 //! harmonic-cage validate FILE...
 //! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh|rigging]
 //!                      --out PNG
-//! harmonic-cage bench [--json | --markdown] [--quick]
+//! harmonic-cage bench [--json | --markdown] [--quick] [--estimates-only] [--memory-budget MIB]
 //! ```
 //!
 //! Exit status: 0 on success; `validate` exits 1 when it found problems; 2 when an input cannot
@@ -79,9 +79,16 @@ enum Command {
         /// under each table.
         #[arg(long)]
         markdown: bool,
-        /// Only what fits in about a minute (no 1024 and 2048 grids).
+        /// Only what fits in about a minute (no 1024 and 2048 grids, no cage of 2000 vertices,
+        /// the estimates to a budget of at most 32 MiB).
         #[arg(long)]
         quick: bool,
+        /// Only the table of estimates against measured solves.
+        #[arg(long)]
+        estimates_only: bool,
+        /// The budget the estimates table sweeps up to, in MiB (default 1024).
+        #[arg(long, value_name = "MIB")]
+        memory_budget: Option<u64>,
     },
 }
 
@@ -106,13 +113,20 @@ fn main() -> ExitCode {
             json,
             markdown,
             quick,
+            estimates_only,
+            memory_budget,
         } => {
             let format = match (json, markdown) {
                 (true, _) => bench::Format::Json,
                 (_, true) => bench::Format::Markdown,
                 _ => bench::Format::Tables,
             };
-            bench::run(format, quick)
+            let budget = input::budget_bytes(memory_budget);
+            if estimates_only {
+                bench::estimates_table(format, quick, budget)
+            } else {
+                bench::run(format, quick, budget)
+            }
         }
     };
     match result {

@@ -15,9 +15,10 @@ use crate::coordinates::green::GreenCoordinates;
 use crate::coordinates::mean_value::MeanValueCoordinates;
 use crate::coordinates::{Coordinates, HarmonicField, Outside};
 use crate::error::{SettingsError, SolveError};
-use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution, estimated_solve_bytes};
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, Resolution};
 use crate::progress::Progress;
 use crate::solve::cholesky::CholeskySolver;
+use crate::solve::cost::cholesky_bytes;
 use crate::solve::graded::GradedSolver;
 use crate::solve::multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
 use crate::solve::{SolveReport, Solver};
@@ -65,6 +66,16 @@ pub enum HarmonicSolver {
 }
 
 impl HarmonicSolver {
+    /// The lower-case name the file format, the command-line tool and the tables use.
+    pub fn name(self) -> &'static str {
+        match self {
+            HarmonicSolver::Auto => "auto",
+            HarmonicSolver::Cholesky => "cholesky",
+            HarmonicSolver::Multigrid => "multigrid",
+            HarmonicSolver::Graded => "graded",
+        }
+    }
+
     /// The solver this choice means on `grid`.
     pub fn resolve(self, grid: &Grid) -> HarmonicSolver {
         match self {
@@ -189,15 +200,11 @@ impl Default for BindSettings {
 }
 
 impl BindSettings {
-    /// The grid these settings fit around `cage`. For the graded mesh it only sizes the
-    /// triangles and is never allocated, so the grid solvers' budget check is left to the
-    /// graded solver's own.
+    /// The grid these settings fit around `cage` (for the graded mesh, it only sizes the
+    /// triangles). No budget check here: each solver prices its own solve when it runs, and
+    /// [`BindSettings::estimate`] says beforehand what that will be.
     pub fn grid(&self, cage: &Cage) -> Result<Grid, SettingsError> {
-        let budget = match self.solver {
-            HarmonicSolver::Graded => u64::MAX,
-            _ => self.memory_budget,
-        };
-        Grid::fit(cage, self.resolution, budget)
+        Grid::fit(cage, self.resolution, u64::MAX)
     }
 }
 
@@ -286,11 +293,11 @@ pub fn bind_with_progress(
     Ok((binding, report))
 }
 
-/// Whether the direct solver's estimate fits the budget (else a fallback would only trade the
+/// Whether the direct solver's cost fits the budget (else a fallback would only trade the
 /// multigrid error for a budget one).
 fn direct_fits(cage: &Cage, grid: &Grid, memory_budget: u64) -> bool {
-    let needed = estimated_solve_bytes(grid.cells_x as u64, grid.cells_y as u64, cage.len());
-    needed <= u128::from(memory_budget)
+    crate::solve::size_grid(cage, grid, &cholesky_bytes, memory_budget).bytes
+        <= u128::from(memory_budget)
 }
 
 /// Looks the weights up a chunk of vertices at a time, so progress moves while a big mesh binds.

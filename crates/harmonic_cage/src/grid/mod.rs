@@ -128,10 +128,9 @@ impl Grid {
     }
 
     /// A grid around `cage` at the given resolution, with at least one cell of margin on each side
-    /// and the cage centred. Refuses grids whose solve would need more than `memory_budget` bytes
-    /// with either solver (the smaller of [`estimated_solve_bytes`] and
-    /// [`estimated_multigrid_bytes`] on one thread, which is multigrid's); each solver checks its
-    /// own estimate again when it runs.
+    /// and the cage centred. Refuses grids whose nodes alone would take more than
+    /// `memory_budget` bytes (their labels alone); each solver prices its own solve when it runs
+    /// (`crate::solve::cost`), and [`crate::BindSettings::estimate`] says what that will be.
     pub fn fit(
         cage: &Cage,
         resolution: Resolution,
@@ -146,7 +145,6 @@ impl Grid {
         } else {
             (extent.y, extent.x)
         };
-        check_fits(long, short.unwrap_or(long), cage.len(), memory_budget)?;
         // Two cells of margin in all along each side keep every cage vertex strictly inside.
         let mut spacing = long_extent / (long as f64 - 2.0);
         let short = match short {
@@ -234,79 +232,36 @@ impl Grid {
         }
         Ok(())
     }
-
-    /// Checks this grid against a memory budget for a Cholesky solve
-    /// ([`estimated_solve_bytes`]) for a cage of `vertices` vertices.
-    pub fn check_budget(&self, vertices: usize, memory_budget: u64) -> Result<(), SettingsError> {
-        check_budget(
-            self.cells_x as u64,
-            self.cells_y as u64,
-            vertices,
-            memory_budget,
-        )
-    }
 }
 
-/// Bytes a solve on a grid of `cells_x * cells_y` cells needs, roughly: the weights (8 bytes per node
-/// and vertex, twice while they are copied out of the solver), per-node bookkeeping, and the sparse
-/// Cholesky factor with its scratch (measured: about 110 bytes per node with nested dissection;
-/// 404 MiB in all at 1024 x 1024 with 19 vertices, 1.7 GiB at 2048 x 2048).
-pub fn estimated_solve_bytes(cells_x: u64, cells_y: u64, vertices: usize) -> u128 {
-    let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
-    nodes.saturating_mul(16 * vertices as u128 + 24 + 110)
-}
-
-/// Bytes a [`crate::MultigridSolver`] solve needs, at most: the weights (8 bytes per node and
-/// vertex; the solver works in them), the node maps (8 bytes per node), the hierarchy (measured:
-/// 50-53 bytes per unknown, most of it the coarse levels' stencils; counted as 56) and, per
-/// thread, the coarse levels' scratch vectors (about 11 bytes per unknown; counted as 16), or, if
-/// more, what the rare second solve of the derived vertices takes on its own (its own solution
-/// vector and scratch: 43 bytes per unknown; counted as 48). Every node is counted as an unknown.
-pub fn estimated_multigrid_bytes(
-    cells_x: u64,
-    cells_y: u64,
-    vertices: usize,
-    threads: usize,
-) -> u128 {
-    let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
-    let solving = (16 * threads.max(1) as u128).max(48);
-    nodes.saturating_mul(8 * vertices as u128 + 8 + 56 + solving)
-}
-
-/// The budget check of [`Grid::fit`]: whether either solver could solve this grid.
+/// The budget check of [`Grid::fit`]: a grid whose labels alone (two bytes per node, which every
+/// grid solve allocates before anything else) are over the budget.
 fn check_fits(
     cells_x: u64,
     cells_y: u64,
     vertices: usize,
     budget: u64,
 ) -> Result<(), SettingsError> {
-    let least = estimated_solve_bytes(cells_x, cells_y, vertices)
-        .min(estimated_multigrid_bytes(cells_x, cells_y, vertices, 1));
-    check_needed(cells_x, cells_y, vertices, least, budget)
-}
-
-fn check_budget(
-    cells_x: u64,
-    cells_y: u64,
-    vertices: usize,
-    budget: u64,
-) -> Result<(), SettingsError> {
+    let nodes = (cells_x as u128 + 1).saturating_mul(cells_y as u128 + 1);
     check_needed(
         cells_x,
         cells_y,
         vertices,
-        estimated_solve_bytes(cells_x, cells_y, vertices),
+        nodes.saturating_mul(2),
         budget,
+        true,
     )
 }
 
-/// Refuses a solve that needs more than `budget` bytes, saying how much it would need.
-pub(crate) fn check_needed(
+/// Refuses a solve that needs more than `budget` bytes, saying how much it would need (`at
+/// least`: a lower bound).
+fn check_needed(
     cells_x: u64,
     cells_y: u64,
     vertices: usize,
     needed: u128,
     budget: u64,
+    at_least: bool,
 ) -> Result<(), SettingsError> {
     if needed > budget as u128 {
         return Err(SettingsError::OverMemoryBudget {
@@ -316,6 +271,7 @@ pub(crate) fn check_needed(
             needed_bytes: needed,
             needed_human: human_bytes(needed),
             budget_bytes: budget,
+            at_least,
         });
     }
     Ok(())

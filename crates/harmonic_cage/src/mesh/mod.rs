@@ -74,22 +74,34 @@ pub(crate) enum Found {
     Nowhere,
 }
 
-impl GradedMesh {
-    /// Meshes `cage` at the sizes of `sizing`, with at most `limit` points (past them, the
-    /// error `too_many` makes).
-    pub fn new(
+/// The mesh's points before they are triangulated: what [`GradedMesh::new`] will triangulate,
+/// and all an estimate of the solve needs (its size is known from them exactly).
+pub(crate) struct MeshPoints {
+    positions: Vec<DVec2>,
+    /// Per point: where on the boundary it lies, `(edge, t)`, or `None` inside.
+    boundary: Vec<Option<(u32, f64)>>,
+    /// The cage's edges as chains of point indices.
+    constraints: Vec<[usize; 2]>,
+}
+
+impl MeshPoints {
+    /// Places the points of `cage`'s mesh at the sizes of `sizing`: `None` past `limit` of them.
+    /// `check` is called every few thousand steps and stops the placing when it fails (a
+    /// cancelled solve).
+    pub fn place<E>(
         cage: &Cage,
         sizing: &Sizing,
         limit: usize,
-        progress: &Progress,
-        too_many: &dyn Fn() -> SolveError,
-    ) -> Result<Self, SolveError> {
+        check: &dyn Fn() -> Result<(), E>,
+    ) -> Result<Option<Self>, E> {
         let n = cage.len();
         let mut positions: Vec<DVec2> = cage.vertices().to_vec();
         let mut boundary: Vec<Option<(u32, f64)>> = (0..n).map(|i| Some((i as u32, 0.0))).collect();
         let mut constraints = Vec::new();
         for (edge, a, b) in cage.edges() {
-            let params = points::edge_points(a, b, sizing, limit).ok_or_else(too_many)?;
+            let Some(params) = points::edge_points(a, b, sizing, limit) else {
+                return Ok(None);
+            };
             let mut last = edge;
             for t in params {
                 positions.push(a + (b - a) * t);
@@ -99,19 +111,43 @@ impl GradedMesh {
             }
             constraints.push([last, (edge + 1) % n]);
             if positions.len() > limit {
-                return Err(too_many());
+                return Ok(None);
             }
         }
-        progress.check()?;
-        let inner = points::interior_points(
-            cage,
-            sizing,
-            limit.saturating_sub(positions.len()),
-            progress,
-        )?
-        .ok_or_else(too_many)?;
+        check()?;
+        let Some(inner) =
+            points::interior_points(cage, sizing, limit.saturating_sub(positions.len()), check)?
+        else {
+            return Ok(None);
+        };
         boundary.resize(positions.len() + inner.len(), None);
         positions.extend(inner);
+        Ok(Some(Self {
+            positions,
+            boundary,
+            constraints,
+        }))
+    }
+
+    /// All points.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// The points inside the cage (the solve's unknowns).
+    pub fn interior(&self) -> usize {
+        self.boundary.iter().filter(|b| b.is_none()).count()
+    }
+}
+
+impl GradedMesh {
+    /// Triangulates `points`, the cage's edges as constraints.
+    pub fn new(points: MeshPoints, progress: &Progress) -> Result<Self, SolveError> {
+        let MeshPoints {
+            positions,
+            boundary,
+            constraints,
+        } = points;
         progress.check()?;
         let vertices: Vec<Point2<f64>> = positions.iter().map(|p| Point2::new(p.x, p.y)).collect();
         let mut conflicts = 0usize;

@@ -10,8 +10,6 @@ use glam::DVec2;
 
 use super::sizing::Sizing;
 use crate::cage::{Cage, point_on_edge};
-use crate::error::SolveError;
-use crate::progress::Progress;
 
 /// Interior points keep at least this fraction of their leaf's side from the boundary, so no
 /// triangle between them and the boundary points is a sliver.
@@ -66,12 +64,12 @@ const SPLIT: f64 = 1.7;
 /// The interior points: one per quadtree leaf that is inside the cage and at least [`KEEP`] of
 /// its side from the boundary, at its centre or, in every other row, half a side along (and
 /// nudged, see [`nudge`]). `None` past `limit` points.
-pub(crate) fn interior_points(
+pub(crate) fn interior_points<E>(
     cage: &Cage,
     sizing: &Sizing,
     limit: usize,
-    progress: &Progress,
-) -> Result<Option<Vec<DVec2>>, SolveError> {
+    check: &dyn Fn() -> Result<(), E>,
+) -> Result<Option<Vec<DVec2>>, E> {
     let (lo, hi) = cage.bounds();
     let far = sizing.far();
     let extent = (hi - lo).max_element() + 2.0 * far;
@@ -94,7 +92,7 @@ pub(crate) fn interior_points(
     {
         visited += 1;
         if visited.is_multiple_of(4096) {
-            progress.check()?;
+            check()?;
         }
         // Every leaf with a point had a parent and three siblings; leaves without one lie along
         // the boundary, as many as its points. Past this, something is wrong with the sizes.

@@ -11,6 +11,7 @@
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
+use super::cost::cholesky_bytes;
 use super::factor::Factor;
 use super::laplacian::Laplacian;
 use super::{GridSolve, SolveReport, Solver, SolverKind};
@@ -18,7 +19,7 @@ use crate::cage::Cage;
 use crate::coordinates::harmonic::HarmonicCoordinates;
 use crate::error::SolveError;
 use crate::grid::labels::{Label, Labels};
-use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, NONE, estimated_solve_bytes};
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, NONE};
 use crate::progress::{Progress, SOLVED};
 
 /// Sparse Cholesky solve of the cut-cell Laplacian for all cage vertices at once.
@@ -116,13 +117,12 @@ impl Solver for CholeskySolver {
         grid: &Grid,
         progress: &Progress,
     ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
-        let needed = estimated_solve_bytes(grid.cells_x as u64, grid.cells_y as u64, cage.len());
         let solve = GridSolve::start(
             SolverKind::Cholesky,
             cage,
             grid,
             self.tolerance,
-            needed,
+            &cholesky_bytes,
             self.memory_budget,
         )?;
         progress.set(0.05 * SOLVED);

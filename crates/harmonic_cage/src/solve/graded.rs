@@ -14,14 +14,16 @@
 use faer::Mat;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
+use super::Sized;
+use super::cost::{SolveSize, graded_bytes};
 use super::factor::Factor;
 use super::{SolveReport, Solver, SolverKind, check_tolerance};
 use crate::cage::Cage;
 use crate::coordinates::graded::GradedCoordinates;
-use crate::error::{SettingsError, SolveError};
-use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, NONE, check_needed};
-use crate::mesh::GradedMesh;
+use crate::error::SolveError;
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, NONE};
 use crate::mesh::sizing::Sizing;
+use crate::mesh::{GradedMesh, MeshPoints};
 use crate::progress::{Progress, SOLVED};
 
 /// Linear finite elements on a graded mesh, sized by the grid's cell far from the corners.
@@ -45,29 +47,50 @@ impl Default for GradedSolver {
     }
 }
 
-/// Bytes per mesh point and cage vertex: the right-hand sides, the solution and the field's
-/// values (8 bytes each).
-const BYTES_PER_VALUE: u128 = 24;
-
-/// Bytes per mesh point besides its values: the triangulation (about 150), the matrix and the
-/// sparse factor in a minimum-degree order (measured 150 to 250 on the example cages), the
-/// bookkeeping.
-const BYTES_PER_POINT: u128 = 450;
-
-/// Bytes a graded solve with `points` mesh points needs for a cage of `vertices` vertices.
-pub fn estimated_graded_bytes(points: usize, vertices: usize) -> u128 {
-    (points as u128).saturating_mul(BYTES_PER_VALUE * vertices as u128 + BYTES_PER_POINT)
-}
-
-/// Points a graded mesh of `cage` with largest triangles `far` will have, roughly, without
-/// making it: the cage's area over the far size squared, times the share the grading adds
-/// (measured 2.1 to 2.4 on the seed human cage and the example character at 64 to 512 cells;
-/// counted as 3), plus the boundary's points.
-pub fn estimated_graded_points(cage: &Cage, far: f64) -> usize {
-    let area = cage.signed_area().abs();
-    let perimeter: f64 = cage.edges().map(|(_, a, b)| a.distance(b)).sum();
-    let points = 3.0 * area / (far * far) + 2.0 * perimeter / far;
-    points.min(usize::MAX as f64 / 2.0) as usize
+/// Places the mesh's points for `cage` at `grid`'s far size and prices the solve on them,
+/// unless more points than the budget could hold would be needed (then placing stops there). The
+/// solver and the estimate both call this, so they refuse alike.
+pub(crate) fn size_graded<E>(
+    cage: &Cage,
+    grid: &Grid,
+    budget: u64,
+    check: &dyn Fn() -> Result<(), E>,
+) -> Result<Sized<MeshPoints>, E> {
+    let vertices = cage.len();
+    let least = |points| {
+        graded_bytes(SolveSize {
+            nodes: points,
+            unknowns: 0,
+            vertices,
+        })
+    };
+    // The most points whose least cost fits: past them the solve is refused however it goes.
+    let per_point = least(1 << 20) >> 20;
+    let limit = (u128::from(budget) / per_point.max(1)).min(u32::MAX as u128 / 2) as usize;
+    let sizing = Sizing::new(cage, grid.spacing);
+    Ok(match MeshPoints::place(cage, &sizing, limit, check)? {
+        Some(points) => {
+            let size = SolveSize {
+                nodes: points.len(),
+                unknowns: points.interior(),
+                vertices,
+            };
+            Sized {
+                prepared: Some(points),
+                size,
+                bytes: graded_bytes(size),
+            }
+        }
+        None => Sized {
+            prepared: None,
+            size: SolveSize {
+                nodes: limit + 1,
+                unknowns: 0,
+                vertices,
+            },
+            bytes: least(limit + 1),
+        },
+    })
 }
 
 impl GradedSolver {
@@ -77,12 +100,6 @@ impl GradedSolver {
             tolerance,
             ..Self::default()
         }
-    }
-
-    /// The mesh points the memory budget allows for a cage of `vertices` vertices.
-    fn point_limit(&self, vertices: usize) -> usize {
-        let per = BYTES_PER_VALUE * vertices as u128 + BYTES_PER_POINT;
-        (u128::from(self.memory_budget) / per).min(u32::MAX as u128 / 2) as usize
     }
 }
 
@@ -101,19 +118,10 @@ impl Solver for GradedSolver {
         check_tolerance(self.tolerance)?;
         let started = web_time::Instant::now();
         let n = cage.len();
-        let limit = self.point_limit(n);
-        let sizing = Sizing::new(cage, grid.spacing);
-        let too_many = || over_budget(grid, n, limit, self.memory_budget);
-        let mesh = GradedMesh::new(cage, &sizing, limit, progress, &too_many)?;
-        let points = mesh.vertex_count();
-        let needed = estimated_graded_bytes(points, n);
-        check_needed(
-            grid.cells_x as u64,
-            grid.cells_y as u64,
-            n,
-            needed,
-            self.memory_budget,
-        )?;
+        let cells = (grid.cells_x, grid.cells_y);
+        let (points, _) = size_graded(cage, grid, self.memory_budget, &|| progress.check())?
+            .within(cells, self.memory_budget)?;
+        let mesh = GradedMesh::new(points, progress)?;
         progress.check()?;
         progress.set(0.3 * SOLVED);
 
@@ -182,18 +190,6 @@ fn number_unknowns(mesh: &GradedMesh) -> Vec<u32> {
             }
         })
         .collect()
-}
-
-fn over_budget(grid: &Grid, vertices: usize, limit: usize, budget: u64) -> SolveError {
-    let needed = estimated_graded_bytes(limit + 1, vertices);
-    SolveError::Settings(SettingsError::OverMemoryBudget {
-        cells_x: grid.cells_x as u64,
-        cells_y: grid.cells_y as u64,
-        vertices,
-        needed_bytes: needed,
-        needed_human: crate::error::human_bytes(needed),
-        budget_bytes: budget,
-    })
 }
 
 /// The stiffness matrix on the unknowns and the right-hand sides the boundary values make.

@@ -10,6 +10,7 @@
 //! ([`PrototypeSolver`]) is a baseline with its own rules.
 
 pub(crate) mod cholesky;
+pub(crate) mod cost;
 pub(crate) mod factor;
 pub(crate) mod graded;
 pub(crate) mod laplacian;
@@ -22,12 +23,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::cage::Cage;
 use crate::error::{SettingsError, SolveError};
+use crate::grid::Grid;
 use crate::grid::labels::Labels;
-use crate::grid::{Grid, check_needed};
 use crate::progress::Progress;
 
 pub use cholesky::CholeskySolver;
-pub use graded::{GradedSolver, estimated_graded_bytes, estimated_graded_points};
+pub use cost::{
+    SolveSize, cholesky_bytes, cholesky_seconds, graded_bytes, graded_seconds, multigrid_bytes,
+    multigrid_seconds,
+};
+pub use graded::GradedSolver;
 pub use multigrid::{MULTIGRID_FROM_NODES, MultigridSolver};
 pub use prototype::{PrototypeField, PrototypeSolver};
 
@@ -139,30 +144,112 @@ pub(crate) struct GridSolve {
     started: Instant,
 }
 
+/// A solve's sizes and its cost, with what was made to count them (the grid's labels, the
+/// mesh's points) for the solve to go on with; `None` when counting alone would be over the
+/// budget, and then `bytes` is the least the solve could take.
+pub(crate) struct Sized<T> {
+    pub prepared: Option<T>,
+    pub size: SolveSize,
+    pub bytes: u128,
+}
+
+impl<T> Sized<T> {
+    /// The prepared part, or the refusal over `budget` (a grid of `cells`).
+    pub fn within(self, cells: (u32, u32), budget: u64) -> Result<(T, SolveSize), SettingsError> {
+        match self.prepared {
+            Some(prepared) if self.bytes <= u128::from(budget) => Ok((prepared, self.size)),
+            Some(_) => Err(over_budget(
+                cells,
+                self.size.vertices,
+                self.bytes,
+                budget,
+                false,
+            )),
+            // Nothing prepared: over the budget by construction, by at least this.
+            None => Err(over_budget(
+                cells,
+                self.size.vertices,
+                self.bytes,
+                budget,
+                true,
+            )),
+        }
+    }
+}
+
+/// The refusal of a solve of `needed` bytes (`at_least`: or more) over `budget`.
+pub(crate) fn over_budget(
+    cells: (u32, u32),
+    vertices: usize,
+    needed: u128,
+    budget: u64,
+    at_least: bool,
+) -> SettingsError {
+    let needed = needed.max(u128::from(budget) + 1);
+    SettingsError::OverMemoryBudget {
+        cells_x: u64::from(cells.0),
+        cells_y: u64::from(cells.1),
+        vertices,
+        needed_bytes: needed,
+        needed_human: crate::error::human_bytes(needed),
+        budget_bytes: budget,
+        at_least,
+    }
+}
+
+/// Labels `grid` for `cage` and prices the solve by `cost`, unless the nodes alone are over
+/// `budget` (then nothing per node is allocated). The solvers and the estimate both call this.
+pub(crate) fn size_grid(
+    cage: &Cage,
+    grid: &Grid,
+    cost: &dyn Fn(SolveSize) -> u128,
+    budget: u64,
+) -> Sized<Labels> {
+    let nodes = grid.node_count();
+    let least = SolveSize {
+        nodes,
+        unknowns: 0,
+        vertices: cage.len(),
+    };
+    let floor = cost(least);
+    if floor > u128::from(budget) {
+        return Sized {
+            prepared: None,
+            size: least,
+            bytes: floor,
+        };
+    }
+    let labels = Labels::new(cage, grid);
+    let size = SolveSize {
+        unknowns: labels.interior_nodes(),
+        ..least
+    };
+    Sized {
+        prepared: Some(labels),
+        size,
+        bytes: cost(size),
+    }
+}
+
 impl GridSolve {
-    /// Checks the settings of a `kind` solve of `cage` on `grid` to `tolerance` whose own
-    /// estimate of its peak is `needed` bytes, against `memory_budget`, then labels the grid.
+    /// Checks the settings of a `kind` solve of `cage` on `grid` to `tolerance`, labels the grid
+    /// and refuses the solve if its `cost` is over `memory_budget` ([`size_grid`]).
     pub fn start(
         kind: SolverKind,
         cage: &Cage,
         grid: &Grid,
         tolerance: f64,
-        needed: u128,
+        cost: &dyn Fn(SolveSize) -> u128,
         memory_budget: u64,
     ) -> Result<Self, SolveError> {
         check_tolerance(tolerance)?;
         grid.check_covers(cage)?;
         let cells = (grid.cells_x, grid.cells_y);
-        check_needed(
-            cells.0 as u64,
-            cells.1 as u64,
-            cage.len(),
-            needed,
-            memory_budget,
-        )?;
+        let (labels, _) =
+            size_grid(cage, grid, cost, memory_budget).within(cells, memory_budget)?;
         let started = Instant::now();
         Ok(Self {
-            labels: Labels::new(cage, grid),
+            labels,
             kind,
             cells,
             tolerance,
@@ -235,7 +322,7 @@ mod tests {
 
     fn square_solve(kind: SolverKind) -> GridSolve {
         let (cage, grid) = square();
-        GridSolve::start(kind, &cage, &grid, 1e-10, 0, DEFAULT_MEMORY_BUDGET).unwrap()
+        GridSolve::start(kind, &cage, &grid, 1e-10, &|_| 0, DEFAULT_MEMORY_BUDGET).unwrap()
     }
 
     /// Every grid solver ends in `finish`: a residual that is not a number, or above the
@@ -266,13 +353,13 @@ mod tests {
     #[test]
     fn the_start_checks_tolerance_cover_and_budget() {
         let (cage, grid) = square();
-        let start = |tolerance, needed, budget| {
+        let start = |tolerance, needed: u128, budget| {
             GridSolve::start(
                 SolverKind::Multigrid,
                 &cage,
                 &grid,
                 tolerance,
-                needed,
+                &|_| needed,
                 budget,
             )
         };
@@ -295,7 +382,7 @@ mod tests {
                 &far,
                 &grid,
                 1e-8,
-                0,
+                &|_| 0,
                 DEFAULT_MEMORY_BUDGET
             ),
             Err(SolveError::Settings(_))

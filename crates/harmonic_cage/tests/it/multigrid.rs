@@ -277,15 +277,22 @@ fn auto_picks_multigrid_for_large_grids_and_bind_uses_it() {
 
 #[test]
 fn a_budget_between_the_solvers_estimates_fits_the_grid_and_the_multigrid_solve() {
-    // Multigrid's estimate is the smaller for any cage (8 bytes per node and vertex against the
-    // direct solve's 16, and less fixed overhead): checked on the humanoid (19 vertices) and the
-    // convex cage (5). A budget between the two fits the grid, which the direct solve then refuses
-    // with a typed error and multigrid solves.
+    // Multigrid's estimate is the smaller for any cage (no factor): checked on the humanoid (19
+    // vertices) and the convex cage (5). A budget between the two fits the grid, which the direct
+    // solve then refuses with a typed error and multigrid solves.
     let [convex, .., humanoid] = common::test_cages();
     for cage in [humanoid, convex] {
         let cells = 256u64;
-        let cholesky_needs = harmonic_cage::estimated_solve_bytes(cells, cells, cage.len());
-        let multigrid_needs = harmonic_cage::estimated_multigrid_bytes(cells, cells, cage.len(), 1);
+        let needs = |solver| {
+            let settings = harmonic_cage::BindSettings {
+                solver,
+                resolution: Resolution::CellsOnLongerSide(cells as u32),
+                ..Default::default()
+            };
+            settings.estimate(&cage).unwrap().unwrap().bytes
+        };
+        let cholesky_needs = needs(harmonic_cage::HarmonicSolver::Cholesky);
+        let multigrid_needs = needs(harmonic_cage::HarmonicSolver::Multigrid);
         assert!(multigrid_needs < cholesky_needs, "{} vertices", cage.len());
         let budget = ((multigrid_needs + cholesky_needs) / 2) as u64;
         let grid = Grid::fit(&cage, Resolution::CellsOnLongerSide(cells as u32), budget)

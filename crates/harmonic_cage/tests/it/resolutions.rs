@@ -194,8 +194,12 @@ fn auto_falls_back_to_the_direct_solver_and_says_why() {
     let chosen = HarmonicSolver::Multigrid.solve(&solvers, &cage, &grid, &Progress::new());
     assert!(matches!(chosen, Err(SolveError::NotConverged { .. })));
     // Without the memory for the direct solve, Auto reports the multigrid error itself.
-    let needed =
-        harmonic_cage::estimated_solve_bytes(grid.cells_x as u64, grid.cells_y as u64, cage.len());
+    let labels = harmonic_cage::Labels::new(&cage, &grid);
+    let needed = harmonic_cage::cholesky_bytes(harmonic_cage::SolveSize {
+        nodes: grid.node_count(),
+        unknowns: labels.interior_nodes(),
+        vertices: cage.len(),
+    });
     solvers.cholesky.memory_budget = (needed - 1) as u64;
     let refused = HarmonicSolver::Auto.solve(&solvers, &cage, &grid, &Progress::new());
     assert!(matches!(refused, Err(SolveError::NotConverged { .. })));

@@ -15,10 +15,15 @@ use serde::{Deserialize, Serialize};
 use crate::alloc::measure_peak;
 
 mod convergence;
+mod estimates;
 mod frame;
 
 use convergence::{convergence_table, rebind_table};
+pub use estimates::estimates_table;
 use frame::{containment_table, deform_table, truncation_table, validation_table};
+
+/// The most the quick bench's estimates table sweeps to.
+const QUICK_BUDGET: u64 = 32 << 20;
 
 /// The prototype's three benchmark cases, embedded so the bench runs from any directory.
 const SEED_CASES: [(&str, &str); 3] = [
@@ -277,7 +282,7 @@ fn lookup_error(
     Ok(worst)
 }
 
-pub fn run(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
+pub fn run(format: Format, quick: bool, budget: u64) -> Result<(), Box<dyn Error>> {
     if format == Format::Markdown {
         preamble(quick)?;
     }
@@ -369,6 +374,13 @@ pub fn run(format: Format, quick: bool) -> Result<(), Box<dyn Error>> {
     truncation_table(format)?;
     containment_table(format)?;
     validation_table(format, quick)?;
+    // (Quick: the estimates to a small budget's edge, which is where the sweep's time goes.)
+    let budget = if quick {
+        budget.min(QUICK_BUDGET)
+    } else {
+        budget
+    };
+    estimates_table(format, quick, budget)?;
     Ok(())
 }
 

@@ -21,7 +21,7 @@ fn quick_json_bench_prints_the_tables() {
         .collect();
     let solver_rows: Vec<&serde_json::Value> = rows
         .iter()
-        .filter(|r| r.get("interior").is_some())
+        .filter(|r| r.get("interior").is_some() && r.get("case").is_some())
         .collect();
     for row in &solver_rows {
         for key in [

@@ -406,7 +406,7 @@ fn validate_names_what_is_wrong_in_each_broken_file() {
         (
             "over_budget",
             1,
-            "solver: a grid of 7700 x 7700 cells for 4 cage vertices needs about",
+            "solver: a grid of 7700 x 7700 cells for 4 cage vertices needs at least",
         ),
         (
             "tolerance_nan",
@@ -514,24 +514,24 @@ fn bake_writes_weights_the_rig_accepts() {
 
 #[test]
 fn every_command_that_solves_takes_the_memory_budget_and_the_refusal_names_it() {
-    // The flag's file: about 11.9 MiB of solve. Under an 8 MiB budget validate and render refuse
+    // The flag's file: about 6.1 MiB of solve. Under a 4 MiB budget validate and render refuse
     // it in the loader's words, naming the flag; at the default budget both accept it.
     let flag = "assets/flag.cage.ron";
-    let out = run(&["validate", "--memory-budget", "8", flag]);
+    let out = run(&["validate", "--memory-budget", "4", flag]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{text}");
     assert!(
-        text.contains("over the memory budget of 8.0 MiB") && text.contains("`--memory-budget`"),
+        text.contains("over the memory budget of 4.0 MiB") && text.contains("`--memory-budget`"),
         "{text}"
     );
     assert_eq!(run(&["validate", flag]).status.code(), Some(0));
     let dir = scratch("budget");
     let png = dir.join("flag.png");
     let png = png.to_str().unwrap();
-    let out = run(&["render", flag, "--memory-budget", "8", "--out", png]);
+    let out = run(&["render", flag, "--memory-budget", "4", "--out", png]);
     let said = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{said}");
-    assert!(said.contains("over the memory budget of 8.0 MiB"), "{said}");
+    assert!(said.contains("over the memory budget of 4.0 MiB"), "{said}");
     assert!(!dir.join("flag.png").exists());
     let out = run(&["render", flag, "--memory-budget", "64", "--out", png]);
     assert!(

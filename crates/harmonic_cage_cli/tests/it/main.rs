@@ -2,5 +2,6 @@
 
 mod bench;
 mod commands;
+mod estimates;
 mod hostile;
 mod render;

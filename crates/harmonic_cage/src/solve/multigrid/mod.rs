@@ -77,6 +77,7 @@ use derived::{derive_three, wide_triangle};
 use finest::{Fine, Finest, Rhs};
 use lanes::{Lanes, lanes};
 
+use super::cost::multigrid_bytes;
 use super::laplacian::{Laplacian, relative};
 use super::{GridSolve, SolveReport, Solver, SolverKind};
 use crate::cage::Cage;
@@ -84,7 +85,7 @@ use crate::coordinates::harmonic::HarmonicCoordinates;
 use crate::coordinates::table::{LANES, WeightTable};
 use crate::error::SolveError;
 use crate::grid::labels::Label;
-use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid, estimated_multigrid_bytes};
+use crate::grid::{DEFAULT_MEMORY_BUDGET, Grid};
 use crate::progress::{Progress, SOLVED};
 
 /// Grids with at least this many nodes are solved by multigrid in [`crate::bind`]; smaller ones
@@ -170,18 +171,13 @@ impl Solver for MultigridSolver {
         grid: &Grid,
         progress: &Progress,
     ) -> Result<(HarmonicCoordinates, SolveReport), SolveError> {
-        let needed = estimated_multigrid_bytes(
-            grid.cells_x as u64,
-            grid.cells_y as u64,
-            cage.len(),
-            self.threads,
-        );
+        let threads = self.threads;
         let solve = GridSolve::start(
             SolverKind::Multigrid,
             cage,
             grid,
             self.tolerance,
-            needed,
+            &|size| multigrid_bytes(size, threads),
             self.memory_budget,
         )?;
         let labels = &solve.labels;
