@@ -92,6 +92,7 @@ fn cage_file() -> CageFile {
             ClipSpec {
                 looping: true,
                 keys,
+                order: Vec::new(),
             },
         )]),
         // An IK chain's three joints (three neighbouring vertices of the ring) and a sprung pair
@@ -116,6 +117,7 @@ fn cage_file() -> CageFile {
                 damping: 6.0,
             },
         )]),
+        parts: Vec::new(),
     }
 }
 

@@ -6,18 +6,37 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use harmonic_cage::{Progress, bind_with_progress, write_baked};
-use harmonic_cage_rig::{Rig, baked_path};
+use harmonic_cage_rig::{Character, Rig};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::input::InputError;
 
+/// Bakes every part of the file (one-part files: the file's one binding) next to it, or to
+/// `out` for a one-part file.
 pub fn run(rig_path: &Path, out: Option<PathBuf>, memory_budget: u64) -> Result<(), InputError> {
     let limits = harmonic_cage_rig::Limits {
         memory_budget,
         ..Default::default()
     };
-    let rig = Rig::load(rig_path, &limits)?;
-    let out = out.unwrap_or_else(|| PathBuf::from(baked_path(&rig_path.to_string_lossy())));
+    let character = Character::load(rig_path, &limits)?;
+    if out.is_some() && character.parts.len() > 1 {
+        return Err(format!(
+            "{}: a layered file bakes one weights file per part, next to it: `--out` names one",
+            rig_path.display()
+        )
+        .into());
+    }
+    for (k, part) in character.parts.iter().enumerate() {
+        let out = out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(character.baked_path(k)));
+        bake(&part.rig, &out)?;
+    }
+    Ok(())
+}
+
+/// Solves `rig`'s binding of every bound point and writes it to `out`.
+fn bake(rig: &Rig, out: &Path) -> Result<(), InputError> {
     let progress = Progress::new();
     let started = Instant::now();
     let (binding, _) = std::thread::scope(|scope| {
@@ -26,18 +45,21 @@ pub fn run(rig_path: &Path, out: Option<PathBuf>, memory_budget: u64) -> Result<
         report_progress(&progress, || solve.is_finished());
         solve.join().expect("the solve thread does not panic")
     })
-    .map_err(|e| format!("{}: {e}", rig_path.display()))?;
-    let bytes = write_baked(&binding, rig.bake_key())
-        .map_err(|e| format!("{}: {e}", rig_path.display()))?;
-    std::fs::write(&out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
+    .map_err(|e| format!("{}: {e}", rig.name))?;
+    let bytes = write_baked(&binding, rig.bake_key()).map_err(|e| format!("{}: {e}", rig.name))?;
+    std::fs::write(out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
     writeln!(
         std::io::stdout(),
-        "{}: {} mesh vertices{} x {} cage vertices, {:?} in {:.2} s -> {} ({} bytes)",
-        rig_path.display(),
+        "{}: {} mesh vertices{}{} x {} cage vertices, {:?} in {:.2} s -> {} ({} bytes)",
+        rig.name,
         rig.positions.len(),
         match rig.rigging.sockets.len() {
             0 => String::new(),
             n => format!(" and {n} sockets"),
+        },
+        match rig.carried.len() / 3 {
+            0 => String::new(),
+            n => format!(" and {n} carried cage vertices"),
         },
         binding.cage_vertices(),
         rig.settings.method,

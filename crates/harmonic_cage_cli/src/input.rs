@@ -5,7 +5,7 @@ use std::path::Path;
 
 use glam::DVec2;
 use harmonic_cage::Cage;
-use harmonic_cage_rig::Rig;
+use harmonic_cage_rig::{Character, Rig, quoted};
 
 /// A cage, and the rig file it came from when it came from one.
 pub struct CageInput {
@@ -24,19 +24,49 @@ pub fn budget_bytes(mib: Option<u64>) -> u64 {
 }
 
 /// Reads a cage from `path`: a rig file when the name ends in `.ron` (loaded with the game's
-/// limits, but `memory_budget` bytes for the solve), JSON otherwise.
-pub fn read_cage(path: &Path, memory_budget: u64) -> Result<CageInput, InputError> {
+/// limits, but `memory_budget` bytes for the solve; of a layered file, the cage of the part
+/// `part` names), JSON otherwise.
+pub fn read_cage(
+    path: &Path,
+    memory_budget: u64,
+    part: Option<&str>,
+) -> Result<CageInput, InputError> {
     let name = path.display().to_string();
     if name.ends_with(".ron") {
         let limits = harmonic_cage_rig::Limits {
             memory_budget,
             ..Default::default()
         };
-        let rig = Rig::load(path, &limits)?;
+        let character = Character::load(path, &limits)?;
+        let names = || {
+            let names: Vec<String> = character.parts.iter().map(|p| quoted(&p.name)).collect();
+            names.join(", ")
+        };
+        let k = match part {
+            Some(part) => character
+                .part(part)
+                .ok_or_else(|| format!("{name}: no part {} (parts: {})", quoted(part), names()))?,
+            None if character.parts.len() == 1 => 0,
+            None => {
+                return Err(format!(
+                    "{name}: a layered file has a cage per part: name one with `--part` \
+                     (parts: {})",
+                    names()
+                )
+                .into());
+            }
+        };
+        let rig = character.parts.into_iter().nth(k).expect("k is a part").rig;
         return Ok(CageInput {
             cage: rig.cage.clone(),
             rig: Some(rig),
         });
+    }
+    if let Some(part) = part {
+        return Err(format!(
+            "{name}: `--part {part}` names a part of a layered rig file, and this is not one"
+        )
+        .into());
     }
     let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
     let value: serde_json::Value = serde_json::from_str(&text)

@@ -47,11 +47,12 @@ struct Cli {
 enum Command {
     /// Coordinates at points from a CSV file, written as CSV (full f64 precision).
     Weights(weights::WeightsArgs),
-    /// Solve a rig file and write its baked weights next to it (`x.cage.ron` -> `x.cage.weights`).
+    /// Solve a rig file and write its baked weights next to it (`x.cage.ron` -> `x.cage.weights`;
+    /// a layered file's part `arm` -> `x.cage.arm.weights`).
     Bake {
         /// The rig file.
         rig: PathBuf,
-        /// Where to write (default: next to the rig file).
+        /// Where to write (default: next to the rig file; one-part files only).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Largest solve accepted, in MiB (default 1024, what a game's bind may take).

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 use glam::{DVec2, Vec2};
-use harmonic_cage::{Grid, Label, Labels};
-use harmonic_cage_rig::{Limits, Rig, baked_path, check_png, sibling};
+use harmonic_cage::{Binding, Grid, Label, Labels};
+use harmonic_cage_rig::{Character, Limits, PartRows, Rig, check_png, quoted, sibling};
 use tiny_skia::{
     Color, FillRule, FilterQuality, Paint, PathBuilder, Pattern, Pixmap, Rect, SpreadMode, Stroke,
     Transform,
@@ -41,6 +41,9 @@ pub struct RenderArgs {
     /// Size of the longer side of the image, in pixels.
     #[arg(long, default_value_t = 800)]
     pub size: u32,
+    /// The part of a layered file whose cage the `labels` and `weights:I` overlays show.
+    #[arg(long, value_name = "NAME")]
+    pub part: Option<String>,
 }
 
 /// The overlays asked for.
@@ -141,101 +144,69 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         memory_budget: crate::input::budget_bytes(args.memory_budget),
         ..Limits::default()
     };
-    let rig = Rig::load(&args.rig, &limits)?;
-    let overlays = overlays(&args.overlay, rig.cage.len())?;
-    // Baked weights next to the file are used the way the game uses them: when they match, and
-    // with a warning (and a solve) when they are refused.
-    let baked = baked_path(&args.rig.to_string_lossy());
-    let binding = match std::fs::read(&baked).map(|bytes| rig.read_baked(&bytes)) {
-        Ok(Ok(binding)) => binding,
-        found => {
-            if let Ok(Err(e)) = found {
-                eprintln!("{baked}: not used, solving instead: {e}");
-            }
-            rig.bind()
-                .map_err(|e| format!("{}: {e}", args.rig.display()))?
-        }
-    };
-    let mut pose = rig.rest_pose();
-    if let Some(name) = &args.clip {
-        let clip = rig.clips.get(name).ok_or_else(|| {
-            let known: Vec<_> = rig.clips.keys().cloned().collect();
-            format!(
-                "{}: no clip `{name}` (clips: {})",
-                args.rig.display(),
-                known.join(", ")
-            )
-        })?;
-        clip.sample(args.time, &mut pose);
+    let file = args.rig.to_string_lossy().to_string();
+    let character = Character::load(&args.rig, &limits)?;
+    let selected = selected_part(&character, args.part.as_deref(), &args.overlay)
+        .map_err(|e| format!("{file}: {e}"))?;
+    let overlays = overlays(&args.overlay, character.parts[selected].rig.cage.len())?;
+    let rows = bindings(&character)?;
+    if let Some(name) = &args.clip
+        && !character
+            .parts
+            .iter()
+            .any(|p| p.rig.clips.contains_key(name))
+    {
+        return Err(format!(
+            "{file}: no clip `{name}` (clips: {})",
+            character.clip_names().join(", ")
+        )
+        .into());
     }
-    let posed = binding.deform(&pose)?;
-    let all = rig
-        .cage
-        .vertices()
+    let own = character.own_poses(args.clip.as_deref(), args.time);
+    let cages = character
+        .compose(&own, &rows)
+        .map_err(|e| format!("{file}: {e}"))?;
+    let posed = rows
         .iter()
-        .copied()
-        .chain(pose.iter().chain(&posed).map(|p| p.as_dvec2()));
+        .zip(&cages)
+        .map(|(rows, cage)| rows.mesh.deform(cage))
+        .collect::<Result<Vec<_>, _>>()?;
+    let all = character
+        .parts
+        .iter()
+        .flat_map(|p| p.rig.cage.vertices().iter().copied())
+        .chain(cages.iter().chain(&posed).flatten().map(|p| p.as_dvec2()));
     let (view, width, height) = View::fit(all, args.size.clamp(16, 8192));
     let mut pixmap = Pixmap::new(width, height).ok_or("image size out of range")?;
     pixmap.fill(Color::from_rgba8(244, 241, 234, 255));
 
     if overlays.labels {
-        draw_labels(&mut pixmap, &view, &rig)?;
+        draw_labels(&mut pixmap, &view, &character.parts[selected].rig)?;
     }
-    let texture = match rig.file.image() {
-        Some(image) => {
-            let path = sibling(&args.rig.to_string_lossy(), image);
-            let bytes = std::fs::read(&path).map_err(|e| format!("{path}: {e}"))?;
-            // The header's size is checked before tiny-skia allocates the image.
-            check_png(&bytes, &limits).map_err(|e| format!("{path}: {e}"))?;
-            Some(Pixmap::decode_png(&bytes).map_err(|e| format!("{path}: {e}"))?)
-        }
-        None => None,
-    };
-    for tri in &rig.triangles {
-        let corners = tri.map(|v| posed[v as usize]);
-        match (overlays.weights, &texture, &rig.uvs) {
-            (Some(i), _, _) => {
-                let w = tri
-                    .iter()
-                    .map(|&v| binding.weight(v as usize, i))
-                    .sum::<f32>()
-                    / 3.0;
-                let (r, g, b) = heat(w);
-                fill_triangle(&mut pixmap, &view, corners, &rgb(r, g, b));
-            }
-            (None, Some(texture), Some(uvs)) => {
-                let uv = tri.map(|v| Vec2::from(uvs[v as usize]));
-                if let Some(paint) = textured(texture, &view, uv, corners) {
-                    fill_triangle(&mut pixmap, &view, corners, &paint);
-                }
-            }
-            _ => fill_triangle(&mut pixmap, &view, corners, &rgb(157, 180, 216)),
-        }
+    for k in character.draw_order(args.clip.as_deref(), args.time) {
+        let rig = &character.parts[k].rig;
+        let texture = texture(rig, &file, &limits)?;
+        let weights = overlays.weights.filter(|_| k == selected);
+        draw_mesh(
+            &mut pixmap,
+            &view,
+            rig,
+            &posed[k],
+            &rows[k].mesh,
+            weights,
+            texture.as_ref(),
+        );
     }
-    if overlays.mesh {
-        let mut paint = Paint::default();
-        paint.set_color_rgba8(70, 70, 80, 170);
-        paint.anti_alias = true;
-        let stroke = Stroke {
-            width: 0.6,
-            ..Stroke::default()
-        };
-        for [a, b] in harmonic_cage::mesh_edges(&rig.triangles) {
-            line(
-                &mut pixmap,
-                &view,
-                posed[a as usize],
-                posed[b as usize],
-                &paint,
-                &stroke,
-            );
+    for (k, part) in character.parts.iter().enumerate() {
+        if overlays.mesh {
+            draw_wireframe(&mut pixmap, &view, &part.rig, &posed[k]);
         }
-    }
-    draw_cage(&mut pixmap, &view, &pose, overlays.weights);
-    if overlays.rigging {
-        draw_rigging(&mut pixmap, &view, &rig, &pose)
-            .map_err(|e| format!("{}: {e}", args.rig.display()))?;
+        let weights = overlays.weights.filter(|_| k == selected);
+        draw_cage(&mut pixmap, &view, &cages[k], weights);
+        if overlays.rigging {
+            draw_rigging(&mut pixmap, &view, &part.rig, &cages[k], &rows[k].sockets)
+                .map_err(|e| format!("{}: {e}", part.rig.name))?;
+        }
     }
     pixmap
         .save_png(&args.out)
@@ -246,6 +217,136 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         args.out.display()
     )?;
     Ok(())
+}
+
+/// The part the `labels` and `weights:I` overlays show: the one `--part` names, the only one,
+/// or an error saying which exist.
+fn selected_part(
+    character: &Character,
+    part: Option<&str>,
+    overlay: &[String],
+) -> Result<usize, String> {
+    let names = || {
+        character
+            .parts
+            .iter()
+            .map(|p| quoted(&p.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match part {
+        Some(name) => character
+            .part(name)
+            .ok_or_else(|| format!("no part {} (parts: {})", quoted(name), names())),
+        None if character.parts.len() == 1 => Ok(0),
+        None => {
+            let per_part = overlay
+                .iter()
+                .any(|o| o == "labels" || o.starts_with("weights:"));
+            if per_part {
+                Err(format!(
+                    "the `labels` and `weights:I` overlays show one part's cage: name it with \
+                     `--part` (parts: {})",
+                    names()
+                ))
+            } else {
+                Ok(0)
+            }
+        }
+    }
+}
+
+/// Every part's rows: its baked weights next to the file, used the way the game uses them
+/// (when they match; with a warning and a solve when they are refused), or solved.
+fn bindings(character: &Character) -> Result<Vec<PartRows>, InputError> {
+    let mut rows = Vec::with_capacity(character.parts.len());
+    for (k, part) in character.parts.iter().enumerate() {
+        let baked = character.baked_path(k);
+        let part_rows = match std::fs::read(&baked).map(|bytes| character.read_baked(k, &bytes)) {
+            Ok(Ok(part_rows)) => part_rows,
+            found => {
+                if let Ok(Err(e)) = found {
+                    eprintln!("{baked}: not used, solving instead: {e}");
+                }
+                let all = part
+                    .rig
+                    .bind_all()
+                    .map_err(|e| format!("{}: {e}", part.rig.name))?;
+                PartRows::split(&part.rig, all)
+            }
+        };
+        rows.push(part_rows);
+    }
+    Ok(rows)
+}
+
+/// The image a part's mesh is drawn with, decoded (its header's size checked before
+/// tiny-skia allocates it).
+fn texture(rig: &Rig, file: &str, limits: &Limits) -> Result<Option<Pixmap>, InputError> {
+    let Some(image) = rig.file.image() else {
+        return Ok(None);
+    };
+    let path = sibling(file, image);
+    let bytes = std::fs::read(&path).map_err(|e| format!("{path}: {e}"))?;
+    check_png(&bytes, limits).map_err(|e| format!("{path}: {e}"))?;
+    Ok(Some(
+        Pixmap::decode_png(&bytes).map_err(|e| format!("{path}: {e}"))?,
+    ))
+}
+
+/// A part's posed mesh: textured where it has a texture and uvs, as a heat map of cage vertex
+/// `weights`' weight when asked, flat otherwise.
+fn draw_mesh(
+    pixmap: &mut Pixmap,
+    view: &View,
+    rig: &Rig,
+    posed: &[Vec2],
+    binding: &Binding,
+    weights: Option<usize>,
+    texture: Option<&Pixmap>,
+) {
+    for tri in &rig.triangles {
+        let corners = tri.map(|v| posed[v as usize]);
+        match (weights, texture, &rig.uvs) {
+            (Some(i), _, _) => {
+                let w = tri
+                    .iter()
+                    .map(|&v| binding.weight(v as usize, i))
+                    .sum::<f32>()
+                    / 3.0;
+                let (r, g, b) = heat(w);
+                fill_triangle(pixmap, view, corners, &rgb(r, g, b));
+            }
+            (None, Some(texture), Some(uvs)) => {
+                let uv = tri.map(|v| Vec2::from(uvs[v as usize]));
+                if let Some(paint) = textured(texture, view, uv, corners) {
+                    fill_triangle(pixmap, view, corners, &paint);
+                }
+            }
+            _ => fill_triangle(pixmap, view, corners, &rgb(157, 180, 216)),
+        }
+    }
+}
+
+/// A part's mesh edges, as posed.
+fn draw_wireframe(pixmap: &mut Pixmap, view: &View, rig: &Rig, posed: &[Vec2]) {
+    let mut paint = Paint::default();
+    paint.set_color_rgba8(70, 70, 80, 170);
+    paint.anti_alias = true;
+    let stroke = Stroke {
+        width: 0.6,
+        ..Stroke::default()
+    };
+    for [a, b] in harmonic_cage::mesh_edges(&rig.triangles) {
+        line(
+            pixmap,
+            view,
+            posed[a as usize],
+            posed[b as usize],
+            &paint,
+            &stroke,
+        );
+    }
 }
 
 /// A paint that maps the texture onto one posed triangle: the affine map taking the triangle's
@@ -388,9 +489,15 @@ pub const GROUP_COLOUR: (u8, u8, u8) = (40, 160, 60);
 pub const SOCKET_COLOUR: (u8, u8, u8) = (30, 90, 220);
 
 /// The `rigging` overlay: every group's vertices on the posed cage, and every socket where the
-/// pose takes it (its frame points bound like the mesh, then deformed: the socket's frame, as the
-/// game places a `CageSocket`), with a tick along its posed direction.
-fn draw_rigging(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> Result<(), String> {
+/// pose takes it (its frame points' `rows`, deformed: the socket's frame, as the game places a
+/// `CageSocket`), with a tick along its posed direction.
+fn draw_rigging(
+    pixmap: &mut Pixmap,
+    view: &View,
+    rig: &Rig,
+    pose: &[Vec2],
+    rows: &Binding,
+) -> Result<(), String> {
     let dot = |pixmap: &mut Pixmap, p: Vec2, r: f32, (cr, cg, cb): (u8, u8, u8)| {
         let (x, y) = view.px(p.as_dvec2());
         if let Some(circle) = PathBuilder::from_circle(x, y, r) {
@@ -414,13 +521,7 @@ fn draw_rigging(pixmap: &mut Pixmap, view: &View, rig: &Rig, pose: &[Vec2]) -> R
     // The sockets' own frame points (their reach shrinks near the boundary, so all three are
     // inside the cage), bound and deformed as the game does, and each socket's frame from them.
     let sockets: Vec<_> = rig.rigging.sockets.values().collect();
-    let points: Vec<glam::DVec2> = sockets
-        .iter()
-        .flat_map(|s| s.frame_points().map(|p| p.as_dvec2()))
-        .collect();
-    let bound = harmonic_cage::bind(&rig.cage, &points, &rig.settings)
-        .map_err(|e| format!("sockets: {e}"))?;
-    let posed = bound.deform(pose).map_err(|e| format!("sockets: {e}"))?;
+    let posed = rows.deform(pose).map_err(|e| format!("sockets: {e}"))?;
     let (cr, cg, cb) = SOCKET_COLOUR;
     let mut paint = rgb(cr, cg, cb);
     paint.anti_alias = true;

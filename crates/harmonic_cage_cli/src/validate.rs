@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use harmonic_cage::{Outside, human_bytes};
 use harmonic_cage_rig::{
-    AlphaMask, CageFileError, Limits, Rig, SpriteError, baked_path, parse_bytes, sibling,
+    AlphaMask, CageFileError, Character, Limits, Rig, SpriteError, parse_bytes, quoted, sibling,
 };
 
 /// What one file's check found.
@@ -57,61 +57,79 @@ pub fn check(path: &PathBuf, memory_budget: u64) -> (Verdict, Vec<String>) {
         Err(e) => return (Verdict::Unreadable, vec![e.to_string()]),
     };
     // Load with a lenient outside policy, so every vertex outside is listed, not only the first.
-    let policy = parsed.outside;
-    parsed.outside = Outside::Extrapolate;
-    let image = match &parsed.sprite {
-        Some(sprite) => match std::fs::read(sibling(&name, &sprite.image)) {
-            Ok(bytes) => Some(bytes),
+    let policies: Vec<Outside> = if parsed.parts.is_empty() {
+        vec![std::mem::replace(&mut parsed.outside, Outside::Extrapolate)]
+    } else {
+        parsed
+            .parts
+            .iter_mut()
+            .map(|p| std::mem::replace(&mut p.outside, Outside::Extrapolate))
+            .collect()
+    };
+    let mut masks = Vec::new();
+    let labels: Vec<(String, Option<&harmonic_cage_rig::SpriteSpec>)> = if parsed.parts.is_empty() {
+        vec![(name.clone(), parsed.sprite.as_ref())]
+    } else {
+        parsed
+            .parts
+            .iter()
+            .map(|p| {
+                (
+                    format!("{name}: part {}", quoted(&p.name)),
+                    p.sprite.as_ref(),
+                )
+            })
+            .collect()
+    };
+    for (label, sprite) in &labels {
+        let Some(sprite) = sprite else {
+            masks.push(None);
+            continue;
+        };
+        let image = sibling(&name, &sprite.image);
+        let bytes = match std::fs::read(&image) {
+            Ok(bytes) => bytes,
             Err(e) => {
-                let image = sibling(&name, &sprite.image);
                 return (
                     Verdict::Unreadable,
-                    vec![format!("{name}: sprite `{image}`: {e}")],
+                    vec![format!("{label}: sprite `{image}`: {e}")],
                 );
             }
-        },
-        None => None,
-    };
-    let mut rig = match Rig::from_file(&name, parsed, image.as_deref(), &limits) {
-        Ok(rig) => rig,
-        Err(
-            e @ (CageFileError::Io { .. }
-            | CageFileError::Syntax { .. }
-            | CageFileError::Encoding { .. }
-            | CageFileError::Sprite {
-                source: SpriteError::Image(_),
-                ..
-            }),
-        ) => {
-            return (Verdict::Unreadable, vec![e.to_string()]);
-        }
-        Err(e) => return (Verdict::Problems, vec![e.to_string()]),
-    };
-    // The file's own policy again: it is part of the key baked weights were made for.
-    rig.settings.outside = policy;
-    rig.file.outside = policy;
-    if let Some(line) = texture_problem(&rig, &name, &limits) {
-        return (Verdict::Unreadable, vec![line]);
-    }
-    // Lines that are problems, and notes (allowed by the file's own settings) that are not:
-    // the rig's findings, which the plugin reports in the same words when it binds the rig.
-    let (problems, notes): (Vec<_>, Vec<_>) =
-        rig.findings().into_iter().partition(|f| f.is_problem());
-    let mut lines: Vec<String> = problems.iter().map(|f| format!("{name}: {f}")).collect();
-    let notes: Vec<String> = notes.iter().map(|f| format!("{name}: {f}")).collect();
-    let baked = baked_path(&name);
-    let baked_note = match std::fs::read(&baked) {
-        Ok(bytes) => match rig.read_baked(&bytes) {
-            Ok(_) => Some(format!("baked weights `{baked}` match")),
-            Err(e) => {
-                lines.push(format!(
-                    "{name}: baked weights `{baked}`: {e} (the game solves instead)"
-                ));
-                None
+        };
+        match AlphaMask::from_png(&bytes, &limits) {
+            Ok(mask) => masks.push(Some(mask)),
+            Err(source) => {
+                let e = CageFileError::Sprite {
+                    file: label.clone(),
+                    image: sprite.image.clone(),
+                    source,
+                };
+                return (verdict_of(&e), vec![e.to_string()]);
             }
-        },
-        Err(_) => None,
+        }
+    }
+    let masks: Vec<Option<&AlphaMask>> = masks.iter().map(Option::as_ref).collect();
+    let mut character = match Character::from_file_with_masks(&name, parsed, &masks, &limits) {
+        Ok(character) => character,
+        Err(e) => return (verdict_of(&e), vec![e.to_string()]),
     };
+    let mut lines = Vec::new();
+    let mut notes = Vec::new();
+    let mut summaries = Vec::new();
+    for (k, policy) in policies.into_iter().enumerate() {
+        // The file's own policy again: it is part of the key baked weights were made for.
+        let rig = &mut character.parts[k].rig;
+        rig.settings.outside = policy;
+        rig.file.outside = policy;
+        let rig = &character.parts[k].rig;
+        if let Some(line) = texture_problem(rig, &name, &limits) {
+            return (Verdict::Unreadable, vec![line]);
+        }
+        let report = report(rig, &character.baked_path(k));
+        lines.extend(report.problems);
+        notes.extend(report.notes);
+        summaries.push(report.summary);
+    }
     let verdict = if lines.is_empty() {
         Verdict::Clean
     } else {
@@ -119,33 +137,97 @@ pub fn check(path: &PathBuf, memory_budget: u64) -> (Verdict, Vec<String>) {
     };
     lines.extend(notes);
     if verdict == Verdict::Clean {
-        let orientation = if rig.cage.is_counter_clockwise() {
-            "counter-clockwise"
+        if character.file.parts.is_empty() {
+            lines.push(format!("{name}: ok: {}", summaries[0]));
         } else {
-            "clockwise"
-        };
-        let solve = match (baked_note, rig.settings.estimate(&rig.cage)) {
-            (Some(note), _) => format!("; {note}"),
-            (None, Ok(Some(e))) => format!(
-                "; solve: {} x {} cells, {:?}, about {} and {}",
-                e.cells.0,
-                e.cells.1,
-                e.solver,
-                human_bytes(e.bytes),
-                seconds(e.seconds)
-            ),
-            _ => String::new(),
-        };
-        lines.push(format!(
-            "{name}: ok: {} cage vertices ({orientation}), {} mesh vertices, {} triangles, {} \
-             clips{solve}",
+            let order: Vec<String> = character.parts.iter().map(|p| quoted(&p.name)).collect();
+            lines.push(format!(
+                "{name}: ok: {} parts, back to front {}",
+                character.parts.len(),
+                order.join(", ")
+            ));
+            for (part, summary) in character.parts.iter().zip(summaries) {
+                lines.push(format!("{}: ok: {summary}", part.rig.name));
+            }
+        }
+    }
+    (verdict, lines)
+}
+
+/// Whether a refusal means the file (or its image) could not be read at all, or was read and
+/// is wrong.
+fn verdict_of(e: &CageFileError) -> Verdict {
+    match e {
+        CageFileError::Io { .. }
+        | CageFileError::Syntax { .. }
+        | CageFileError::Encoding { .. }
+        | CageFileError::Sprite {
+            source: SpriteError::Image(_),
+            ..
+        } => Verdict::Unreadable,
+        _ => Verdict::Problems,
+    }
+}
+
+/// What one rig (a one-part file, or one part) gives the report.
+struct Report {
+    /// Lines that make the file fail.
+    problems: Vec<String>,
+    /// Lines allowed by the file's own settings.
+    notes: Vec<String>,
+    /// What the `ok` line says of it.
+    summary: String,
+}
+
+/// The rig's findings, which the plugin reports in the same words when it binds the rig, its
+/// baked weights at `baked` judged as the game judges them, and its summary: sizes and the
+/// solve's estimate (or the baked weights that replace it).
+fn report(rig: &Rig, baked: &str) -> Report {
+    let name = &rig.name;
+    let (problems, notes): (Vec<_>, Vec<_>) =
+        rig.findings().into_iter().partition(|f| f.is_problem());
+    let mut problems: Vec<String> = problems.iter().map(|f| format!("{name}: {f}")).collect();
+    let notes: Vec<String> = notes.iter().map(|f| format!("{name}: {f}")).collect();
+    let baked_note = match std::fs::read(baked) {
+        Ok(bytes) => match rig.read_baked(&bytes) {
+            Ok(_) => Some(format!("baked weights `{baked}` match")),
+            Err(e) => {
+                problems.push(format!(
+                    "{name}: baked weights `{baked}`: {e} (the game solves instead)"
+                ));
+                None
+            }
+        },
+        Err(_) => None,
+    };
+    let orientation = if rig.cage.is_counter_clockwise() {
+        "counter-clockwise"
+    } else {
+        "clockwise"
+    };
+    let solve = match (baked_note, rig.settings.estimate(&rig.cage)) {
+        (Some(note), _) => format!("; {note}"),
+        (None, Ok(Some(e))) => format!(
+            "; solve: {} x {} cells, {:?}, about {} and {}",
+            e.cells.0,
+            e.cells.1,
+            e.solver,
+            human_bytes(e.bytes),
+            seconds(e.seconds)
+        ),
+        _ => String::new(),
+    };
+    Report {
+        problems,
+        notes,
+        summary: format!(
+            "{} cage vertices ({orientation}), {} mesh vertices, {} triangles, {} clips{solve}",
             rig.cage.len(),
             rig.positions.len(),
             rig.triangles.len(),
             rig.clips.len()
-        ));
+        ),
     }
-    (verdict, lines)
 }
 
 /// `0.0123` -> `"12 ms"`, `3.4` -> `"3.4 s"`.
@@ -171,5 +253,5 @@ fn texture_problem(rig: &Rig, name: &str, limits: &Limits) -> Option<String> {
         Err(e) => format!("{path}: {e}"),
     };
     // The texture as the file names it, as the game's loader says it.
-    Some(format!("{name}: texture `{texture}`: {problem}"))
+    Some(format!("{}: texture `{texture}`: {problem}", rig.name))
 }

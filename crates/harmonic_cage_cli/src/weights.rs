@@ -104,11 +104,14 @@ pub struct WeightsArgs {
     /// The CSV file to write: one row per point, one column per cage vertex.
     #[arg(long)]
     pub out: PathBuf,
+    /// The part of a layered rig file whose cage the points are weighed in.
+    #[arg(long, value_name = "NAME")]
+    pub part: Option<String>,
 }
 
 pub fn run(args: WeightsArgs) -> Result<(), InputError> {
     let budget = budget_bytes(args.memory_budget);
-    let input = read_cage(&args.cage, budget)?;
+    let input = read_cage(&args.cage, budget, args.part.as_deref())?;
     let points = read_points(&args.at)?;
     let from_file = input.rig.as_ref().map(|r| r.settings);
     let method = args.method.unwrap_or(match from_file.map(|s| s.method) {

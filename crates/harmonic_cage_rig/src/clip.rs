@@ -15,6 +15,8 @@ pub struct Clip {
     pub looping: bool,
     /// `(time, pose)` keys in non-decreasing time.
     pub keys: Vec<(f32, Vec<Vec2>)>,
+    /// `(time, order)` draw-order keys of a part, in non-decreasing time (empty for most clips).
+    pub order: Vec<(f32, f32)>,
 }
 
 impl Clip {
@@ -30,17 +32,32 @@ impl Clip {
         self.sample_onto(t, out);
     }
 
-    /// [`Clip::sample`], appended to `out` (an animation evaluator's stack of poses).
-    pub fn sample_onto(&self, t: f32, out: &mut Vec<Vec2>) {
-        let Some(first) = self.keys.first() else {
-            return;
-        };
+    /// The clip's time `t` wrapped (looping) or held (not) as [`Clip::sample`] does.
+    pub fn local_time(&self, t: f32) -> f32 {
+        let first = self.keys.first().map_or(0.0, |k| k.0);
         let duration = self.duration();
-        let t = if self.looping && duration > 0.0 {
+        if self.looping && duration > 0.0 {
             t.rem_euclid(duration)
         } else {
-            t.clamp(first.0, duration)
-        };
+            t.clamp(first, duration.max(first))
+        }
+    }
+
+    /// Where the part sorts in the draw order at time `t`: the last order key at or before it,
+    /// `None` before the first (the part's place in the file then). Draw order steps; it is
+    /// not interpolated.
+    pub fn order_at(&self, t: f32) -> Option<f32> {
+        let t = self.local_time(t);
+        let next = self.order.partition_point(|k| k.0 <= t);
+        next.checked_sub(1).map(|k| self.order[k].1)
+    }
+
+    /// [`Clip::sample`], appended to `out` (an animation evaluator's stack of poses).
+    pub fn sample_onto(&self, t: f32, out: &mut Vec<Vec2>) {
+        if self.keys.is_empty() {
+            return;
+        }
+        let t = self.local_time(t);
         let next = self.keys.partition_point(|k| k.0 <= t);
         if next == 0 || next >= self.keys.len() {
             let key = &self.keys[next.min(self.keys.len() - 1)];
@@ -58,11 +75,13 @@ impl Clip {
 }
 
 /// The clips of `parsed` (named `file` in errors), checked: keys present, each pose of
-/// `cage_len` vertices, times finite and non-decreasing.
+/// `cage_len` vertices, times finite and non-decreasing; draw-order keys (`order`, which only a
+/// part's clip may have: `parted`) finite and in time order within the clip.
 pub(crate) fn clips(
     file: &str,
     parsed: &CageFile,
     cage_len: usize,
+    parted: bool,
 ) -> Result<BTreeMap<String, Clip>, CageFileError> {
     let name = || file.to_string();
     parsed
@@ -97,11 +116,35 @@ pub(crate) fn clips(
                     key.pose.iter().map(|&(x, y)| Vec2::new(x, y)).collect(),
                 ));
             }
+            if !parted && !spec.order.is_empty() {
+                return Err(fail(
+                    "`order` keys set a part's place in the draw order, and this file has no \
+                     `parts`"
+                        .into(),
+                ));
+            }
+            let mut order: Vec<(f32, f32)> = Vec::with_capacity(spec.order.len());
+            for (k, key) in spec.order.iter().enumerate() {
+                if !key.time.is_finite() || order.last().is_some_and(|(t, _)| key.time < *t) {
+                    return Err(fail(format!(
+                        "order key {k} time {} is not finite and increasing",
+                        key.time
+                    )));
+                }
+                if !key.order.is_finite() {
+                    return Err(fail(format!(
+                        "order key {k}: `order` must be finite, {}",
+                        crate::check::got(key.order)
+                    )));
+                }
+                order.push((key.time, key.order));
+            }
             Ok((
                 clip.clone(),
                 Clip {
                     looping: spec.looping,
                     keys,
+                    order,
                 },
             ))
         })

@@ -137,6 +137,18 @@ pub enum CageFileError {
         /// Which setting refuses it.
         why: String,
     },
+    /// A layered character's part is malformed as a part: its name, its parent, how it is
+    /// attached, a name it shares with another part. (What is wrong inside a part, its cage or
+    /// mesh, say, is the usual error, its file named `hero.cage.ron: part `arm``.)
+    #[error("{file}: part {}: {problem}", crate::names::quoted(part))]
+    Part {
+        /// The cage file.
+        file: String,
+        /// The part's name.
+        part: String,
+        /// What is wrong.
+        problem: String,
+    },
     /// A clip is malformed.
     #[error("{file}: clip `{clip}`: {problem}")]
     Clip {
@@ -167,6 +179,7 @@ impl CageFileError {
             | CageFileError::Solver { file, .. }
             | CageFileError::Rigging { file, .. }
             | CageFileError::UnapprovedPath { file, .. }
+            | CageFileError::Part { file, .. }
             | CageFileError::Clip { file, .. } => file,
         }
     }

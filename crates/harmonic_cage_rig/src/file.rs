@@ -15,7 +15,9 @@ pub struct CageFile {
     /// than misreading fields it does not know.
     #[serde(default = "first_version")]
     pub version: u32,
-    /// Rest cage vertices, in order (either orientation).
+    /// Rest cage vertices, in order (either orientation). A file with [`parts`](Self::parts)
+    /// gives its cages there instead.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cage: Vec<(f32, f32)>,
     /// An explicit triangle mesh. Exactly one of `mesh` and `sprite` is given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -60,6 +62,110 @@ pub struct CageFile {
         deserialize_with = "unique_names"
     )]
     pub springs: BTreeMap<String, SpringSpec>,
+    /// A layered character's parts, back to front (the first is drawn first, behind the rest):
+    /// each a cage with its own mesh, clips and rigging, carried by a parent part or not. A file
+    /// with parts gives nothing else but `version`; a file without is one part
+    /// ([`crate::Character`] reads both).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<PartSpec>,
+}
+
+/// One part of a layered character: what a one-part file holds (cage, mesh or sprite, solver,
+/// clips, rigging), a name, and what carries it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartSpec {
+    /// The part's name, unique in the file: what errors, the draw order and game code call it.
+    pub name: String,
+    /// The part that carries this one (by name); a part without a parent is posed on its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<String>,
+    /// How the parent carries it: through the parent's deformation (`Field`, the default) or by
+    /// one of the parent's sockets.
+    #[serde(default, skip_serializing_if = "Attach::is_field")]
+    pub attach: Attach,
+    /// Rest cage vertices, in the character's rest space (the setup pose every part shares).
+    pub cage: Vec<(f32, f32)>,
+    /// An explicit triangle mesh (exactly one of `mesh` and `sprite`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<MeshSpec>,
+    /// A mesh tessellated from a sprite image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sprite: Option<SpriteSpec>,
+    /// The image an explicit mesh's uvs refer to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture: Option<String>,
+    /// How to compute the part's coordinates.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// What to do with mesh vertices outside the part's rest cage.
+    #[serde(default)]
+    pub outside: Outside,
+    /// The part's clips: a character's clip `walk` plays every part's clip `walk` (a part
+    /// without one stays at its own rest pose, carried by its parent).
+    #[serde(default, deserialize_with = "unique_names")]
+    pub clips: BTreeMap<String, ClipSpec>,
+    /// Named groups of the part's cage vertices (names unique across the whole file).
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_index_lists"
+    )]
+    pub groups: BTreeMap<String, Vec<u32>>,
+    /// Sockets in the part's rest cage (names unique across the whole file).
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub sockets: BTreeMap<String, SocketSpec>,
+    /// Springs on the part's groups.
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub springs: BTreeMap<String, SpringSpec>,
+}
+
+/// How a part is carried by its parent.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Attach {
+    /// Through the parent's deformation: the part's cage vertices lie inside the parent's rest
+    /// cage and move as the parent's deformation moves those points (a warp deformer inside a
+    /// warp deformer), the part's own pose acting through the deformation's local frame.
+    #[default]
+    Field,
+    /// Rigidly by the parent's socket of this name: the socket's position and rotation.
+    Socket(String),
+    /// By the parent's socket of this name, stretched as the socket's frame stretches too.
+    ScaledSocket(String),
+}
+
+impl Attach {
+    fn is_field(&self) -> bool {
+        *self == Attach::Field
+    }
+}
+
+impl PartSpec {
+    /// The part as a one-part file of `version`: what [`crate::Rig::from_file`] validates.
+    pub fn to_file(&self, version: u32) -> CageFile {
+        CageFile {
+            version,
+            cage: self.cage.clone(),
+            mesh: self.mesh.clone(),
+            sprite: self.sprite.clone(),
+            texture: self.texture.clone(),
+            solver: self.solver,
+            outside: self.outside,
+            clips: self.clips.clone(),
+            groups: self.groups.clone(),
+            sockets: self.sockets.clone(),
+            springs: self.springs.clone(),
+            parts: Vec::new(),
+        }
+    }
 }
 
 /// The version of the format this crate reads and writes.
@@ -175,6 +281,22 @@ pub struct ClipSpec {
     pub looping: bool,
     /// Keyframes, in increasing time.
     pub keys: Vec<KeySpec>,
+    /// Draw-order keys of a part (parted files only), in increasing time: from each key's time
+    /// to the next, the part sorts at `order` in the stack instead of at its place in the file.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub order: Vec<OrderKey>,
+}
+
+/// A part's place in the draw order from a time on.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrderKey {
+    /// Seconds from the clip's start.
+    pub time: f32,
+    /// Where the part sorts: parts draw back to front by this (each part's own place in the
+    /// file's list, 0 for the first, when no key sets it), ties in file order, so `1.5` puts a
+    /// part between the second and the third.
+    pub order: f32,
 }
 
 /// One keyframe: a full cage pose at a time.

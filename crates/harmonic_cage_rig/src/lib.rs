@@ -45,6 +45,39 @@
 //! samples, every stretch between keys (the first time the interpolated cage stops being simple);
 //! [`Rig::clip_problems_with_binding`] checks the deformed mesh's triangles too.
 //!
+//! ## Layered characters
+//! A file may hold `parts` instead ([`PartSpec`]): each a cage with its own mesh or sprite,
+//! clips and rigging, drawn back to front in the list's order (a part's clip may key its
+//! place, [`OrderKey`]), and carried by a parent part through the parent's field or by one of
+//! its sockets ([`Attach`]). [`Character`] reads both kinds of file (a one-part file is a
+//! character of one part); [`Character::compose`] turns each part's own pose into its cage in
+//! the character's space, a pure function of the poses, and [`Character::draw_order`] gives the
+//! order at a time:
+//!
+//! ```
+//! use harmonic_cage_rig::{Character, Limits, parse};
+//! let text = r#"(parts: [
+//!     (name: "body", cage: [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)],
+//!      mesh: (positions: [(-1.0, -1.0), (1.0, -1.0), (0.0, 1.0)], triangles: [(0, 1, 2)]),
+//!      solver: (method: MeanValue), sockets: { "hand": (at: (1.5, 0.0)) }),
+//!     (name: "sword", parent: "body", attach: Socket("hand"),
+//!      cage: [(1.4, -0.1), (3.0, -0.1), (3.0, 0.1), (1.4, 0.1)],
+//!      mesh: (positions: [(1.5, 0.0), (2.9, -0.05), (2.9, 0.05)], triangles: [(0, 1, 2)]),
+//!      solver: (method: MeanValue)),
+//! ])"#;
+//! let file = parse("knight.cage.ron", text)?;
+//! let character = Character::from_file_with_masks("knight.cage.ron", file, &[None, None],
+//!     &Limits::default())?;
+//! let rows = character.bind()?;
+//! // Turn the body a quarter turn: the sword turns with the hand's socket.
+//! let mut own = character.own_poses(None, 0.0);
+//! own[0] = own[0].iter().map(|p| p.perp()).collect();
+//! let cages = character.compose(&own, &rows)?;
+//! assert!(cages[1][1].distance(glam::Vec2::new(0.1, 3.0)) < 1e-3);
+//! assert_eq!(character.draw_order(None, 0.0), [0, 1]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! ## Careless and hostile files
 //! Reading is strict and bounded, so one bad file costs a game an error message, not its memory:
 //! - unknown fields are errors naming the nearest known one (`did you mean `cells`?`), and text
@@ -77,6 +110,8 @@
 
 #![warn(missing_docs)]
 
+mod carry;
+mod character;
 mod check;
 mod clip;
 mod clip_faults;
@@ -93,17 +128,18 @@ mod rig;
 mod rigging;
 mod sprite;
 
+pub use character::{Attachment, Character, MAIN_PART, Part, PartRows};
 pub use check::{MAX_CELLS, MIN_TOLERANCE};
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
 pub use error::CageFileError;
 pub use file::{
-    CageFile, ClipSpec, FORMAT_VERSION, KeySpec, MeshSpec, SocketSpec, SolverSpec, SpringSpec,
-    SpriteSpec,
+    Attach, CageFile, ClipSpec, FORMAT_VERSION, KeySpec, MeshSpec, OrderKey, PartSpec, SocketSpec,
+    SolverSpec, SpringSpec, SpriteSpec,
 };
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
-pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_SPRITE_NODES, Limits};
+pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_PARTS, DEFAULT_MAX_SPRITE_NODES, Limits};
 pub use names::{SHOWN_NAME_CHARS, quoted};
 pub use parse::{parse, parse_bytes};
 pub use paths::{baked_path, sibling};

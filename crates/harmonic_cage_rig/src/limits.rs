@@ -16,6 +16,11 @@ pub const DEFAULT_MAX_IMAGE_PIXELS: u64 = 1 << 24;
 /// any cage resolution that binds it in well under a second.
 pub const DEFAULT_MAX_SPRITE_NODES: u64 = 1 << 20;
 
+/// Most parts a layered file may have by default: more than any layered character's slots or
+/// art meshes (tens), few enough that a file cannot make a reader validate and solve without
+/// end.
+pub const DEFAULT_MAX_PARTS: usize = 256;
+
 /// What reading and binding a rig may cost. [`Limits::default`] is chosen for a game: what one
 /// rig may take on a player's machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,8 +29,11 @@ pub struct Limits {
     pub max_image_pixels: u64,
     /// Most grid nodes a sprite tessellation may have.
     pub max_sprite_nodes: u64,
-    /// Largest estimated solve, in bytes ([`harmonic_cage::BindSettings::memory_budget`]).
+    /// Largest estimated solve, in bytes ([`harmonic_cage::BindSettings::memory_budget`]), of
+    /// each part.
     pub memory_budget: u64,
+    /// Most parts a layered file may have.
+    pub max_parts: usize,
 }
 
 impl Default for Limits {
@@ -34,6 +42,7 @@ impl Default for Limits {
             max_image_pixels: DEFAULT_MAX_IMAGE_PIXELS,
             max_sprite_nodes: DEFAULT_MAX_SPRITE_NODES,
             memory_budget: DEFAULT_MEMORY_BUDGET,
+            max_parts: DEFAULT_MAX_PARTS,
         }
     }
 }

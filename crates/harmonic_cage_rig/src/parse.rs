@@ -69,6 +69,8 @@ fn syntax_message(code: &ron::Error) -> String {
         Some("SolverSpec") => " in `solver`",
         Some("ClipSpec") => " in a clip",
         Some("KeySpec") => " in a clip's key",
+        Some("OrderKey") => " in a clip's order key",
+        Some("PartSpec") => " in a part",
         _ => "",
     };
     let nearest = |found: &str, known: &[&str]| {

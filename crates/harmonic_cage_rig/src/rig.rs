@@ -44,6 +44,10 @@ pub struct Rig {
     pub rigging: Rigging,
     /// Rest-mesh edges that leave the cage (reported, not refused).
     pub warnings: Vec<Problem>,
+    /// Rest points bound after the sockets' frame points for the parts this one carries
+    /// through its field (three per carried cage vertex, [`crate::Character`] sets them):
+    /// empty for a one-part file.
+    pub carried: Vec<Vec2>,
     /// The file as parsed (for tools that write it back).
     pub file: CageFile,
 }
@@ -53,31 +57,13 @@ impl Rig {
     /// `limits`.
     pub fn load(path: &Path, limits: &Limits) -> Result<Self, CageFileError> {
         let name = path.to_string_lossy().to_string();
-        let read = |file: &str| {
-            std::fs::read(file).map_err(|source| CageFileError::Io {
-                file: file.to_string(),
-                source,
-            })
-        };
-        let parsed = parse_bytes(&name, &read(&name)?)?;
-        let image = match &parsed.sprite {
-            Some(sprite) => Some(read(&sibling(&name, &sprite.image))?),
-            None => None,
-        };
-        // A mesh's texture is decoded too (as a game's loader decodes it), so what refuses it
-        // refuses the file here as there.
-        if let (None, Some(texture)) = (&parsed.sprite, &parsed.texture) {
-            let bytes = read(&sibling(&name, texture))?;
-            AlphaMask::from_png(&bytes, limits).map_err(|e| CageFileError::Texture {
-                file: name.clone(),
-                image: texture.clone(),
-                source: match e {
-                    crate::sprite::SpriteError::Image(e) => e,
-                    other => crate::image::ImageError::Decode(other.to_string()),
-                },
-            })?;
-        }
-        Self::from_file(&name, parsed, image.as_deref(), limits)
+        let bytes = std::fs::read(&name).map_err(|source| CageFileError::Io {
+            file: name.clone(),
+            source,
+        })?;
+        let parsed = parse_bytes(&name, &bytes)?;
+        let mask = read_images(&name, &name, &parsed, limits)?;
+        Self::from_file_with_mask(&name, parsed, mask.as_ref(), limits)
     }
 
     /// Validates a parsed file within `limits`: every setting's range, the cage, the mesh (or
@@ -113,7 +99,37 @@ impl Rig {
         sprite_mask: Option<&AlphaMask>,
         limits: &Limits,
     ) -> Result<Self, CageFileError> {
+        if !parsed.parts.is_empty() {
+            return Err(CageFileError::Part {
+                file: file.to_string(),
+                part: parsed.parts[0].name.clone(),
+                problem: "the file is a layered character (it has `parts`): \
+                          `harmonic_cage_rig::Character` reads it; `Rig`, and the Bevy plugin, \
+                          read one-part files"
+                    .into(),
+            });
+        }
+        Self::validate(file, parsed, sprite_mask, limits, false)
+    }
+
+    /// The checks of [`Rig::from_file_with_mask`], for a one-part file or (`parted`) one part
+    /// of a layered character, whose clips may key its draw order.
+    pub(crate) fn validate(
+        file: &str,
+        parsed: CageFile,
+        sprite_mask: Option<&AlphaMask>,
+        limits: &Limits,
+        parted: bool,
+    ) -> Result<Self, CageFileError> {
         let name = || file.to_string();
+        if parsed.cage.is_empty() {
+            return Err(CageFileError::Setting {
+                file: name(),
+                field: "cage".into(),
+                problem: "missing: a file gives its rest `cage` (or `parts`, each with its own)"
+                    .into(),
+            });
+        }
         check_settings(&parsed).map_err(|(field, problem)| CageFileError::Setting {
             file: name(),
             field,
@@ -142,7 +158,7 @@ impl Rig {
             uvs,
             warnings,
         } = rest_mesh(file, &parsed, &cage, sprite_mask, limits)?;
-        let clips = clips(file, &parsed, cage.len())?;
+        let clips = clips(file, &parsed, cage.len(), parted)?;
         let settings = BindSettings {
             method: parsed.solver.method,
             resolution: Resolution::CellsOnLongerSide(parsed.solver.cells),
@@ -173,6 +189,7 @@ impl Rig {
             clips,
             rigging,
             warnings,
+            carried: Vec::new(),
             file: parsed,
         })
     }
@@ -195,6 +212,7 @@ impl Rig {
         for socket in self.rigging.sockets.values() {
             points.extend(socket.frame_points().iter().map(|p| p.as_dvec2()));
         }
+        points.extend(self.carried.iter().map(|p| p.as_dvec2()));
         points
     }
 
@@ -239,7 +257,46 @@ impl Rig {
             bytes,
             self.bake_key(),
             self.cage.len(),
-            self.positions.len() + 3 * self.rigging.sockets.len(),
+            self.positions.len() + 3 * self.rigging.sockets.len() + self.carried.len(),
         )
     }
+}
+
+/// Reads and decodes the images `parsed` names, relative to the cage file `file`: a sprite's
+/// image to its alpha, and a mesh's texture (decoded only to be refused here as a game's
+/// loader would refuse it). `label` names the file, or the part, in errors.
+pub(crate) fn read_images(
+    file: &str,
+    label: &str,
+    parsed: &CageFile,
+    limits: &Limits,
+) -> Result<Option<AlphaMask>, CageFileError> {
+    let read = |path: &str| {
+        std::fs::read(path).map_err(|source| CageFileError::Io {
+            file: path.to_string(),
+            source,
+        })
+    };
+    if let Some(sprite) = &parsed.sprite {
+        let bytes = read(&sibling(file, &sprite.image))?;
+        return AlphaMask::from_png(&bytes, limits)
+            .map(Some)
+            .map_err(|source| CageFileError::Sprite {
+                file: label.to_string(),
+                image: sprite.image.clone(),
+                source,
+            });
+    }
+    if let Some(texture) = &parsed.texture {
+        let bytes = read(&sibling(file, texture))?;
+        AlphaMask::from_png(&bytes, limits).map_err(|e| CageFileError::Texture {
+            file: label.to_string(),
+            image: texture.clone(),
+            source: match e {
+                crate::sprite::SpriteError::Image(e) => e,
+                other => crate::image::ImageError::Decode(other.to_string()),
+            },
+        })?;
+    }
+    Ok(None)
 }

@@ -116,5 +116,6 @@ fn file(cage: &[Vec2], solver: SolverSpec) -> CageFile {
         groups: BTreeMap::new(),
         sockets: BTreeMap::new(),
         springs: BTreeMap::new(),
+        parts: Vec::new(),
     }
 }

@@ -152,6 +152,7 @@ impl CageLoaderSettings {
             max_image_pixels: self.max_image_pixels,
             max_sprite_nodes: self.max_sprite_nodes,
             memory_budget: self.memory_budget,
+            ..Limits::default()
         }
     }
 

@@ -322,6 +322,7 @@ fn clip(looping: bool, keys: impl IntoIterator<Item = (f32, Joints)>) -> ClipSpe
                 pose: pose(j),
             })
             .collect(),
+        order: Vec::new(),
     }
 }
 
@@ -452,6 +453,7 @@ fn rig_file() -> CageFile {
                 damping: 6.0,
             },
         )]),
+        parts: Vec::new(),
     }
 }
 

@@ -4,4 +4,5 @@ mod bench;
 mod commands;
 mod estimates;
 mod hostile;
+mod parts;
 mod render;

@@ -74,6 +74,7 @@ impl Edit {
                     .or_insert_with(|| ClipSpec {
                         looping: false,
                         keys: Vec::new(),
+                        order: Vec::new(),
                     })
                     .keys;
                 keys.retain(|k| (k.time - time).abs() > 1e-4);

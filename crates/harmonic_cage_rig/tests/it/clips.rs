@@ -208,7 +208,11 @@ fn random_clip() -> impl Strategy<Value = Clip> {
                     (time, pose)
                 })
                 .collect();
-            Clip { looping, keys }
+            Clip {
+                looping,
+                keys,
+                order: Vec::new(),
+            }
         })
 }
 

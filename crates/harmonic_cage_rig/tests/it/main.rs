@@ -4,5 +4,6 @@ mod clips;
 mod common;
 mod files;
 mod hostile;
+mod parts;
 mod rigging;
 mod sprite;
