@@ -2,6 +2,8 @@
 //! the game: compute coordinates, bake rigs, check cage files, draw pictures, benchmark.
 //!
 //! ```text
+//! harmonic-cage new ART.png --out RIG.cage.ron [--vertices N] [--margin PX] [--gap PX]
+//!                   [--threshold A] [--scale S] [--preview PNG] [--force]
 //! harmonic-cage weights CAGE --at POINTS.csv [--method harmonic|mvc|green] [--cells N | --s S]
 //!                            [--tolerance T] [--solver auto|cholesky|multigrid|graded] [--threads N]
 //!                            [--outside error|clamp|extrapolate] [--memory-budget MIB] --out W.csv
@@ -20,6 +22,7 @@ mod alloc;
 mod bake;
 mod bench;
 mod input;
+mod new;
 mod render;
 mod validate;
 mod weights;
@@ -45,6 +48,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Make a rig file from a picture: a cage traced from its alpha, the sprite's settings, a
+    /// check as `validate` makes, and a preview PNG of the art, the cage and its vertex indices.
+    New(new::NewArgs),
     /// Coordinates at points from a CSV file, written as CSV (full f64 precision).
     Weights(weights::WeightsArgs),
     /// Solve a rig file and write its baked weights next to it (`x.cage.ron` -> `x.cage.weights`;
@@ -87,6 +93,9 @@ enum Command {
         /// Only the table of estimates against measured solves.
         #[arg(long)]
         estimates_only: bool,
+        /// Only the tracing table (what `new` makes of generated pictures up to 2048 x 2048).
+        #[arg(long, conflicts_with = "estimates_only")]
+        trace_only: bool,
         /// The budget the estimates table sweeps up to, in MiB (default 1024).
         #[arg(long, value_name = "MIB")]
         memory_budget: Option<u64>,
@@ -96,6 +105,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::New(args) => new::run(args),
         Command::Weights(args) => weights::run(args),
         Command::Bake {
             rig,
@@ -115,6 +125,7 @@ fn main() -> ExitCode {
             markdown,
             quick,
             estimates_only,
+            trace_only,
             memory_budget,
         } => {
             let format = match (json, markdown) {
@@ -123,7 +134,9 @@ fn main() -> ExitCode {
                 _ => bench::Format::Tables,
             };
             let budget = input::budget_bytes(memory_budget);
-            if estimates_only {
+            if trace_only {
+                bench::trace_table(format, quick)
+            } else if estimates_only {
                 bench::estimates_table(format, quick, budget)
             } else {
                 bench::run(format, quick, budget)

@@ -29,7 +29,8 @@ pub struct RenderArgs {
     /// Overlays, any of: `labels` (grid cells on the rest cage), `weights:I` (vertex I's weight
     /// as a heat map), `mesh` (wireframe), `rigging` (the file's vertex groups, green, and
     /// its sockets, where the pose takes them, with their direction; `parts`, its old name, is
-    /// read the same). Repeat the flag for several.
+    /// read the same), `vertices` (each cage vertex's index beside it). Repeat the flag for
+    /// several.
     #[arg(long)]
     pub overlay: Vec<String>,
     /// The PNG to write.
@@ -53,6 +54,7 @@ struct Overlays {
     weights: Option<usize>,
     mesh: bool,
     rigging: bool,
+    vertices: bool,
 }
 
 fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
@@ -61,10 +63,14 @@ fn overlays(list: &[String], cage_len: usize) -> Result<Overlays, InputError> {
         match item.as_str() {
             "labels" => o.labels = true,
             "mesh" => o.mesh = true,
+            "vertices" => o.vertices = true,
             "rigging" | "parts" => o.rigging = true,
             other => {
                 let index = other.strip_prefix("weights:").ok_or_else(|| {
-                    format!("unknown overlay `{other}`: use labels, weights:I, mesh or rigging")
+                    format!(
+                        "unknown overlay `{other}`: use labels, weights:I, mesh, rigging or \
+                         vertices"
+                    )
                 })?;
                 let i: usize = index
                     .parse()
@@ -206,6 +212,9 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         if overlays.rigging {
             draw_rigging(&mut pixmap, &view, &part.rig, &cages[k], &rows[k].sockets)
                 .map_err(|e| format!("{}: {e}", part.rig.name))?;
+        }
+        if overlays.vertices {
+            draw_indices(&mut pixmap, &view, &cages[k]);
         }
     }
     pixmap
@@ -537,3 +546,49 @@ fn draw_rigging(
     }
     Ok(())
 }
+
+/// Each vertex's index in small digits beside it, outward from the polygon's centre.
+fn draw_indices(pixmap: &mut Pixmap, view: &View, pose: &[Vec2]) {
+    let centre = pose.iter().copied().sum::<Vec2>() / pose.len().max(1) as f32;
+    let ink = rgb(20, 20, 30);
+    let mut halo = rgb(255, 255, 255);
+    halo.set_color_rgba8(255, 255, 255, 210);
+    for (k, &p) in pose.iter().enumerate() {
+        let (x, y) = view.px(p.as_dvec2());
+        let (cx, cy) = view.px(centre.as_dvec2());
+        let out = Vec2::new(x - cx, y - cy).normalize_or_zero() * 12.0;
+        let text = k.to_string();
+        let width = text.len() as f32 * 8.0;
+        let (left, top) = (x + out.x - width / 2.0, y + out.y - 6.0);
+        if let Some(rect) = Rect::from_xywh(left - 2.0, top - 2.0, width + 2.0, 14.0) {
+            pixmap.fill_rect(rect, &halo, Transform::identity(), None);
+        }
+        for (i, digit) in text.bytes().enumerate() {
+            let rows = DIGITS[(digit - b'0') as usize];
+            for (r, row) in rows.iter().enumerate() {
+                for c in 0..3 {
+                    if row & (0b100 >> c) != 0 {
+                        let px = left + i as f32 * 8.0 + c as f32 * 2.0;
+                        if let Some(rect) = Rect::from_xywh(px, top + r as f32 * 2.0, 2.0, 2.0) {
+                            pixmap.fill_rect(rect, &ink, Transform::identity(), None);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A 3 x 5 pixel font of the digits, a row per entry, the high bit leftmost.
+const DIGITS: [[u8; 5]; 10] = [
+    [0b111, 0b101, 0b101, 0b101, 0b111],
+    [0b010, 0b110, 0b010, 0b010, 0b111],
+    [0b111, 0b001, 0b111, 0b100, 0b111],
+    [0b111, 0b001, 0b111, 0b001, 0b111],
+    [0b101, 0b101, 0b111, 0b001, 0b001],
+    [0b111, 0b100, 0b111, 0b001, 0b111],
+    [0b111, 0b100, 0b111, 0b101, 0b111],
+    [0b111, 0b001, 0b010, 0b010, 0b010],
+    [0b111, 0b101, 0b111, 0b101, 0b111],
+    [0b111, 0b101, 0b111, 0b001, 0b111],
+];

@@ -38,12 +38,18 @@ pub enum Finding {
     },
     /// A clip pose that is not a simple polygon, at a key or between two.
     Clip(ClipProblem),
+    /// Opaque pixels of the sprite that lie outside the rest cage: the mesh leaves them out
+    /// (hair tips, toes). A note: a cage may cut art off on purpose.
+    CutOff(crate::CutOff),
 }
 
 impl Finding {
     /// Whether this is a problem (`validate` exits 1) rather than a note.
     pub fn is_problem(&self) -> bool {
-        !matches!(self, Finding::Mesh { allowed: true, .. })
+        !matches!(
+            self,
+            Finding::Mesh { allowed: true, .. } | Finding::CutOff(_)
+        )
     }
 }
 
@@ -84,6 +90,7 @@ impl std::fmt::Display for Finding {
                 // The fault says whether the posed cage or the posed mesh is at fault.
                 write!(f, ": {}", p.problem)
             }
+            Finding::CutOff(cut) => write!(f, "sprite: {cut}"),
         }
     }
 }
@@ -101,6 +108,7 @@ impl Rig {
                     && self.settings.outside != Outside::Error,
             })
             .collect();
+        findings.extend(self.cut_off.map(Finding::CutOff));
         findings.extend(self.triangle_findings());
         findings.extend(self.clip_problems().into_iter().map(Finding::Clip));
         findings

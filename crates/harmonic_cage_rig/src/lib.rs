@@ -127,6 +127,7 @@ mod paths;
 mod rig;
 mod rigging;
 mod sprite;
+mod trace;
 
 pub use character::{Attachment, Character, MAIN_PART, Part, PartRows};
 pub use check::{MAX_CELLS, MIN_TOLERANCE};
@@ -145,4 +146,5 @@ pub use parse::{parse, parse_bytes};
 pub use paths::{baked_path, sibling};
 pub use rig::Rig;
 pub use rigging::{MAX_DAMPING, MAX_STIFFNESS, Rigging, SOCKET_REACH, Socket, SocketFrame, Spring};
-pub use sprite::{AlphaMask, SpriteError, SpriteMesh, tessellate};
+pub use sprite::{AlphaMask, CutOff, SpriteError, SpriteMesh, tessellate};
+pub use trace::{TraceError, TraceSettings, TracedCage, WORKING_SIZE, trace};

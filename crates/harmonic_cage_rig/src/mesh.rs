@@ -21,6 +21,8 @@ pub(crate) struct RestMesh {
     pub uvs: Option<Vec<[f32; 2]>>,
     /// What the rest check found that does not refuse the file.
     pub warnings: Vec<Problem>,
+    /// A sprite's opaque pixels its cage leaves out.
+    pub cut_off: Option<crate::sprite::CutOff>,
 }
 
 /// The rest mesh of `parsed` (named `file` in errors) inside `cage`; a sprite's from
@@ -37,7 +39,7 @@ pub(crate) fn rest_mesh(
         file: name(),
         problem,
     };
-    let (positions, triangles, uvs) = match (&parsed.mesh, &parsed.sprite) {
+    let (positions, triangles, uvs, cut_off) = match (&parsed.mesh, &parsed.sprite) {
         (Some(mesh), None) => {
             let positions: Vec<Vec2> = mesh
                 .positions
@@ -59,6 +61,7 @@ pub(crate) fn rest_mesh(
                 mesh.uvs
                     .as_ref()
                     .map(|uvs| uvs.iter().map(|&(u, v)| [u, v]).collect()),
+                None,
             )
         }
         (None, Some(sprite)) => {
@@ -71,7 +74,7 @@ pub(crate) fn rest_mesh(
                 sprite_error(ImageError::Decode("the image was not read".into()).into())
             })?;
             let mesh = tessellate(cage, mask, sprite, limits).map_err(sprite_error)?;
-            (mesh.positions, mesh.triangles, Some(mesh.uvs))
+            (mesh.positions, mesh.triangles, Some(mesh.uvs), mesh.cut_off)
         }
         (None, None) => return Err(shape("the file has neither `mesh` nor `sprite`".into())),
         (Some(_), Some(_)) => {
@@ -101,5 +104,6 @@ pub(crate) fn rest_mesh(
         triangles,
         uvs,
         warnings,
+        cut_off,
     })
 }

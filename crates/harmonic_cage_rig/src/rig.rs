@@ -44,6 +44,8 @@ pub struct Rig {
     pub rigging: Rigging,
     /// Rest-mesh edges that leave the cage (reported, not refused).
     pub warnings: Vec<Problem>,
+    /// A sprite's opaque pixels the rest cage leaves out (a [`crate::Finding::CutOff`]).
+    pub cut_off: Option<crate::CutOff>,
     /// Rest points bound after the sockets' frame points for the parts this one carries
     /// through its field (three per carried cage vertex, [`crate::Character`] sets them):
     /// empty for a one-part file.
@@ -157,6 +159,7 @@ impl Rig {
             triangles,
             uvs,
             warnings,
+            cut_off,
         } = rest_mesh(file, &parsed, &cage, sprite_mask, limits)?;
         let clips = clips(file, &parsed, cage.len(), parted)?;
         let settings = BindSettings {
@@ -189,6 +192,7 @@ impl Rig {
             clips,
             rigging,
             warnings,
+            cut_off,
             carried: Vec::new(),
             file: parsed,
         })

@@ -123,6 +123,88 @@ pub struct SpriteMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Texture coordinates, one per vertex.
     pub uvs: Vec<[f32; 2]>,
+    /// The opaque pixels whose centres lie outside the cage (the mesh cannot draw them), if
+    /// any.
+    pub cut_off: Option<CutOff>,
+}
+
+/// Opaque pixels of a sprite that its cage leaves out: how many, of how many, and where.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CutOff {
+    /// Opaque pixels whose centres are outside the rest cage.
+    pub pixels: usize,
+    /// All the sprite's opaque pixels.
+    pub opaque: usize,
+    /// The corner of the box around the cut pixels' centres with the least x and y (world).
+    pub min: Vec2,
+    /// Its opposite corner.
+    pub max: Vec2,
+}
+
+impl std::fmt::Display for CutOff {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} of its {} opaque pixels ({:.2} %) lie outside the cage, between ({}, {}) and \
+             ({}, {}): the mesh leaves them out",
+            self.pixels,
+            self.opaque,
+            100.0 * self.pixels as f64 / self.opaque.max(1) as f64,
+            self.min.x,
+            self.min.y,
+            self.max.x,
+            self.max.y
+        )
+    }
+}
+
+/// The opaque pixels (alpha at least `threshold`) of `rect` whose centres lie outside `cage`,
+/// the rect mapped to `size` world units with its top-left at `corner`: a scanline per pixel
+/// row (the cage's crossings sorted; even-odd), so the cost is the rows times the cage's edges
+/// plus one test a pixel.
+fn cut_off(
+    cage: &Cage,
+    mask: &AlphaMask,
+    rect: (u32, u32, u32, u32),
+    threshold: u8,
+    (left, top): (f64, f64),
+    (w, h): (f64, f64),
+) -> Option<CutOff> {
+    let vertices = cage.vertices();
+    let n = vertices.len();
+    let (mut pixels, mut opaque) = (0, 0);
+    let (mut min, mut max) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
+    let mut crossings = Vec::new();
+    for row in 0..rect.3 {
+        let y = top - (row as f64 + 0.5) * h / rect.3 as f64;
+        crossings.clear();
+        for k in 0..n {
+            let (a, b) = (vertices[k], vertices[(k + 1) % n]);
+            if (a.y > y) != (b.y > y) {
+                crossings.push(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
+            }
+        }
+        crossings.sort_by(f64::total_cmp);
+        for column in 0..rect.2 {
+            if mask.alpha(rect.0 + column, rect.1 + row) < threshold {
+                continue;
+            }
+            opaque += 1;
+            let x = left + (column as f64 + 0.5) * w / rect.2 as f64;
+            let inside = crossings.partition_point(|&c| c < x) % 2 == 1;
+            if !inside {
+                pixels += 1;
+                min = min.min(DVec2::new(x, y));
+                max = max.max(DVec2::new(x, y));
+            }
+        }
+    }
+    (pixels > 0).then(|| CutOff {
+        pixels,
+        opaque,
+        min: min.as_vec2(),
+        max: max.as_vec2(),
+    })
 }
 
 /// Tessellates the opaque part of `mask` that lies inside `cage`, as `spec` places and spaces it.
@@ -166,8 +248,11 @@ pub fn tessellate(
             limit: limits.max_sprite_nodes,
         });
     }
-    let cells_x = (w / s).ceil() as usize;
-    let cells_y = (h / s).ceil() as usize;
+    // A side that is a whole number of spacings up to the file's f32 rounding (160 over a
+    // spacing of 160 / 48 is 48.000001) has that many cells, not one more of no height: a last
+    // cell under a thousandth of the spacing is dropped.
+    let cells = |extent: f64| (extent / s - 1e-3).ceil().max(1.0) as usize;
+    let (cells_x, cells_y) = (cells(w), cells(h));
     let left = spec.center.0 as f64 - w / 2.0;
     let top = spec.center.1 as f64 + h / 2.0;
     // The last column and row are clamped to the image, so no vertex overhangs it (uvs <= 1).
@@ -257,10 +342,12 @@ pub fn tessellate(
     let mut used: Vec<usize> = triangles.iter().flatten().map(|&v| v as usize).collect();
     used.sort_unstable();
     used.dedup();
+    let cut_off = cut_off(cage, mask, rect, threshold.max(1), (left, top), (w, h));
     let mut mesh = SpriteMesh {
         positions: Vec::with_capacity(used.len()),
         triangles,
         uvs: Vec::with_capacity(used.len()),
+        cut_off,
     };
     for (new, &old) in used.iter().enumerate() {
         remap[old] = new as u32;

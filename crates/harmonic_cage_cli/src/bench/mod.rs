@@ -17,10 +17,12 @@ use crate::alloc::measure_peak;
 mod convergence;
 mod estimates;
 mod frame;
+mod trace;
 
 use convergence::{convergence_table, rebind_table};
 pub use estimates::estimates_table;
 use frame::{containment_table, deform_table, truncation_table, validation_table};
+pub use trace::trace_table;
 
 /// The most the quick bench's estimates table sweeps to.
 const QUICK_BUDGET: u64 = 32 << 20;
@@ -374,6 +376,7 @@ pub fn run(format: Format, quick: bool, budget: u64) -> Result<(), Box<dyn Error
     truncation_table(format)?;
     containment_table(format)?;
     validation_table(format, quick)?;
+    trace_table(format, quick)?;
     // (Quick: the estimates to a small budget's edge, which is where the sweep's time goes.)
     let budget = if quick {
         budget.min(QUICK_BUDGET)

@@ -4,5 +4,6 @@ mod bench;
 mod commands;
 mod estimates;
 mod hostile;
+mod new;
 mod parts;
 mod render;

@@ -7,3 +7,4 @@ mod hostile;
 mod parts;
 mod rigging;
 mod sprite;
+mod trace;

@@ -262,3 +262,93 @@ fn a_rect_outside_its_image_is_refused() {
         );
     }
 }
+
+/// A sprite whose side is a whole number of spacings only up to f32 rounding (160 over a
+/// spacing of 160 / 48) gets no last row of cells without height, which the mesh check would
+/// refuse as triangles with no area: swept over sides and spacings, with the art filling the
+/// image to its border.
+#[test]
+fn a_spacing_that_divides_the_side_up_to_rounding_makes_no_empty_row() {
+    let png = {
+        let mut out = Vec::new();
+        let mut encoder = png::Encoder::new(&mut out, 12, 16);
+        encoder.set_color(png::ColorType::Rgba);
+        let mut writer = encoder.write_header().unwrap();
+        writer.write_image_data(&[255; 12 * 16 * 4]).unwrap();
+        writer.finish().unwrap();
+        out
+    };
+    for (w, h) in [
+        (120.0f32, 160.0f32),
+        (200.0, 300.0),
+        (7.0, 13.0),
+        (1000.0, 999.0),
+    ] {
+        for k in [7u32, 13, 33, 48, 49, 64] {
+            let spacing = w.max(h) / k as f32;
+            let text = format!(
+                "(cage: [({x0}, {y0}), ({x1}, {y0}), ({x1}, {y1}), ({x0}, {y1})], \
+                 sprite: (image: \"a.png\", size: ({w}, {h}), spacing: {spacing}), \
+                 solver: (method: MeanValue))",
+                x0 = -w,
+                x1 = w,
+                y0 = -h,
+                y1 = h
+            );
+            let rig = crate::common::load_with_image(&text, Some(&png))
+                .unwrap_or_else(|e| panic!("{w} x {h}, spacing {spacing}: {e}"));
+            assert!(!rig.triangles.is_empty());
+        }
+    }
+}
+
+/// A cage that cuts a corner off the art: the pixels left out are counted exactly (against an
+/// independent count of the centres past the cut) and reported as a note, where they are.
+#[test]
+fn opaque_pixels_outside_the_cage_are_a_finding() {
+    let png = {
+        let mut out = Vec::new();
+        let mut encoder = png::Encoder::new(&mut out, 12, 16);
+        encoder.set_color(png::ColorType::Rgba);
+        let mut writer = encoder.write_header().unwrap();
+        writer.write_image_data(&[255; 12 * 16 * 4]).unwrap();
+        writer.finish().unwrap();
+        out
+    };
+    for cut in [10.3f32, 8.6, 6.2, 12.7] {
+        let text = format!(
+            "(cage: [(-6.5, -8.5), (6.5, -8.5), (6.5, {a}), ({b}, 8.5), (-6.5, 8.5)], \
+             sprite: (image: \"a.png\", size: (12.0, 16.0), spacing: 1.0), \
+             solver: (method: MeanValue))",
+            a = cut - 6.5,
+            b = cut - 8.5
+        );
+        let rig = crate::common::load_with_image(&text, Some(&png)).unwrap();
+        let expected = (0..16)
+            .flat_map(|py| (0..12).map(move |px| (px, py)))
+            .filter(|&(px, py)| (-6.0 + px as f32 + 0.5) + (8.0 - py as f32 - 0.5) > cut)
+            .count();
+        let found: Vec<_> = rig
+            .findings()
+            .into_iter()
+            .filter(|f| matches!(f, harmonic_cage_rig::Finding::CutOff(_)))
+            .collect();
+        assert_eq!(found.len(), 1, "cut {cut}");
+        let harmonic_cage_rig::Finding::CutOff(c) = &found[0] else {
+            unreachable!()
+        };
+        assert_eq!((c.pixels, c.opaque), (expected, 12 * 16), "cut {cut}");
+        assert!(
+            c.max.x + c.max.y > cut && c.min.x >= -6.0 && c.max.y <= 8.0,
+            "{c:?}"
+        );
+        assert!(!found[0].is_problem());
+        assert!(
+            found[0]
+                .to_string()
+                .starts_with(&format!("sprite: {expected} of its 192 opaque pixels")),
+            "{}",
+            found[0]
+        );
+    }
+}
