@@ -9,10 +9,10 @@
 //!                            [--outside error|clamp|extrapolate] [--memory-budget MIB] --out W.csv
 //! harmonic-cage bake RIG.cage.ron [--out FILE] [--memory-budget MIB]
 //! harmonic-cage validate FILE... [--memory-budget MIB]
-//! harmonic-cage validate FILE...
-//! harmonic-cage render RIG.cage.ron [--clip NAME --time T] [--overlay labels|weights:I|mesh|rigging]
-//!                      --out PNG
-//! harmonic-cage bench [--json | --markdown] [--quick] [--estimates-only] [--memory-budget MIB]
+//! harmonic-cage render RIG.cage.ron [--clip NAME --time T | --frames N]
+//!                      [--overlay labels|weights:I|mesh|rigging|vertices] [--part NAME]
+//!                      [--background paper|transparent] --out PNG
+//! harmonic-cage bench [--json | --markdown] [--quick] [--estimates-only | --trace-only] [--memory-budget MIB]
 //! ```
 //!
 //! Exit status: 0 on success; `validate` exits 1 when it found problems; 2 when an input cannot

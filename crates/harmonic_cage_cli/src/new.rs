@@ -146,6 +146,8 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
         memory_budget: None,
         size: 800,
         part: None,
+        frames: None,
+        background: render::Background::Paper,
     })
 }
 

@@ -137,3 +137,82 @@ fn render_overlays_and_a_posed_textured_character() {
         stderr(&bad)
     );
 }
+
+/// `--frames N` writes N numbered pictures of one size (the whole clip's bounds frame them
+/// all) showing the clip's motion; `--background transparent` leaves alpha 0 where nothing is
+/// drawn; `--frames` needs a clip.
+#[test]
+fn render_writes_a_clip_as_frames_on_a_transparent_background() {
+    let dir = scratch("frames");
+    let out = dir.join("wave.png");
+    let done = run(&[
+        "render",
+        "assets/flag.cage.ron",
+        "--clip",
+        "wave",
+        "--frames",
+        "5",
+        "--background",
+        "transparent",
+        "--size",
+        "200",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(done.status.success(), "{}", stderr(&done));
+    let frames: Vec<_> = (0..5)
+        .map(|k| read_png(&dir.join(format!("wave-{k:03}.png"))))
+        .collect();
+    assert!(!out.exists(), "the frames are numbered");
+    let (w, h, first) = &frames[0];
+    for (fw, fh, _) in &frames {
+        assert_eq!((fw, fh), (w, h), "one framing for the whole clip");
+    }
+    // Corners are empty; the mesh's middle is drawn, opaque.
+    assert_eq!(first[3], 0, "a transparent corner");
+    let drawn = first.chunks_exact(4).filter(|p| p[3] == 255).count();
+    assert!(drawn > (w * h / 10) as usize, "{drawn} opaque pixels");
+    // The wave moves: some frames differ from the first.
+    assert!(
+        frames[1..].iter().any(|(_, _, pixels)| pixels != first),
+        "the clip's motion shows"
+    );
+    let paper = dir.join("paper.png");
+    let done = run(&[
+        "render",
+        "assets/flag.cage.ron",
+        "--out",
+        paper.to_str().unwrap(),
+    ]);
+    assert!(done.status.success());
+    assert_eq!(read_png(&paper).2[3], 255, "the paper background is opaque");
+    let without_clip = run(&[
+        "render",
+        "assets/flag.cage.ron",
+        "--frames",
+        "3",
+        "--out",
+        paper.to_str().unwrap(),
+    ]);
+    assert_eq!(without_clip.status.code(), Some(2));
+    assert!(
+        stderr(&without_clip).contains("--clip"),
+        "{}",
+        stderr(&without_clip)
+    );
+    let too_many = run(&[
+        "render",
+        "assets/flag.cage.ron",
+        "--clip",
+        "wave",
+        "--frames",
+        "0",
+        "--out",
+        paper.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&too_many).contains("`--frames` must be from 1 to 10000, got 0"),
+        "{}",
+        stderr(&too_many)
+    );
+}
