@@ -124,3 +124,108 @@ fn new_refuses_a_picture_with_nothing_opaque_and_a_wrong_name() {
         stderr(&out)
     );
 }
+
+/// A folder of part pictures and its `layers.ron` (a torso with two legs, a head and an arm
+/// lying over the torso, each hung from the torso at a pivot): one part per layer in the
+/// stack's order, each cage traced from its own picture, children on sockets the parent gets.
+#[test]
+fn new_imports_layered_art_as_a_parted_rig_in_the_stacks_order() {
+    let dir = scratch("new-layers");
+    let art = dir.join("knight");
+    std::fs::create_dir(&art).unwrap();
+    write_png(&art.join("torso.png"), 80, 140, |x, y| {
+        (y < 80 && (5..75).contains(&x))
+            || (y >= 80 && ((5..35).contains(&x) || (45..75).contains(&x)))
+    });
+    write_png(&art.join("head.png"), 50, 50, |x, y| {
+        (x as i32 - 25).pow(2) + (y as i32 - 25).pow(2) < 22 * 22
+    });
+    write_png(&art.join("arm.png"), 90, 20, |x, y| {
+        (3..17).contains(&y) && (3..87).contains(&x)
+    });
+    let layers = r#"(layers: [
+        (name: "torso", image: "torso.png", at: (35, 60)),
+        (name: "head", image: "head.png", at: (50, 12), parent: "torso", pivot: (75, 64)),
+        (name: "arm", image: "arm.png", at: (60, 75), parent: "torso", pivot: (70, 85)),
+    ])"#;
+    std::fs::write(art.join("layers.ron"), layers).unwrap();
+    let rig = dir.join("knight.cage.ron");
+    let out = run(&["new", art.to_str().unwrap(), "--out", rig.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(
+        text.contains("ok: 3 parts, back to front `torso`, `head`, `arm`"),
+        "{text}"
+    );
+    let parsed =
+        harmonic_cage_rig::parse("knight", &std::fs::read_to_string(&rig).unwrap()).unwrap();
+    let names: Vec<&str> = parsed.parts.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["torso", "head", "arm"]);
+    let torso = &parsed.parts[0];
+    assert_eq!(torso.sockets.keys().collect::<Vec<_>>(), ["arm", "head"]);
+    assert_eq!(
+        parsed.parts[2].attach,
+        harmonic_cage_rig::Attach::Socket("arm".into())
+    );
+    // The canvas (what holds every layer: 150 x 200) centred on the origin, y up: the arm's
+    // pivot at canvas (70, 85) is at (-5, 15).
+    assert_eq!(torso.sockets["arm"].at, (-5.0, 15.0));
+    // Every part's cage encloses its own picture where the canvas puts it: the arm's picture
+    // spans canvas x 60..150, so world -15..75.
+    let arm = &parsed.parts[2].cage;
+    let (lo, hi) = arm.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        (lo.min(p.0), hi.max(p.0))
+    });
+    assert!(
+        lo <= -12.0 && hi >= 72.0 && lo > -25.0 && hi < 85.0,
+        "{arm:?}"
+    );
+    // The torso's legs keep their notch.
+    let cage = harmonic_cage::Cage::new(
+        torso
+            .cage
+            .iter()
+            .map(|&(x, y)| glam::DVec2::new(x as f64, y as f64)),
+    )
+    .unwrap();
+    let between = glam::DVec2::new(35.0 + 40.0 - 75.0, 100.0 - (60.0 + 120.0));
+    assert!(
+        matches!(
+            cage.locate(between, 1e-9),
+            harmonic_cage::Location::Outside(_)
+        ),
+        "{:?}",
+        torso.cage
+    );
+    // Mistakes in the manifest are named.
+    std::fs::write(
+        art.join("layers.ron"),
+        layers.replace(", pivot: (75, 64)", ""),
+    )
+    .unwrap();
+    let out = run(&[
+        "new",
+        art.to_str().unwrap(),
+        "--out",
+        rig.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(
+        stderr(&out).contains("layer `head` names a `parent` but no `pivot`"),
+        "{}",
+        stderr(&out)
+    );
+    std::fs::write(
+        art.join("layers.ron"),
+        layers.replace("at: (35, 60)", "at: (35, 60), z: 1"),
+    )
+    .unwrap();
+    let out = run(&[
+        "new",
+        art.to_str().unwrap(),
+        "--out",
+        rig.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(stderr(&out).contains("layers.ron:2:"), "{}", stderr(&out));
+}

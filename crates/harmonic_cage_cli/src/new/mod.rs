@@ -1,23 +1,27 @@
-//! `harmonic-cage new`: a rig file from a picture. The cage is traced from the picture's alpha
-//! ([`harmonic_cage_rig::trace`]), the file written with the sprite's settings, then checked as
-//! `validate` checks it, with a preview of the art, the cage and its vertex indices.
+//! `harmonic-cage new`: a rig file from a picture, or a layered character from a folder of
+//! part pictures (`layers`). Each cage is traced from its picture's alpha
+//! ([`harmonic_cage_rig::trace`]), the file written with the sprites' settings, then checked as
+//! `validate` checks it, with a preview of the art, the cages and their vertex indices.
 
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
 use clap::Args;
 use harmonic_cage_rig::{
-    AlphaMask, CageFile, Limits, SolverSpec, SpriteSpec, TraceSettings, trace,
+    AlphaMask, Attach, Limits, PartSpec, SolverSpec, SpriteSpec, TraceSettings, quoted, trace,
 };
 
 use crate::input::InputError;
 use crate::render::{self, RenderArgs};
 use crate::validate;
 
+mod layers;
+
 /// `new` arguments.
 #[derive(Debug, Args)]
 pub struct NewArgs {
-    /// The picture (a PNG with an alpha channel).
+    /// The picture (a PNG with an alpha channel), or a folder of layered art: one PNG per part
+    /// and a `layers.ron` listing them back to front (docs/file-format.md).
     pub art: PathBuf,
     /// The rig file to write (`hero.cage.ron`).
     #[arg(short, long)]
@@ -46,7 +50,6 @@ pub struct NewArgs {
 }
 
 pub fn run(args: NewArgs) -> Result<(), InputError> {
-    let art = args.art.display().to_string();
     let out = args.out.display().to_string();
     if !out.ends_with(".cage.ron") {
         return Err(format!("{out}: a rig file's name ends in `.cage.ron`").into());
@@ -57,72 +60,30 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
     if !(args.scale.is_finite() && args.scale > 0.0) {
         return Err(format!("`--scale` must be a positive number, got {}", args.scale).into());
     }
-    let bytes = std::fs::read(&args.art).map_err(|e| format!("{art}: {e}"))?;
-    let mask =
-        AlphaMask::from_png(&bytes, &Limits::default()).map_err(|e| format!("{art}: {e}"))?;
     let settings = TraceSettings {
         threshold: args.threshold,
         max_vertices: args.vertices,
         margin: args.margin,
         gap: args.gap,
     };
-    let traced = trace(&mask, &settings).map_err(|e| format!("{art}: {e}"))?;
-    // Pixel corners to world units: the image centred on the origin, y up.
-    let (w, h) = (mask.width() as f32, mask.height() as f32);
-    let s = args.scale;
-    let cage: Vec<(f32, f32)> = traced
-        .vertices
-        .iter()
-        .map(|p| ((p.x as f32 - w / 2.0) * s, (h / 2.0 - p.y as f32) * s))
-        .collect();
-    let image = relative_to(&args.art, &args.out)?;
-    // About 48 mesh cells along the image's longer side.
-    let spacing = (w.max(h) / 48.0).max(1.0) * s;
-    let file = CageFile {
-        version: harmonic_cage_rig::FORMAT_VERSION,
-        cage,
-        mesh: None,
-        sprite: Some(SpriteSpec {
-            image,
-            size: (w * s, h * s),
-            center: (0.0, 0.0),
-            spacing,
-            threshold: args.threshold,
-            rect: None,
-        }),
-        texture: None,
-        solver: SolverSpec::default(),
-        outside: Default::default(),
-        clips: Default::default(),
-        groups: Default::default(),
-        sockets: Default::default(),
-        springs: Default::default(),
-        parts: Vec::new(),
+    let mut stdout = std::io::stdout().lock();
+    let file = if args.art.is_dir() {
+        let layers = layers::read(&args.art)?;
+        let mut parts = Vec::with_capacity(layers.layers.len());
+        for layer in &layers.layers {
+            let path = args.art.join(&layer.image);
+            let label = format!("{out}: part {}", quoted(&layer.name));
+            let (body, report) = traced_body(&path, &args, &settings, layer.at, layers.canvas)?;
+            writeln!(stdout, "{label}: {report}")?;
+            parts.push((layer, body));
+        }
+        layers::parted(&layers, parts, args.scale)?
+    } else {
+        let (body, report) = traced_body(&args.art, &args, &settings, (0, 0), None)?;
+        writeln!(stdout, "{out}: {report}")?;
+        body.to_file(harmonic_cage_rig::FORMAT_VERSION)
     };
     std::fs::write(&args.out, file.to_ron()).map_err(|e| format!("{out}: {e}"))?;
-    let mut stdout = std::io::stdout().lock();
-    let notches = if traced.notch_width.is_finite() {
-        format!(
-            "gaps {:.0} px and wider kept as notches",
-            traced.notch_width
-        )
-    } else {
-        "no notches: the vertex budget allows only the box around the art".into()
-    };
-    writeln!(
-        stdout,
-        "{out}: {} cage vertices around {} opaque pixels of {art} ({} piece{}, {} bridge{}, {} hole{} \
-         filled); cage area {:.2} x the opaque area; {notches}",
-        traced.vertices.len(),
-        traced.opaque_pixels,
-        traced.pieces,
-        plural(traced.pieces),
-        traced.bridges,
-        plural(traced.bridges),
-        traced.holes,
-        plural(traced.holes),
-        traced.area_ratio,
-    )?;
     let (verdict, lines) = validate::check(&args.out, harmonic_cage::DEFAULT_MEMORY_BUDGET);
     for line in &lines {
         writeln!(stdout, "{line}")?;
@@ -130,7 +91,7 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
     if verdict != validate::Verdict::Clean {
         return Err(format!("{out}: the traced rig does not validate (above)").into());
     }
-    let preview = args.preview.unwrap_or_else(|| {
+    let preview = args.preview.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "{}.preview.png",
             out.strip_suffix(".cage.ron").unwrap_or(&out)
@@ -149,6 +110,86 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
         frames: None,
         background: render::Background::Paper,
     })
+}
+
+/// A part (or a one-part file's body) traced from the picture at `path`, placed with its
+/// top-left at pixel `at` of a canvas of `canvas` pixels (the picture's own size when `None`),
+/// the canvas centred on the origin with y up and `--scale` world units a pixel; and the line
+/// saying what the tracing found.
+fn traced_body(
+    path: &Path,
+    args: &NewArgs,
+    settings: &TraceSettings,
+    at: (u32, u32),
+    canvas: Option<(u32, u32)>,
+) -> Result<(PartSpec, String), InputError> {
+    let art = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| format!("{art}: {e}"))?;
+    let mask =
+        AlphaMask::from_png(&bytes, &Limits::default()).map_err(|e| format!("{art}: {e}"))?;
+    let traced = trace(&mask, settings).map_err(|e| format!("{art}: {e}"))?;
+    let (w, h) = (mask.width() as f32, mask.height() as f32);
+    let (cw, ch) = canvas.map_or((w, h), |(cw, ch)| (cw as f32, ch as f32));
+    let (ax, ay) = (at.0 as f32, at.1 as f32);
+    let s = args.scale;
+    // Pixel corners of the picture to world units through the canvas.
+    let cage: Vec<(f32, f32)> = traced
+        .vertices
+        .iter()
+        .map(|p| {
+            (
+                (ax + p.x as f32 - cw / 2.0) * s,
+                (ch / 2.0 - ay - p.y as f32) * s,
+            )
+        })
+        .collect();
+    let image = relative_to(path, &args.out)?;
+    // About 48 mesh cells along the canvas's longer side: one density for every part.
+    let spacing = (cw.max(ch) / 48.0).max(1.0) * s;
+    let body = PartSpec {
+        name: String::new(),
+        parent: None,
+        attach: Attach::Field,
+        cage,
+        mesh: None,
+        sprite: Some(SpriteSpec {
+            image,
+            size: (w * s, h * s),
+            center: ((ax + w / 2.0 - cw / 2.0) * s, (ch / 2.0 - ay - h / 2.0) * s),
+            spacing,
+            threshold: args.threshold,
+            rect: None,
+        }),
+        texture: None,
+        solver: SolverSpec::default(),
+        outside: Default::default(),
+        clips: Default::default(),
+        groups: Default::default(),
+        sockets: Default::default(),
+        springs: Default::default(),
+    };
+    let notches = if traced.notch_width.is_finite() {
+        format!(
+            "gaps {:.0} px and wider kept as notches",
+            traced.notch_width
+        )
+    } else {
+        "no notches: the vertex budget allows only the box around the art".into()
+    };
+    let report = format!(
+        "{} cage vertices around {} opaque pixels of {art} ({} piece{}, {} bridge{}, {} hole{} \
+         filled); cage area {:.2} x the opaque area; {notches}",
+        traced.vertices.len(),
+        traced.opaque_pixels,
+        traced.pieces,
+        plural(traced.pieces),
+        traced.bridges,
+        plural(traced.bridges),
+        traced.holes,
+        plural(traced.holes),
+        traced.area_ratio,
+    );
+    Ok((body, report))
 }
 
 fn plural(n: usize) -> &'static str {
