@@ -66,8 +66,9 @@ pub fn cholesky_seconds(size: SolveSize) -> f64 {
 
 /// Peak bytes of a [`crate::MultigridSolver`] solve on `threads` threads: per vertex its
 /// boundary values; per unknown the hierarchy and the node maps and, per vertex, the weights it
-/// works in; per node its labels ([`LABELS`]); each thread past the first its own coarse-level scratch (about 11 bytes per
-/// unknown, counted as 16). Fitted on one thread: within 0.75 to 1.3 of the measured peaks.
+/// works in; per node its labels (2 bytes); each thread past the first its own coarse-level
+/// scratch (about 11 bytes per unknown, counted as 16). Fitted on one thread: within 0.75 to
+/// 1.3 of the measured peaks.
 pub fn multigrid_bytes(size: SolveSize, threads: usize) -> u128 {
     let (nodes, unknowns, n, _) = size.parts();
     let scratch = 16.0 * (threads.max(1) - 1) as f64;

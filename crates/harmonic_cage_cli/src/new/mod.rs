@@ -16,12 +16,14 @@ use crate::render::{self, RenderArgs};
 use crate::validate;
 
 mod layers;
+mod psd;
 
 /// `new` arguments.
 #[derive(Debug, Args)]
 pub struct NewArgs {
-    /// The picture (a PNG with an alpha channel), or a folder of layered art: one PNG per part
-    /// and a `layers.ron` listing them back to front (docs/file-format.md).
+    /// The picture (a PNG with an alpha channel); or layered art: a PSD (each visible layer a
+    /// part, in the stack's order, its pixels written beside the rig file), or a folder of one
+    /// PNG per part and a `layers.ron` listing them back to front (docs/file-format.md).
     pub art: PathBuf,
     /// The rig file to write (`hero.cage.ron`).
     #[arg(short, long)]
@@ -67,11 +69,24 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
         gap: args.gap,
     };
     let mut stdout = std::io::stdout().lock();
-    let file = if args.art.is_dir() {
-        let layers = layers::read(&args.art)?;
+    let is_psd = args
+        .art
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("psd"));
+    let file = if args.art.is_dir() || is_psd {
+        let layers = if is_psd {
+            psd::import(&args.art, &args.out)?
+        } else {
+            layers::read(&args.art)?
+        };
         let mut parts = Vec::with_capacity(layers.layers.len());
         for layer in &layers.layers {
-            let path = args.art.join(&layer.image);
+            // A PSD's layers are written beside the rig file; a folder's are in the folder.
+            let path = if is_psd {
+                PathBuf::from(&layer.image)
+            } else {
+                args.art.join(&layer.image)
+            };
             let label = format!("{out}: part {}", quoted(&layer.name));
             let (body, report) = traced_body(&path, &args, &settings, layer.at, layers.canvas)?;
             writeln!(stdout, "{label}: {report}")?;

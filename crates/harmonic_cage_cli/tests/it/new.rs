@@ -229,3 +229,195 @@ fn new_imports_layered_art_as_a_parted_rig_in_the_stacks_order() {
     ]);
     assert!(stderr(&out).contains("layers.ron:2:"), "{}", stderr(&out));
 }
+
+/// One layer of a PSD made for the test: name, rectangle on the canvas, visibility, and the
+/// colour of each of its pixels (x, y within the layer).
+struct PsdLayer<'a> {
+    name: &'a str,
+    left: i32,
+    top: i32,
+    width: i32,
+    height: i32,
+    visible: bool,
+    colour: &'a dyn Fn(i32, i32) -> [u8; 4],
+}
+
+/// An uncompressed 8-bit RGB PSD with an alpha channel per layer, as the format's
+/// specification lays it out (header, empty colour mode and resource sections, the layer
+/// records and their channels, then the merged image).
+fn psd(width: u32, height: u32, layers: &[PsdLayer]) -> Vec<u8> {
+    let mut out = Vec::new();
+    out.extend(b"8BPS");
+    out.extend(1u16.to_be_bytes());
+    out.extend([0; 6]);
+    out.extend(4u16.to_be_bytes());
+    out.extend(height.to_be_bytes());
+    out.extend(width.to_be_bytes());
+    out.extend(8u16.to_be_bytes());
+    out.extend(3u16.to_be_bytes());
+    out.extend(0u32.to_be_bytes()); // colour mode data
+    out.extend(0u32.to_be_bytes()); // image resources
+    let mut info = Vec::new();
+    info.extend((layers.len() as i16).to_be_bytes());
+    // Photoshop lists the top layer first.
+    for layer in layers.iter().rev() {
+        info.extend(layer.top.to_be_bytes());
+        info.extend(layer.left.to_be_bytes());
+        info.extend((layer.top + layer.height).to_be_bytes());
+        info.extend((layer.left + layer.width).to_be_bytes());
+        info.extend(4u16.to_be_bytes());
+        for channel in [-1i16, 0, 1, 2] {
+            info.extend(channel.to_be_bytes());
+            info.extend((2 + (layer.width * layer.height) as u32).to_be_bytes());
+        }
+        info.extend(b"8BIMnorm");
+        info.extend([255, 0, if layer.visible { 0 } else { 2 }, 0]);
+        let mut name = vec![layer.name.len() as u8];
+        name.extend(layer.name.as_bytes());
+        while name.len() % 4 != 0 {
+            name.push(0);
+        }
+        info.extend((8 + name.len() as u32).to_be_bytes());
+        info.extend(0u32.to_be_bytes()); // mask data
+        info.extend(0u32.to_be_bytes()); // blending ranges
+        info.extend(name);
+    }
+    for layer in layers.iter().rev() {
+        for channel in [3usize, 0, 1, 2] {
+            info.extend(0u16.to_be_bytes());
+            for y in 0..layer.height {
+                for x in 0..layer.width {
+                    info.push((layer.colour)(x, y)[channel]);
+                }
+            }
+        }
+    }
+    if info.len() % 2 == 1 {
+        info.push(0);
+    }
+    out.extend((info.len() as u32 + 8).to_be_bytes());
+    out.extend((info.len() as u32).to_be_bytes());
+    out.extend(info);
+    out.extend(0u32.to_be_bytes()); // global layer mask
+    out.extend(0u16.to_be_bytes()); // the merged image, raw, white
+    out.extend(vec![255u8; (width * height * 4) as usize]);
+    out
+}
+
+#[test]
+fn new_imports_a_psd_layer_by_layer_in_the_stacks_order() {
+    let dir = scratch("new-psd");
+    let body = |x: i32, y: i32| {
+        let legs = y >= 60 && ((10..35).contains(&x) || (55..80).contains(&x));
+        if y < 60 || legs {
+            [40, 80, 200, 255]
+        } else {
+            [0, 0, 0, 0]
+        }
+    };
+    let hat = |_: i32, _: i32| [200, 30, 30, 255];
+    let hidden = |_: i32, _: i32| [0, 200, 0, 255];
+    let bytes = psd(
+        120,
+        160,
+        &[
+            PsdLayer {
+                name: "body",
+                left: 15,
+                top: 40,
+                width: 90,
+                height: 120,
+                visible: true,
+                colour: &body,
+            },
+            PsdLayer {
+                name: "sketch",
+                left: 0,
+                top: 0,
+                width: 120,
+                height: 160,
+                visible: false,
+                colour: &hidden,
+            },
+            PsdLayer {
+                name: "hat",
+                left: 30,
+                top: 5,
+                width: 60,
+                height: 25,
+                visible: true,
+                colour: &hat,
+            },
+        ],
+    );
+    let art = dir.join("hero.psd");
+    std::fs::write(&art, &bytes).unwrap();
+    let rig = dir.join("hero.cage.ron");
+    let out = run(&["new", art.to_str().unwrap(), "--out", rig.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(
+        text.contains("ok: 2 parts, back to front `body`, `hat`"),
+        "{text}"
+    );
+    assert!(dir.join("hero.body.png").exists() && dir.join("hero.hat.png").exists());
+    assert!(
+        !dir.join("hero.sketch.png").exists(),
+        "a hidden layer is no part"
+    );
+    let parsed = harmonic_cage_rig::parse("hero", &std::fs::read_to_string(&rig).unwrap()).unwrap();
+    let hat = &parsed.parts[1];
+    assert_eq!(hat.sprite.as_ref().unwrap().image, "hero.hat.png");
+    // The hat's pixels span canvas x 30..90, y 5..30: world x -30..30, y 50..75 (the canvas
+    // centred, y up); its cage encloses them.
+    let (lo, hi) = hat.cage.iter().fold(
+        ((f32::MAX, f32::MAX), (f32::MIN, f32::MIN)),
+        |(lo, hi), p| {
+            (
+                (lo.0.min(p.0), lo.1.min(p.1)),
+                (hi.0.max(p.0), hi.1.max(p.1)),
+            )
+        },
+    );
+    assert!(
+        lo.0 <= -30.0 && hi.0 >= 30.0 && lo.1 <= 50.0 && hi.1 >= 75.0,
+        "{:?}",
+        hat.cage
+    );
+    assert!(
+        lo.0 > -40.0 && hi.0 < 40.0 && lo.1 > 40.0 && hi.1 < 85.0,
+        "{:?}",
+        hat.cage
+    );
+    // A truncated file, a PSB and a canvas past the image limit are refused by name.
+    for (bytes, words) in [
+        (bytes[..bytes.len() / 2].to_vec(), "not a readable PSD"),
+        (
+            [&b"8BPS\x00\x02"[..], &bytes[6..]].concat(),
+            "a large document (PSB)",
+        ),
+        (
+            [
+                &bytes[..14],
+                &100_000u32.to_be_bytes(),
+                &100_000u32.to_be_bytes(),
+                &bytes[22..],
+            ]
+            .concat(),
+            "more than the limit",
+        ),
+        (b"GIF89a".to_vec(), "not a PSD file"),
+    ] {
+        std::fs::write(&art, &bytes).unwrap();
+        let out = run(&[
+            "new",
+            art.to_str().unwrap(),
+            "--out",
+            rig.to_str().unwrap(),
+            "--force",
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{words}");
+        assert!(stderr(&out).contains(words), "{words}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    }
+}
