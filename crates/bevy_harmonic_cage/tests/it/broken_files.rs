@@ -41,12 +41,21 @@ fn the_plugin_reports_what_validate_reports_for_every_broken_file() {
             )
         })
         .collect();
-    assert!(run_until(&mut app, |app| rigs.iter().all(
-        |(_, rig)| !matches!(
-            status(app, *rig),
+    let settled = |app: &App, rig: Entity| {
+        !matches!(
+            status(app, rig),
             RigStatus::Pending | RigStatus::Solving { .. }
         )
-    )));
+    };
+    let done = run_until(&mut app, |app| {
+        rigs.iter().all(|(_, rig)| settled(app, *rig))
+    });
+    let waiting: Vec<(&String, RigStatus)> = rigs
+        .iter()
+        .filter(|(_, rig)| !settled(&app, *rig))
+        .map(|(name, rig)| (name, status(&app, *rig)))
+        .collect();
+    assert!(done, "still waiting: {waiting:?}");
     for (name, rig) in &rigs {
         // What the rig crate says, which is what `validate` prints.
         let expected: Vec<String> = match Rig::load(&broken.join(name), &Limits::default()) {

@@ -28,8 +28,9 @@ pub struct SolveEstimate {
     pub solver: HarmonicSolver,
     /// Cells along x and y.
     pub cells: (u32, u32),
-    /// Grid nodes or the graded mesh's points, unknowns, cage vertices. Over the budget, the
-    /// unknowns are not counted (0) and `nodes` is where counting stopped.
+    /// Grid nodes or the graded mesh's points, unknowns, cage vertices. Over the budget, where
+    /// counting stopped, which the solve needs at least: a uniform grid's nodes before
+    /// labeling (unknowns 0), or the graded points placed when the next would not fit.
     pub size: SolveSize,
     /// Peak bytes of the solve, by the solver's own cost function (one thread).
     pub bytes: u128,

@@ -84,23 +84,42 @@ pub(crate) struct MeshPoints {
     constraints: Vec<[usize; 2]>,
 }
 
+/// Where [`MeshPoints::place`] stopped: the points it had placed on the boundary and inside
+/// when the next one would not fit (the mesh has at least these).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stopped {
+    /// Points on the boundary.
+    pub boundary: usize,
+    /// Points inside.
+    pub interior: usize,
+}
+
 impl MeshPoints {
-    /// Places the points of `cage`'s mesh at the sizes of `sizing`: `None` past `limit` of them.
+    /// Places the points of `cage`'s mesh at the sizes of `sizing`, within what the caller can
+    /// afford: at most `boundary_limit` points on the boundary, and then at most
+    /// `interior_room(b)` inside for `b` on the boundary (the solve's unknowns, which cost the
+    /// most). Past either, the placing stops at once and says how far it got
+    /// ([`Stopped`]), so refusing a mesh far over a budget costs no more than the budget.
     /// `check` is called every few thousand steps and stops the placing when it fails (a
     /// cancelled solve).
     pub fn place<E>(
         cage: &Cage,
         sizing: &Sizing,
-        limit: usize,
+        boundary_limit: usize,
+        interior_room: &dyn Fn(usize) -> usize,
         check: &dyn Fn() -> Result<(), E>,
-    ) -> Result<Option<Self>, E> {
+    ) -> Result<Result<Self, Stopped>, E> {
         let n = cage.len();
         let mut positions: Vec<DVec2> = cage.vertices().to_vec();
         let mut boundary: Vec<Option<(u32, f64)>> = (0..n).map(|i| Some((i as u32, 0.0))).collect();
         let mut constraints = Vec::new();
+        let over_boundary = Stopped {
+            boundary: boundary_limit + 1,
+            interior: 0,
+        };
         for (edge, a, b) in cage.edges() {
-            let Some(params) = points::edge_points(a, b, sizing, limit) else {
-                return Ok(None);
+            let Some(params) = points::edge_points(a, b, sizing, boundary_limit) else {
+                return Ok(Err(over_boundary));
             };
             let mut last = edge;
             for t in params {
@@ -110,19 +129,21 @@ impl MeshPoints {
                 last = positions.len() - 1;
             }
             constraints.push([last, (edge + 1) % n]);
-            if positions.len() > limit {
-                return Ok(None);
+            if positions.len() > boundary_limit {
+                return Ok(Err(over_boundary));
             }
         }
         check()?;
-        let Some(inner) =
-            points::interior_points(cage, sizing, limit.saturating_sub(positions.len()), check)?
-        else {
-            return Ok(None);
+        let room = interior_room(positions.len());
+        let Some(inner) = points::interior_points(cage, sizing, room, check)? else {
+            return Ok(Err(Stopped {
+                boundary: positions.len(),
+                interior: room + 1,
+            }));
         };
         boundary.resize(positions.len() + inner.len(), None);
         positions.extend(inner);
-        Ok(Some(Self {
+        Ok(Ok(Self {
             positions,
             boundary,
             constraints,

@@ -47,9 +47,10 @@ impl Default for GradedSolver {
     }
 }
 
-/// Places the mesh's points for `cage` at `grid`'s far size and prices the solve on them,
-/// unless more points than the budget could hold would be needed (then placing stops there). The
-/// solver and the estimate both call this, so they refuse alike.
+/// Places the mesh's points for `cage` at `grid`'s far size and prices the solve on them; the
+/// placing stops where the next point's cost would pass the budget (so refusing costs no more
+/// than the budget, and little time). The solver and the estimate both call this, so they
+/// refuse alike.
 pub(crate) fn size_graded<E>(
     cage: &Cage,
     grid: &Grid,
@@ -57,40 +58,58 @@ pub(crate) fn size_graded<E>(
     check: &dyn Fn() -> Result<(), E>,
 ) -> Result<Sized<MeshPoints>, E> {
     let vertices = cage.len();
-    let least = |points| {
+    let cost = |boundary: usize, interior: usize| {
         graded_bytes(SolveSize {
-            nodes: points,
-            unknowns: 0,
+            nodes: boundary + interior,
+            unknowns: interior,
             vertices,
         })
     };
-    // The most points whose least cost fits: past them the solve is refused however it goes.
-    let per_point = least(1 << 20) >> 20;
-    let limit = (u128::from(budget) / per_point.max(1)).min(u32::MAX as u128 / 2) as usize;
-    let sizing = Sizing::new(cage, grid.spacing);
-    Ok(match MeshPoints::place(cage, &sizing, limit, check)? {
-        Some(points) => {
-            let size = SolveSize {
-                nodes: points.len(),
-                unknowns: points.interior(),
-                vertices,
-            };
-            Sized {
-                prepared: Some(points),
-                size,
-                bytes: graded_bytes(size),
-            }
+    let budget = u128::from(budget);
+    // The most points that fit on the boundary alone, and then inside: the cost grows with
+    // both, so a binary search finds each.
+    let most = |fits: &dyn Fn(usize) -> bool| {
+        let (mut lo, mut hi) = (0usize, u32::MAX as usize / 2);
+        if !fits(lo) {
+            return None;
         }
-        None => Sized {
-            prepared: None,
-            size: SolveSize {
-                nodes: limit + 1,
-                unknowns: 0,
-                vertices,
-            },
-            bytes: least(limit + 1),
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if fits(mid) { lo = mid } else { hi = mid }
+        }
+        Some(lo)
+    };
+    let boundary_limit = most(&|b| cost(b, 0) <= budget).unwrap_or(0);
+    let room = |b: usize| most(&|i| cost(b, i) <= budget).unwrap_or(0);
+    let sizing = Sizing::new(cage, grid.spacing);
+    Ok(
+        match MeshPoints::place(cage, &sizing, boundary_limit, &room, check)? {
+            Ok(points) => {
+                let size = SolveSize {
+                    nodes: points.len(),
+                    unknowns: points.interior(),
+                    vertices,
+                };
+                Sized {
+                    prepared: Some(points),
+                    size,
+                    bytes: graded_bytes(size),
+                }
+            }
+            Err(stopped) => {
+                let size = SolveSize {
+                    nodes: stopped.boundary + stopped.interior,
+                    unknowns: stopped.interior,
+                    vertices,
+                };
+                Sized {
+                    prepared: None,
+                    size,
+                    bytes: graded_bytes(size),
+                }
+            }
         },
-    })
+    )
 }
 
 impl GradedSolver {

@@ -46,12 +46,15 @@ fn caught_up(app: &App) -> bool {
 }
 
 fn run_until(app: &mut App, mut done: impl FnMut(&mut App) -> bool) -> bool {
-    for _ in 0..3000 {
+    // Bounded by time, not frames: loads and solves run on Bevy's task pools at the machine's
+    // speed, and a busy loop of empty frames would only take their cores.
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(60) {
         app.update();
         if done(app) {
             return true;
         }
-        std::thread::yield_now();
+        std::thread::sleep(std::time::Duration::from_micros(200));
     }
     false
 }

@@ -187,14 +187,17 @@ pub fn take_seen<M: Message>(app: &mut App) -> Vec<M> {
     std::mem::take(&mut app.world_mut().resource_mut::<Seen<M>>().0)
 }
 
-/// Runs frames until `done` or a frame limit; returns whether `done` became true.
+/// Runs frames until `done`, for at most a minute; returns whether `done` became true.
 pub fn run_until(app: &mut App, mut done: impl FnMut(&mut App) -> bool) -> bool {
-    for _ in 0..2000 {
+    // Bounded by time, not frames: loads and solves run on Bevy's task pools at the machine's
+    // speed, and a busy loop of empty frames would only take their cores.
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(60) {
         app.update();
         if done(app) {
             return true;
         }
-        std::thread::yield_now();
+        std::thread::sleep(std::time::Duration::from_micros(200));
     }
     false
 }
