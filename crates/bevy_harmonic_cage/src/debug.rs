@@ -14,7 +14,7 @@ use harmonic_cage::Problem;
 
 use crate::asset::CageAsset;
 use crate::messages::{CageProblem, ProblemStage};
-use crate::pose::ConstrainedPose;
+use crate::pose::PosedCage;
 use crate::rig::{CageRig, RigBinding};
 use crate::schedule::{self, CageSystems};
 
@@ -110,11 +110,7 @@ impl Plugin for CageDebugPlugin {
 
 fn collect_problems(
     mut messages: MessageReader<CageProblem>,
-    mut rigs: Query<(
-        Ref<ConstrainedPose>,
-        Option<Ref<RigBinding>>,
-        &mut RigProblems,
-    )>,
+    mut rigs: Query<(Ref<PosedCage>, Option<Ref<RigBinding>>, &mut RigProblems)>,
 ) {
     for (pose, binding, mut problems) in &mut rigs {
         let rebound = binding.is_some_and(|b| b.is_changed());
@@ -154,7 +150,7 @@ fn draw_rigs(
     rigs: Query<(
         &CageRig,
         &CageDebug,
-        &ConstrainedPose,
+        &PosedCage,
         &RigProblems,
         &GlobalTransform,
         Option<&Mesh2d>,

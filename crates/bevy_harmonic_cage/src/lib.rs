@@ -61,7 +61,8 @@
 //! and carries what hangs on its sockets the frame it is set. The [`schedule`] module draws the
 //! order and says what each set does; in short: clip players, Bevy's animation (writing
 //! [`CagePose`]), game code (`CageSystems::Pose`), prepare, constrain ([`CagePose`] ->
-//! [`ConstrainedPose`]), solve, deform, sockets, validate.
+//! [`ConstrainedPose`]), solve, deform ([`ConstrainedPose`] -> [`PosedCage`] -> the mesh),
+//! sockets, validate.
 //!
 //! Game code that adjusts a pose after animation (procedural offsets, look-at, moving a handle)
 //! goes `in_set(CageSystems::Pose)`: it sees the frame's animated pose, and what it writes is
@@ -88,14 +89,18 @@
 //! error         CageRigError
 //! messages      RigReady, RigFailed, RigWarning (+ WarningKind), CageProblem
 //! pose          CagePose, ConstrainedPose, the AnimationCurve over a pose, animation targets
-//! asset/        CageAsset; loader (CageAssetLoader, CageLoaderSettings), image (decoding
-//!               within limits), from_code (from a Bevy Mesh or Image), baked_watch
+//! asset/        CageAsset; loader (CageAssetLoader, CageLoaderSettings), character (a
+//!               layered file's parts as sub-assets), image (decoding within limits),
+//!               from_code (from a Bevy Mesh or Image), baked_watch
 //! rig           CageRig, RigStatus, RigBinding, CageRigPlugin
 //! clip_player   ClipPlayer (CageSystems::Animate)
 //! prepare/      CageSystems::Prepare: asset versions, each rig's own mesh and rest pose
+//! parts         CageCharacter, CagePart: a layered file's part entities, the character's
+//!               status
 //! constrain/    CageSystems::Constrain: CageHandle, CageIk, SpringsOff; handles, ik, springs
 //! solve/        CageSystems::Solve: background solves, shared per asset version
-//! deform        CageSystems::Deform: mesh positions and socket points
+//! deform/       CageSystems::Deform: each part carried by its parent (PosedCage), then
+//!               mesh positions and socket points
 //! sockets       CageSystems::Sockets: CageSocket transforms
 //! validate      CageSystems::Validate: the per-frame containment check
 //! debug         CageDebugPlugin (feature `debug`)
@@ -118,6 +123,20 @@
 //! work from the pose animation and game code left ([`CagePose`]) and write the
 //! [`ConstrainedPose`], so what they make is a function of it (a constraint taken away leaves
 //! nothing behind), and the containment check sees their result.
+//!
+//! ## Layered characters
+//! A file with `parts` (each its own cage, mesh or sprite, clips and rigging, carried by a
+//! parent part through its field or by its socket) is a character. A [`CageRig`] on it is the
+//! character's entity: the plugin spawns a child entity per part ([`CagePart`], listed in
+//! [`CageCharacter`]), each a rig of the part's sub-asset `FILE#Part/NAME`, with its own mesh,
+//! binding, `CagePose` and `ConstrainedPose`, drawn at z [`PART_Z_STEP`] times its place in the
+//! file. The deform stage carries each part's constrained pose by its parent into its
+//! [`PosedCage`] with [`Character::carry`](harmonic_cage_rig::Character::carry), the function `harmonic-cage render` composes with,
+//! so the plugin and the tool draw the same character. The character's clips
+//! (`FILE#Clip/NAME`, in `FILE#Graph`) play every part's clip of that name, each part its own
+//! animation target ([`cage_pose_target_named`]), so the character's `AnimationPlayer` (or a
+//! [`ClipPlayer`] on it) drives them all. The character's [`RigStatus`] sums up its parts',
+//! and it gets one [`RigReady`] when every part is bound.
 //!
 //! ## A rig's life
 //! A rig is bound to the current version of its file. [`RigStatus`] says where it stands:
@@ -175,6 +194,7 @@ mod error;
 #[cfg(feature = "material")]
 mod material;
 mod messages;
+mod parts;
 mod pose;
 mod prepare;
 mod rig;
@@ -185,7 +205,7 @@ mod validate;
 
 use bevy::app::{PluginGroup, PluginGroupBuilder};
 
-pub use asset::{CageAsset, CageAssetLoader, CageAssetPlugin, CageLoaderSettings};
+pub use asset::{CageAsset, CageAssetLoader, CageAssetPlugin, CageLoaderSettings, CageParts};
 pub use clip_player::{CageClipPlugin, ClipPlayer};
 pub use constrain::{
     CageConstrainPlugin, CageHandle, CageIk, JointLimits, SPRING_MOST_STEPS, SPRING_STEP,
@@ -203,8 +223,9 @@ pub use harmonic_cage_rig::{
 #[cfg(feature = "material")]
 pub use material::{CageMaterialPlugin, RigTexture};
 pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning, WarningKind};
+pub use parts::{CageCharacter, CagePart, CagePartsPlugin, PART_Z_STEP};
 pub use pose::{
-    CagePose, CagePoseCurve, ConstrainedPose, cage_pose_target, cage_pose_target_named,
+    CagePose, CagePoseCurve, ConstrainedPose, PosedCage, cage_pose_target, cage_pose_target_named,
 };
 pub use prepare::CagePreparePlugin;
 pub use rig::{CageRig, CageRigPlugin, RigBinding, RigStatus};
@@ -228,6 +249,7 @@ impl PluginGroup for HarmonicCagePlugins {
             .add(CageRigPlugin)
             .add(CageClipPlugin)
             .add(CagePreparePlugin)
+            .add(CagePartsPlugin)
             .add(CageConstrainPlugin)
             .add(CageSolvePlugin)
             .add(CageDeformPlugin)
@@ -244,9 +266,9 @@ pub mod prelude {
     #[cfg(feature = "material")]
     pub use crate::RigTexture;
     pub use crate::{
-        CageAsset, CageHandle, CageIk, CagePose, CageProblem, CageRig, CageRigError, CageSettings,
-        CageSocket, CageSystems, ClipPlayer, ConstrainedPose, HarmonicCagePlugins, JointLimits,
-        RigBinding, RigFailed, RigReady, RigStatus, RigWarning, SolveStats, SpringsOff,
-        WarningKind,
+        CageAsset, CageCharacter, CageHandle, CageIk, CagePart, CagePose, CageProblem, CageRig,
+        CageRigError, CageSettings, CageSocket, CageSystems, ClipPlayer, ConstrainedPose,
+        HarmonicCagePlugins, JointLimits, PosedCage, RigBinding, RigFailed, RigReady, RigStatus,
+        RigWarning, SolveStats, SpringsOff, WarningKind,
     };
 }

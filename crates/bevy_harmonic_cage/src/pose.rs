@@ -1,10 +1,11 @@
 //! The cage pose, and how Bevy animates it.
 //!
-//! A rig has two poses, one point per cage vertex each: [`CagePose`], what animation and game
-//! code write (the input), and [`ConstrainedPose`], what the constraint stage makes of it
-//! (handles, IK, springs; the output, which the mesh is deformed with). Keeping them apart makes
-//! the constrained pose a function of the animated one: nothing a constraint did sticks once the
-//! constraint is gone, and a game reads either.
+//! A rig has three poses, one point per cage vertex each: [`CagePose`], what animation and game
+//! code write (the input); [`ConstrainedPose`], what the constraint stage makes of it (handles,
+//! IK, springs); and [`PosedCage`], the cage the mesh is deformed with (the constrained pose,
+//! carried by its parent for a part of a layered character). Keeping them apart makes each a
+//! function of the one before: nothing a constraint did sticks once the constraint is gone, and
+//! a game reads any of them.
 //!
 //! Each clip of a cage file is an [`AnimationClip`] (the labelled sub-asset `FILE#Clip/NAME`)
 //! holding one [`CagePoseCurve`], and every clip of the file sits under the root of one
@@ -50,6 +51,16 @@ pub struct CagePose(pub Vec<Vec2>);
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component)]
 pub struct ConstrainedPose(pub Vec<Vec2>);
+
+/// The cage the mesh is deformed with, in the rig entity's space: the [`ConstrainedPose`], and
+/// for a part of a layered character ([`CagePart`](crate::CagePart)) that pose carried by its
+/// parent (through the parent's field or by its socket, as the file says). Written by
+/// [`CageSystems::Deform`](crate::CageSystems::Deform) before it deforms, only when it
+/// changes; the sockets, the containment check and the debug drawing see this cage. For a rig
+/// that is not a carried part it equals the `ConstrainedPose`.
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub struct PosedCage(pub Vec<Vec2>);
 
 /// The name every cage pose target starts from.
 const TARGET: &str = "bevy_harmonic_cage::CagePose";

@@ -13,7 +13,7 @@ use harmonic_cage::{Binding, Method, SolverKind};
 use crate::asset::CageAsset;
 use crate::error::CageRigError;
 use crate::messages;
-use crate::pose::{CagePose, ConstrainedPose, cage_pose_target};
+use crate::pose::{CagePose, ConstrainedPose, PosedCage, cage_pose_target};
 use crate::schedule::{self, CageSystems};
 
 /// What every rig needs whichever stages run: the [`CageSystems`] order and [`CageSettings`](
@@ -46,7 +46,7 @@ impl Plugin for CageRigPlugin {
 /// that target instead.
 #[derive(Component, Reflect, Debug, Clone)]
 #[reflect(Component)]
-#[require(RigStatus, CagePose, ConstrainedPose, AnimationTargetId = cage_pose_target())]
+#[require(RigStatus, CagePose, ConstrainedPose, PosedCage, AnimationTargetId = cage_pose_target())]
 #[component(on_add = animated_by_itself)]
 pub struct CageRig {
     /// The cage file.
@@ -146,6 +146,7 @@ fn register(app: &mut App) {
     app.register_type::<CageRig>()
         .register_type::<CagePose>()
         .register_type::<ConstrainedPose>()
+        .register_type::<PosedCage>()
         .register_type::<RigStatus>()
         .register_type::<RigBinding>();
 }

@@ -11,13 +11,15 @@
 //!   CageSystems::Pose       (empty) game code adjusting the animated pose
 //!         |
 //!   CageSystems::Prepare    new rigs and new cage versions: own mesh, rest pose, a pose of
-//!         |                 the wrong length reported and replaced
+//!         |                 the wrong length reported and replaced; a layered file's part
+//!         |                 entities
 //!   CageSystems::Constrain  CagePose -> ConstrainedPose: CageHandles move their groups, CageIk
 //!         |                 chains reach, the file's springs swing their groups
 //!   CageSystems::Solve      start, poll and apply the background solves
 //!         |
-//!   CageSystems::Deform     write the meshes (and socket points) whose ConstrainedPose or
-//!         |                 binding changed
+//!   CageSystems::Deform     carry each part of a layered character by its parent
+//!         |                 (ConstrainedPose -> PosedCage), then write the meshes (and
+//!         |                 socket points) whose PosedCage or binding changed
 //!   CageSystems::Sockets    write CageSocket children's Transforms from the deformation
 //!         |
 //!   CageSystems::Validate   check the final poses, send CageProblem messages; trigger the
@@ -26,9 +28,11 @@
 //! ```
 //!
 //! Each set but `Animate` and `Pose` is one stage, added by its own plugin of
-//! [`HarmonicCagePlugins`](crate::HarmonicCagePlugins) (`CagePreparePlugin`, `CageConstrainPlugin`,
-//! `CageSolvePlugin`, `CageDeformPlugin`, `CageSocketsPlugin`, `CageValidatePlugin`; the clip
-//! player's `CageClipPlugin` fills `Animate`), which keeps what it needs from frame to frame in a
+//! [`HarmonicCagePlugins`](crate::HarmonicCagePlugins) (`CagePreparePlugin`,
+//! `CageConstrainPlugin`, `CageSolvePlugin`, `CageDeformPlugin`, `CageSocketsPlugin`,
+//! `CageValidatePlugin`; `CagePartsPlugin` adds a layered file's part entities in `Prepare`
+//! and its character's status in `Validate`; the clip player's `CageClipPlugin` fills
+//! `Animate`), which keeps what it needs from frame to frame in a
 //! component of its own module. A stage can be left out (disable its plugin in the group), and one
 //! that reads and writes only public components replaced by a plugin whose systems run in the same
 //! set (the crate docs say which).
@@ -64,7 +68,8 @@ pub enum CageSystems {
     /// what they write is constrained, deformed and checked the same frame.
     Pose,
     /// Notices new rigs and new or changed cage assets, gives each rig its own mesh and a rest
-    /// [`CagePose`](crate::CagePose), and reports (and replaces) a pose of the wrong length.
+    /// [`CagePose`](crate::CagePose), and reports (and replaces) a pose of the wrong length; a
+    /// rig on a layered file gets its part entities ([`CagePart`](crate::CagePart)).
     Prepare,
     /// From the [`CagePose`](crate::CagePose) animation and game code left, makes the
     /// [`ConstrainedPose`](crate::ConstrainedPose): [`CageHandle`](crate::CageHandle)s move
@@ -78,8 +83,10 @@ pub enum CageSystems {
     /// a finished one replaces the rigs' binding if it is for the asset's current version
     /// (stale results are dropped).
     Solve,
-    /// Writes the rig's mesh positions (and its sockets' frame points), only when its
-    /// [`ConstrainedPose`](crate::ConstrainedPose) or its binding changed.
+    /// Places every rig's [`PosedCage`](crate::PosedCage) (its
+    /// [`ConstrainedPose`](crate::ConstrainedPose), carried by its parent for a part of a
+    /// layered character), then writes the rig's mesh positions (and its sockets' frame
+    /// points), only when that cage or its binding changed.
     Deform,
     /// Writes the `Transform` of each [`CageSocket`](crate::CageSocket) child from the
     /// deformation.

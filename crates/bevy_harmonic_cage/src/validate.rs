@@ -13,7 +13,7 @@ use harmonic_cage::{Clearance, Problem};
 
 use crate::deform::Deformed;
 use crate::messages::{CageProblem, ProblemStage, trigger_rig_events};
-use crate::pose::ConstrainedPose;
+use crate::pose::PosedCage;
 use crate::rig::CageRig;
 use crate::schedule::{self, CageSettings, CageSystems};
 use crate::solve::Bound;
@@ -45,13 +45,7 @@ struct Checked {
 }
 
 fn validate_rigs(
-    mut rigs: Query<(
-        Entity,
-        &ConstrainedPose,
-        Ref<Bound>,
-        Ref<Deformed>,
-        &mut Checked,
-    )>,
+    mut rigs: Query<(Entity, &PosedCage, Ref<Bound>, Ref<Deformed>, &mut Checked)>,
     mut problems: MessageWriter<CageProblem>,
 ) {
     // Check every newly deformed pose in parallel, keeping what each found on its rig ...

@@ -45,50 +45,83 @@ impl Character {
     ) -> Result<Vec<Vec<Vec2>>, DeformError> {
         let mut out: Vec<Vec<Vec2>> = vec![Vec::new(); self.parts.len()];
         for &k in self.carry_order() {
-            let part = &self.parts[k];
-            let pose = &own[k];
-            let expected = part.rig.cage.len();
-            if pose.len() != expected {
-                return Err(DeformError::PoseLength {
-                    expected,
-                    got: pose.len(),
-                });
-            }
-            out[k] = match (&part.attachment, part.parent) {
-                (Attachment::Root, _) | (_, None) => pose.clone(),
-                (Attachment::Field { frames, first }, Some(p)) => {
-                    let carried = rows[p].carried.deform(&out[p])?;
-                    let rest = part.rig.rest_pose();
-                    frames
-                        .iter()
-                        .enumerate()
-                        .map(|(v, frame)| {
-                            let at = first + 3 * v;
-                            let d = [carried[at], carried[at + 1], carried[at + 2]];
-                            local_map(frame, d, pose[v] - rest[v])
-                        })
-                        .collect()
-                }
-                (Attachment::Socket { index, scaled, .. }, Some(p)) => {
-                    let parent = &self.parts[p].rig;
-                    let socket = parent
-                        .rigging
-                        .sockets
-                        .values()
-                        .nth(*index)
-                        .expect("an attachment's socket index is checked at load");
-                    let points = rows[p].sockets.deform(&out[p])?;
-                    let d = [
-                        points[3 * index],
-                        points[3 * index + 1],
-                        points[3 * index + 2],
-                    ];
-                    let map = socket_map(socket, d, *scaled);
-                    pose.iter().map(|&q| map(q)).collect()
+            let points = match self.parts[k].parent {
+                None => Vec::new(),
+                Some(p) => {
+                    let mut points = rows[p].sockets.deform(&out[p])?;
+                    points.extend(rows[p].carried.deform(&out[p])?);
+                    points
                 }
             };
+            out[k] = self.carry(k, &own[k], &points)?;
         }
         Ok(out)
+    }
+
+    /// Part `k`'s cage in the character's space from its own pose `own`, given what its
+    /// parent's deformation makes of the parent's bound points other than its mesh
+    /// (`parent_points`: three per socket in name order, then the carried frames' points, the
+    /// rows of [`PartRows::sockets`] then [`PartRows::carried`] applied to the parent's cage in
+    /// the character's space). A root part's cage is its own pose. [`Character::compose`]
+    /// carries every part this way, parents first; the Bevy plugin carries each part entity
+    /// with it, so both give the same cage.
+    pub fn carry(
+        &self,
+        k: usize,
+        own: &[Vec2],
+        parent_points: &[Vec2],
+    ) -> Result<Vec<Vec2>, DeformError> {
+        let part = &self.parts[k];
+        let expected = part.rig.cage.len();
+        if own.len() != expected {
+            return Err(DeformError::PoseLength {
+                expected,
+                got: own.len(),
+            });
+        }
+        let Some(p) = part.parent else {
+            return Ok(own.to_vec());
+        };
+        let parent = &self.parts[p].rig;
+        let sockets = 3 * parent.rigging.sockets.len();
+        let needed = sockets + parent.carried.len();
+        if parent_points.len() != needed {
+            return Err(DeformError::OutputLength {
+                expected: needed,
+                got: parent_points.len(),
+            });
+        }
+        Ok(match &part.attachment {
+            Attachment::Root => own.to_vec(),
+            Attachment::Field { frames, first } => {
+                let carried = &parent_points[sockets..];
+                let rest = part.rig.cage.vertices();
+                frames
+                    .iter()
+                    .enumerate()
+                    .map(|(v, frame)| {
+                        let at = first + 3 * v;
+                        let d = [carried[at], carried[at + 1], carried[at + 2]];
+                        local_map(frame, d, own[v] - rest[v].as_vec2())
+                    })
+                    .collect()
+            }
+            Attachment::Socket { index, scaled, .. } => {
+                let socket = parent
+                    .rigging
+                    .sockets
+                    .values()
+                    .nth(*index)
+                    .expect("an attachment's socket index is checked at load");
+                let d = [
+                    parent_points[3 * index],
+                    parent_points[3 * index + 1],
+                    parent_points[3 * index + 2],
+                ];
+                let map = socket_map(socket, d, *scaled);
+                own.iter().map(|&q| map(q)).collect()
+            }
+        })
     }
 
     /// The parts' draw order at time `t` of `clip`: part indices back to front, each sorted

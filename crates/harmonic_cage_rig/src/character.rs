@@ -12,7 +12,7 @@ use harmonic_cage::{BOUNDARY_TOLERANCE, BakeError, Binding, Location, RigError};
 use crate::error::CageFileError;
 use crate::file::{Attach, CageFile, SolverSpec};
 use crate::limits::Limits;
-use crate::names::quoted;
+use crate::names::{escaped, quoted};
 use crate::parse::parse_bytes;
 use crate::paths::baked_path;
 use crate::rig::{Rig, read_images};
@@ -211,15 +211,7 @@ impl Character {
             return baked_path(&self.name);
         }
         let stem = self.name.strip_suffix(".ron").unwrap_or(&self.name);
-        let mut escaped = String::new();
-        for b in self.parts[k].name.bytes() {
-            if b.is_ascii_alphanumeric() || b == b'_' || b == b'-' {
-                escaped.push(b as char);
-            } else {
-                escaped.push_str(&format!("%{b:02X}"));
-            }
-        }
-        format!("{stem}.{escaped}.weights")
+        format!("{stem}.{}.weights", escaped(&self.parts[k].name))
     }
 
     /// Part `k`'s rows from its baked file's bytes, refused (never wrong rows) when they were

@@ -141,7 +141,7 @@ pub use file::{
 pub use findings::Finding;
 pub use image::{ImageError, check_png};
 pub use limits::{DEFAULT_MAX_IMAGE_PIXELS, DEFAULT_MAX_PARTS, DEFAULT_MAX_SPRITE_NODES, Limits};
-pub use names::{SHOWN_NAME_CHARS, quoted};
+pub use names::{SHOWN_NAME_CHARS, escaped, quoted};
 pub use parse::{parse, parse_bytes};
 pub use paths::{baked_path, sibling};
 pub use rig::Rig;

@@ -30,3 +30,23 @@ pub fn quoted(name: &str) -> String {
     }
     format!("`{shown}`")
 }
+
+/// `name` as one file name or asset label: letters, digits, `_` and `-` kept, every other byte
+/// written `%XX`, so distinct names stay distinct and none holds a separator (`/`, `#`, `.`).
+///
+/// ```
+/// use harmonic_cage_rig::escaped;
+/// assert_eq!(escaped("arm_front"), "arm_front");
+/// assert_eq!(escaped("a/b.c"), "a%2Fb%2Ec");
+/// ```
+pub fn escaped(name: &str) -> String {
+    let mut out = String::with_capacity(name.len());
+    for b in name.bytes() {
+        if b.is_ascii_alphanumeric() || b == b'_' || b == b'-' {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}

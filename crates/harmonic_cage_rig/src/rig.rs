@@ -106,8 +106,8 @@ impl Rig {
                 file: file.to_string(),
                 part: parsed.parts[0].name.clone(),
                 problem: "the file is a layered character (it has `parts`): \
-                          `harmonic_cage_rig::Character` reads it; `Rig`, and the Bevy plugin, \
-                          read one-part files"
+                          `harmonic_cage_rig::Character` reads it (and the Bevy plugin's \
+                          loader, a part entity per part); a `Rig` is one part"
                     .into(),
             });
         }

@@ -2,17 +2,30 @@
 
 use std::sync::Arc;
 
+use bevy::asset::Handle;
 use bevy::asset::io::Reader;
 use bevy::asset::{AssetLoader, AssetPath, LoadContext, UnapprovedPathMode};
+use bevy::image::Image;
 use bevy::log::warn;
 use bevy::reflect::TypePath;
 use harmonic_cage::{HarmonicSolver, Method};
 use harmonic_cage_rig::{
-    CageFileError, ImageError, Limits, Rig, SpriteError, baked_path, parse_bytes,
+    AlphaMask, CageFile, CageFileError, ImageError, Limits, Rig, SpriteError, baked_path,
+    parse_bytes,
 };
 use serde::{Deserialize, Serialize};
 
 use super::CageAsset;
+
+/// An image a file names, read and decoded.
+pub(super) struct ReadImage {
+    /// Its asset path, resolved against the file's folder.
+    pub path: AssetPath<'static>,
+    /// The texture sub-asset.
+    pub texture: Handle<Image>,
+    /// Its alpha, for a sprite.
+    pub alpha: Option<AlphaMask>,
+}
 
 /// Loads `.cage.ron` files. (Its type path, which `.meta` files name, is
 /// `bevy_harmonic_cage::asset::CageAssetLoader`.)
@@ -49,6 +62,85 @@ impl CageAssetLoader {
                 UnapprovedPathMode::Forbid => PathPolicy::Forbid,
             },
         }
+    }
+
+    /// The image `parsed` names, read as a loader dependency (editing it reloads the cage file)
+    /// and decoded once: its alpha for a sprite, and the texture, added as the sub-asset
+    /// `label`. `None` when the file names no image.
+    pub(super) async fn read_image(
+        &self,
+        settings: &CageLoaderSettings,
+        load_context: &mut LoadContext<'_>,
+        parsed: &CageFile,
+        label: &str,
+    ) -> Result<Option<ReadImage>, CageFileError> {
+        let file = load_context.path().to_string();
+        let Some(named) = parsed.image() else {
+            return Ok(None);
+        };
+        let path = beside(load_context, named)?;
+        let path = self.approved(settings, &file, named, path)?;
+        // Named as the file names it: a sprite's image, or a mesh's texture.
+        let sprite = parsed.sprite.is_some();
+        let refused = |source: ImageError| match sprite {
+            true => CageFileError::Sprite {
+                file: file.clone(),
+                image: named.to_string(),
+                source: SpriteError::Image(source),
+            },
+            false => CageFileError::Texture {
+                file: file.clone(),
+                image: named.to_string(),
+                source,
+            },
+        };
+        let bytes = load_context
+            .read_asset_bytes(path.clone())
+            .await
+            .map_err(|e| CageFileError::Io {
+                file: path.to_string(),
+                source: std::io::Error::other(e.to_string()),
+            })?;
+        let (image, alpha) =
+            super::image::decode(&bytes, &settings.limits(), sprite).map_err(refused)?;
+        let texture = load_context.add_labeled_asset(label.to_string(), image);
+        Ok(Some(ReadImage {
+            path,
+            texture,
+            alpha,
+        }))
+    }
+
+    /// Reads the baked weights `baked_name` (beside the file) into `asset` when the load may
+    /// use them and they were made for it; a missing file is the usual case and not worth a
+    /// word, a refused one is (a warning, and [`CageAsset::baked_refused`]).
+    pub(super) async fn read_baked(
+        &self,
+        settings: &CageLoaderSettings,
+        load_context: &mut LoadContext<'_>,
+        baked_name: &str,
+        asset: &mut CageAsset,
+    ) -> Result<(), CageFileError> {
+        let file = load_context.path().to_string();
+        let baked = beside(load_context, baked_name)?;
+        // Baked weights beside a file read from outside the asset source are not looked for
+        // unless such paths may be read (they are optional: the rig solves instead).
+        let baked = self.approved(settings, &file, baked_name, baked).ok();
+        if settings.use_baked
+            && let Some(baked) = baked
+            && let Ok(bytes) = load_context.read_asset_bytes(baked.clone()).await
+        {
+            match asset.rig.read_baked(&bytes) {
+                Ok(binding) => asset.baked = Some(Arc::new(binding)),
+                Err(e) => {
+                    warn!("{baked}: not used, solving instead: {e}");
+                    let file = baked.path().file_name().map(|n| n.to_string_lossy());
+                    asset.baked_refused =
+                        Some(format!("baked weights `{}`: {e}", file.unwrap_or_default()));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// `path` (named `named` in the file `file`), or why it may not be read.
@@ -157,7 +249,7 @@ impl CageLoaderSettings {
     }
 
     /// The file's solver settings with these overrides.
-    fn apply(&self, solver: &mut harmonic_cage_rig::SolverSpec) {
+    pub(super) fn apply(&self, solver: &mut harmonic_cage_rig::SolverSpec) {
         solver.method = self.method.unwrap_or(solver.method);
         solver.cells = self.cells.unwrap_or(solver.cells);
         solver.tolerance = self.tolerance.unwrap_or(solver.tolerance);
@@ -201,44 +293,17 @@ impl AssetLoader for CageAssetLoader {
                 source,
             })?;
         let mut parsed = parse_bytes(&file, &bytes)?;
-        settings.apply(&mut parsed.solver);
-        let image_path = parsed
-            .image()
-            .map(|image| {
-                let path = beside(load_context, image)?;
-                self.approved(settings, &file, image, path)
-            })
-            .transpose()?;
-        // The image, read as a loader dependency (editing it reloads the cage file) and decoded
-        // once: its alpha for a sprite, the texture for every file that names one.
-        let (mut texture, mut mask) = (None, None);
-        if let Some(path) = &image_path {
-            let named = parsed.image().unwrap_or_default().to_string();
-            // Named as the file names it: a sprite's image, or a mesh's texture.
-            let sprite = parsed.sprite.is_some();
-            let refused = |source: ImageError| match sprite {
-                true => CageFileError::Sprite {
-                    file: file.clone(),
-                    image: named.clone(),
-                    source: SpriteError::Image(source),
-                },
-                false => CageFileError::Texture {
-                    file: file.clone(),
-                    image: named.clone(),
-                    source,
-                },
-            };
-            let bytes = load_context
-                .read_asset_bytes(path.clone())
-                .await
-                .map_err(|e| CageFileError::Io {
-                    file: path.to_string(),
-                    source: std::io::Error::other(e.to_string()),
-                })?;
-            let (image, alpha) = super::image::decode(&bytes, &limits, sprite).map_err(refused)?;
-            texture = Some(load_context.add_labeled_asset("texture".to_string(), image));
-            mask = alpha;
+        if !parsed.parts.is_empty() {
+            return super::character::load_character(self, settings, load_context, parsed).await;
         }
+        settings.apply(&mut parsed.solver);
+        let image = self
+            .read_image(settings, load_context, &parsed, "texture")
+            .await?;
+        let (image_path, texture, mask) = match image {
+            Some(image) => (Some(image.path), Some(image.texture), image.alpha),
+            None => (None, None, None),
+        };
         let rig = Rig::from_file_with_mask(&file, parsed, mask.as_ref(), &limits)?;
         let mut asset = CageAsset::from_rig(rig);
         asset.texture = texture;
@@ -252,25 +317,8 @@ impl AssetLoader for CageAssetLoader {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned());
         let baked_name = baked_path(&name.unwrap_or_default());
-        let baked = beside(load_context, &baked_name)?;
-        // Baked weights beside a file read from outside the asset source are not looked for
-        // unless such paths may be read (they are optional: the rig solves instead).
-        let baked = self.approved(settings, &file, &baked_name, baked).ok();
-        // A missing baked file is the usual case and not worth a word; a refused one is.
-        if settings.use_baked
-            && let Some(baked) = baked
-            && let Ok(bytes) = load_context.read_asset_bytes(baked.clone()).await
-        {
-            match asset.rig.read_baked(&bytes) {
-                Ok(binding) => asset.baked = Some(Arc::new(binding)),
-                Err(e) => {
-                    warn!("{baked}: not used, solving instead: {e}");
-                    let file = baked.path().file_name().map(|n| n.to_string_lossy());
-                    asset.baked_refused =
-                        Some(format!("baked weights `{}`: {e}", file.unwrap_or_default()));
-                }
-            }
-        }
+        self.read_baked(settings, load_context, &baked_name, &mut asset)
+            .await?;
         Ok(asset)
     }
 

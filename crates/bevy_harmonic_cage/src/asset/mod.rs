@@ -8,6 +8,7 @@
 //! weights saved after their file loaded.
 
 mod baked_watch;
+mod character;
 mod from_code;
 mod image;
 mod loader;
@@ -26,7 +27,7 @@ use bevy::ecs::schedule::IntoScheduleConfigs;
 use bevy::image::Image;
 use bevy::reflect::TypePath;
 use harmonic_cage::Binding;
-use harmonic_cage_rig::{CageFileError, Finding, Limits, Rig, parse};
+use harmonic_cage_rig::{CageFileError, Character, Finding, Limits, Rig, parse};
 
 use crate::messages::WarningKind;
 use crate::pose::CagePoseCurve;
@@ -103,6 +104,21 @@ pub struct CageAsset {
     pub animation_graph: Option<Handle<AnimationGraph>>,
     /// The node of each clip in [`CageAsset::animation_graph`], by name.
     pub clip_nodes: BTreeMap<String, AnimationNodeIndex>,
+    /// A layered file's parts (`None` for a one-part file): each part's own asset, which the
+    /// plugin binds on a part entity of its own ([`CagePart`](crate::CagePart)). The asset of
+    /// a layered file is then the character: its clips play every part's clip of their name,
+    /// and its [`rig`](CageAsset::rig) is its first part's (each part's rig is in its asset).
+    pub parts: Option<CageParts>,
+}
+
+/// The parts of a layered file's asset.
+#[derive(Debug, Clone)]
+pub struct CageParts {
+    /// The file validated as a character: the parts' tree, how each is carried, their draw
+    /// order and the parts' rigs.
+    pub character: Arc<Character>,
+    /// Each part's asset, the sub-asset `FILE#Part/NAME`, in the file's order.
+    pub assets: Vec<Handle<CageAsset>>,
 }
 
 impl std::ops::Deref for CageAsset {
@@ -133,6 +149,7 @@ impl CageAsset {
             animation_clips: BTreeMap::new(),
             animation_graph: None,
             clip_nodes: BTreeMap::new(),
+            parts: None,
         }
     }
 

@@ -167,6 +167,14 @@ fn prepare_rigs(
                 }
             }
         }
+        if asset.parts.is_some() {
+            // A character's entity draws nothing itself: its parts are rigs of their own
+            // (`crate::parts`). One that was a one-part rig before loses that rig's mesh.
+            if state.mesh.take().is_some() {
+                commands.entity(entity).remove::<Mesh2d>();
+            }
+            continue;
+        }
         if state.mesh.is_none() {
             let handle = meshes.add(build_mesh(asset));
             commands.entity(entity).insert(Mesh2d(handle.clone()));

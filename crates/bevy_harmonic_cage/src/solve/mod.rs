@@ -231,7 +231,8 @@ fn start_solves(
         if version == 0 || applied.0 == Some((id, version)) {
             continue;
         }
-        let Some(asset) = assets.get(id) else {
+        // A character's entity is not bound: its parts are.
+        let Some(asset) = assets.get(id).filter(|a| a.parts.is_none()) else {
             continue;
         };
         if !matches!(*status, RigStatus::Solving { .. }) {
@@ -355,7 +356,8 @@ fn apply_solves(
 ) {
     for (entity, rig, prepared, mut applied, mut status) in &mut rigs {
         let id = rig.asset.id();
-        let (Some(solved), Some(asset)) = (solves.done.get(&id), assets.get(id)) else {
+        let asset = assets.get(id).filter(|a| a.parts.is_none());
+        let (Some(solved), Some(asset)) = (solves.done.get(&id), asset) else {
             continue;
         };
         if applied.0 == Some((id, solved.version)) {

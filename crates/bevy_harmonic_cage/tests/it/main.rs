@@ -11,6 +11,7 @@ mod ik;
 mod images;
 mod layout;
 mod loading;
+mod parts;
 mod paths;
 mod reflection;
 mod rigs;

@@ -1,6 +1,7 @@
-//! The deform stage ([`CageSystems::Deform`](crate::CageSystems::Deform)): writes each rig's mesh
-//! positions from its binding and its [`ConstrainedPose`], only when the pose or the binding
-//! changed, so a still rig costs nothing and its mesh is not announced as modified. The sockets'
+//! The deform stage ([`CageSystems::Deform`](crate::CageSystems::Deform)): first [`carry`]
+//! places every rig's [`PosedCage`] (a layered character's parts carried by their parents),
+//! then each rig's mesh positions are written from its binding and that cage, only when the
+//! cage or the binding changed, so a still rig costs nothing and its mesh is not announced as modified. The sockets'
 //! frame points are deformed with the mesh, for the socket stage. A deformation is a pure
 //! function of the rest mesh, the weights and the pose. Rigs share nothing, so they are deformed
 //! in parallel, each into its own buffer ([`Deformed`], which the socket and validate stages
@@ -11,6 +12,8 @@
 //! the crowds need) can take its place inside the crate, writing the same `Deformed` points for
 //! the sockets and the checks.
 
+mod carry;
+
 use std::sync::Arc;
 
 use bevy::mesh::VertexAttributeValues;
@@ -19,7 +22,7 @@ use harmonic_cage::DeformError;
 
 use crate::error::CageRigError;
 use crate::messages::RigFailed;
-use crate::pose::ConstrainedPose;
+use crate::pose::PosedCage;
 use crate::prepare::Prepared;
 use crate::rig::CageRig;
 use crate::schedule::{self, CageSystems};
@@ -32,7 +35,12 @@ impl Plugin for CageDeformPlugin {
     fn build(&self, app: &mut App) {
         schedule::configure(app);
         app.register_required_components::<CageRig, Deformed>()
-            .add_systems(PostUpdate, deform_rigs.in_set(CageSystems::Deform));
+            .add_systems(
+                PostUpdate,
+                (carry::carry_parts, deform_rigs)
+                    .chain()
+                    .in_set(CageSystems::Deform),
+            );
     }
 }
 
@@ -63,13 +71,7 @@ enum Outcome {
 }
 
 fn deform_rigs(
-    mut rigs: Query<(
-        Entity,
-        Ref<ConstrainedPose>,
-        Ref<Bound>,
-        &Prepared,
-        &mut Deformed,
-    )>,
+    mut rigs: Query<(Entity, Ref<PosedCage>, Ref<Bound>, &Prepared, &mut Deformed)>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut failed: MessageWriter<RigFailed>,
 ) {

@@ -1,0 +1,111 @@
+//! Loading a layered file (one with `parts`): the file is validated as a [`Character`], and each
+//! part becomes a [`CageAsset`] of its own, the sub-asset `FILE#Part/NAME` (its image as
+//! `FILE#Part/NAME/texture`, its clips as `FILE#Part/NAME/Clip/CLIP`, its baked weights
+//! `hero.cage.NAME.weights` beside the file), which the plugin binds like any rig. The file's
+//! own asset is the character: its clips (`FILE#Clip/CLIP`, in `FILE#Graph`) play every part's
+//! clip of that name together, each part its own animation target. Names in labels are
+//! [`escaped`] (letters, digits, `_` and `-` as they are, other bytes `%XX`).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use bevy::animation::AnimationClip;
+use bevy::animation::graph::AnimationGraph;
+use bevy::asset::{Handle, LoadContext};
+use harmonic_cage_rig::{AlphaMask, CageFile, CageFileError, Character, escaped};
+
+use super::loader::{CageAssetLoader, CageLoaderSettings};
+use super::{CageAsset, CageParts};
+use crate::pose::{CagePoseCurve, cage_pose_target_named};
+
+/// Reads a parted file: each part's image, the character validated, a sub-asset per part.
+pub(super) async fn load_character(
+    loader: &CageAssetLoader,
+    settings: &CageLoaderSettings,
+    load_context: &mut LoadContext<'_>,
+    mut parsed: CageFile,
+) -> Result<CageAsset, CageFileError> {
+    let file = load_context.path().to_string();
+    let limits = settings.limits();
+    for part in &mut parsed.parts {
+        settings.apply(&mut part.solver);
+    }
+    let mut images = Vec::with_capacity(parsed.parts.len());
+    for part in &parsed.parts {
+        let label = format!("Part/{}/texture", escaped(&part.name));
+        let one = part.to_file(parsed.version);
+        images.push(
+            loader
+                .read_image(settings, load_context, &one, &label)
+                .await?,
+        );
+    }
+    let masks: Vec<Option<&AlphaMask>> = images
+        .iter()
+        .map(|image| image.as_ref().and_then(|i| i.alpha.as_ref()))
+        .collect();
+    let character = Character::from_file_with_masks(&file, parsed, &masks, &limits)?;
+    let mut assets = Vec::with_capacity(character.parts.len());
+    for (k, part) in character.parts.iter().enumerate() {
+        let label = format!("Part/{}", escaped(&part.name));
+        let mut asset = CageAsset::from_rig(part.rig.clone());
+        if let Some(image) = images[k].take() {
+            asset.texture = Some(image.texture);
+            asset.image_path = Some(image.path);
+        }
+        asset.use_baked = settings.use_baked;
+        let graph = asset.make_animation(|clip_label, clip| {
+            load_context.add_labeled_asset(format!("{label}/{clip_label}"), clip)
+        });
+        asset.animation_graph =
+            Some(load_context.add_labeled_asset(format!("{label}/Graph"), graph));
+        let baked = character.baked_path(k);
+        let baked = Path::new(&baked)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        loader
+            .read_baked(settings, load_context, &baked, &mut asset)
+            .await?;
+        assets.push(load_context.add_labeled_asset(label, asset));
+    }
+    // The character's own asset: the parts' clips together, and the first part's rig (the
+    // parts are in `parts`; see `CageAsset::parts`).
+    let mut asset = CageAsset::from_rig(character.parts[0].rig.clone());
+    asset.findings.clear();
+    asset.use_baked = settings.use_baked;
+    asset.animation_clips = character_clips(&character, |label, clip| {
+        load_context.add_labeled_asset(label, clip)
+    });
+    let (graph, nodes) = AnimationGraph::from_clips(asset.animation_clips.values().cloned());
+    asset.clip_nodes = asset.animation_clips.keys().cloned().zip(nodes).collect();
+    asset.animation_graph = Some(load_context.add_labeled_asset("Graph".to_string(), graph));
+    asset.parts = Some(CageParts {
+        character: Arc::new(character),
+        assets,
+    });
+    Ok(asset)
+}
+
+/// One [`AnimationClip`] per clip name any part has, holding each part's clip of that name as a
+/// curve for the part's target, handed to `add_clip` with its label `Clip/NAME`.
+fn character_clips(
+    character: &Character,
+    mut add_clip: impl FnMut(String, AnimationClip) -> Handle<AnimationClip>,
+) -> BTreeMap<String, Handle<AnimationClip>> {
+    character
+        .clip_names()
+        .into_iter()
+        .map(|name| {
+            let mut clip = AnimationClip::default();
+            for part in &character.parts {
+                if let Some(own) = part.rig.clips.get(name) {
+                    CagePoseCurve::new(own.clone())
+                        .add_to(&mut clip, cage_pose_target_named(&part.name));
+                }
+            }
+            (name.to_string(), add_clip(format!("Clip/{name}"), clip))
+        })
+        .collect()
+}

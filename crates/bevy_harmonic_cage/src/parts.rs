@@ -1,0 +1,203 @@
+//! Layered characters ([`CageSystems::Prepare`] and [`CageSystems::Validate`]): a file with
+//! `parts` is a character, and a [`CageRig`] on it becomes the character's entity. The plugin
+//! gives it one child entity per part ([`CagePart`]), each a rig of its own (the part's
+//! sub-asset `FILE#Part/NAME`: its cage, mesh, texture, clips and rigging), so every stage
+//! (constraints, solve, deform, sockets, checks) works on a part as on any rig. The character's
+//! entity keeps the list ([`CageCharacter`]) and a [`RigStatus`] summing up its parts': `Ready`
+//! (and a [`RigReady`]) once every part is bound.
+//!
+//! What ties the parts together happens elsewhere: the deform stage carries each part's pose by
+//! its parent ([`PosedCage`](crate::PosedCage)), and the character's clips (`FILE#Clip/NAME`,
+//! played by the character's `AnimationPlayer`) hold one curve per part, each part animated as
+//! its own target ([`cage_pose_target_named`] of its name). A part's place in the draw order is
+//! its `Transform`'s z: [`PART_Z_STEP`] times its place in the file, back to front.
+
+use std::sync::Arc;
+
+use bevy::animation::AnimatedBy;
+use bevy::prelude::*;
+
+use crate::asset::CageAsset;
+use crate::error::CageRigError;
+use crate::messages::{self, RigFailed, RigReady};
+use crate::pose::cage_pose_target_named;
+use crate::prepare::Prepared;
+use crate::rig::{CageRig, RigStatus};
+use crate::schedule::{self, CageSystems};
+
+/// How far apart in z the parts of a character are drawn, back to front in the file's order: a
+/// character of the most parts a file may have ([`Limits::max_parts`](crate::Limits), 256)
+/// spans about a quarter of a unit above its entity's z.
+pub const PART_Z_STEP: f32 = 1e-3;
+
+/// The character stage: part entities for every rig on a layered file, and the character's
+/// status.
+pub struct CagePartsPlugin;
+
+impl Plugin for CagePartsPlugin {
+    fn build(&self, app: &mut App) {
+        schedule::configure(app);
+        app.register_type::<CageCharacter>()
+            .register_type::<CagePart>()
+            .add_systems(PostUpdate, spawn_parts.in_set(CageSystems::Prepare))
+            .add_systems(
+                PostUpdate,
+                character_status
+                    .in_set(CageSystems::Validate)
+                    .before(messages::trigger_rig_events),
+            );
+    }
+}
+
+/// On the entity of a character (a [`CageRig`] whose file has `parts`), inserted by the plugin:
+/// its part entities, in the file's order. The entity itself has no mesh; its [`RigStatus`]
+/// sums up its parts'.
+#[derive(Component, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Component)]
+pub struct CageCharacter {
+    /// The part entities: `parts[k]` is the file's part `k`.
+    pub parts: Vec<Entity>,
+    /// The part assets they were spawned for: a reload that adds, removes or renames a part
+    /// spawns the parts afresh.
+    #[reflect(ignore)]
+    assets: Vec<AssetId<CageAsset>>,
+}
+
+/// On each part entity of a character, spawned by the plugin as a child of the character's
+/// entity with its own [`CageRig`] (the part's sub-asset), a `Name`, its place in the draw
+/// order as its z, and its own animation target played by the character's `AnimationPlayer`.
+#[derive(Component, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Component)]
+pub struct CagePart {
+    /// The character's entity.
+    pub character: Entity,
+    /// Which of the file's parts (its place in the file's `parts`).
+    pub index: usize,
+    /// The part's name.
+    pub name: String,
+}
+
+/// Spawns the parts of every character whose file (or its list of parts) is new, despawning
+/// the parts of the version before; a rig whose handle moved to a one-part file loses them.
+fn spawn_parts(
+    mut commands: Commands,
+    roots: Query<(Entity, &CageRig, Option<&CageCharacter>)>,
+    assets: Res<Assets<CageAsset>>,
+) {
+    for (root, rig, character) in &roots {
+        let parts = assets.get(&rig.asset).and_then(|a| a.parts.as_ref());
+        let wanted: Vec<AssetId<CageAsset>> = parts
+            .map(|p| p.assets.iter().map(Handle::id).collect())
+            .unwrap_or_default();
+        match (character, parts) {
+            (Some(c), _) if c.assets == wanted => continue,
+            (None, None) => continue,
+            _ => {}
+        }
+        if let Some(c) = character {
+            for &part in &c.parts {
+                commands.entity(part).try_despawn();
+            }
+        }
+        let Some(parts) = parts else {
+            commands.entity(root).remove::<CageCharacter>();
+            continue;
+        };
+        let entities = parts
+            .assets
+            .iter()
+            .zip(&parts.character.parts)
+            .enumerate()
+            .map(|(index, (handle, part))| {
+                let name = part.name.clone();
+                commands
+                    .spawn((
+                        CageRig::new(handle.clone()),
+                        CagePart {
+                            character: root,
+                            index,
+                            name: name.clone(),
+                        },
+                        cage_pose_target_named(&name),
+                        AnimatedBy(root),
+                        Transform::from_xyz(0.0, 0.0, PART_Z_STEP * index as f32),
+                        Name::new(name),
+                        ChildOf(root),
+                    ))
+                    .id()
+            })
+            .collect();
+        commands.entity(root).insert(CageCharacter {
+            parts: entities,
+            assets: wanted,
+        });
+    }
+}
+
+/// A character's status from its parts': failed if one failed, solving while one is (progress
+/// the parts' mean), stale if its file's newest version was refused or a part is, else ready.
+/// Becoming bound sends [`RigReady`] for the character, failing a [`RigFailed`] with the part's
+/// error.
+fn character_status(
+    mut roots: Query<(Entity, &CageCharacter, &Prepared, &mut RigStatus)>,
+    parts: Query<&RigStatus, Without<CageCharacter>>,
+    mut ready: MessageWriter<RigReady>,
+    mut failed: MessageWriter<RigFailed>,
+) {
+    for (root, character, prepared, mut status) in &mut roots {
+        let statuses: Vec<&RigStatus> = character
+            .parts
+            .iter()
+            .filter_map(|&e| parts.get(e).ok())
+            .collect();
+        if statuses.len() != character.parts.len() || statuses.is_empty() {
+            continue; // spawned this frame
+        }
+        let first = |pick: fn(&RigStatus) -> Option<&Arc<CageRigError>>| {
+            statuses.iter().find_map(|s| pick(s)).cloned()
+        };
+        let next = if let Some(error) = first(|s| match s {
+            RigStatus::Failed { error } => Some(error),
+            _ => None,
+        }) {
+            RigStatus::Failed { error }
+        } else if statuses.iter().any(|s| !s.is_bound()) {
+            let done: f32 = statuses
+                .iter()
+                .map(|s| match s {
+                    RigStatus::Solving { progress } => *progress,
+                    s if s.is_bound() => 1.0,
+                    _ => 0.0,
+                })
+                .sum();
+            RigStatus::Solving {
+                progress: done / statuses.len() as f32,
+            }
+        } else if let Some(error) = prepared.refused.clone().or_else(|| {
+            first(|s| match s {
+                RigStatus::Stale { error } => Some(error),
+                _ => None,
+            })
+        }) {
+            RigStatus::Stale { error }
+        } else {
+            RigStatus::Ready
+        };
+        if *status == next {
+            continue;
+        }
+        match &next {
+            RigStatus::Failed { error } => {
+                failed.write(RigFailed {
+                    entity: root,
+                    error: error.clone(),
+                });
+            }
+            s if s.is_bound() && !status.is_bound() => {
+                ready.write(RigReady { entity: root });
+            }
+            _ => {}
+        }
+        *status = next;
+    }
+}

@@ -1,0 +1,201 @@
+//! Layered characters in the plugin: a part entity per part, each carried by its parent exactly
+//! as `harmonic_cage_rig::Character::compose` carries it, one clip driving every part, parts
+//! moving independently, the draw order as z, and the character ready when its parts are.
+
+use crate::common;
+
+use std::time::Duration;
+
+use bevy::mesh::Mesh2d;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_harmonic_cage::prelude::*;
+use bevy_harmonic_cage::{CageParts, PART_Z_STEP, RigReady};
+use common::*;
+
+fn quad(x0: f32, y0: f32, x1: f32, y1: f32) -> String {
+    format!("[({x0}, {y0}), ({x1}, {y0}), ({x1}, {y1}), ({x0}, {y1})]")
+}
+
+/// A small fan mesh inside the box (shrunk by a tenth).
+fn mesh(x0: f32, y0: f32, x1: f32, y1: f32) -> String {
+    let (dx, dy) = ((x1 - x0) * 0.1, (y1 - y0) * 0.1);
+    let (a, b, c, d) = (x0 + dx, y0 + dy, x1 - dx, y1 - dy);
+    let (mx, my) = ((a + c) / 2.0, (b + d) / 2.0);
+    format!(
+        "(positions: [({a}, {b}), ({c}, {b}), ({c}, {d}), ({a}, {d}), ({mx}, {my})], \
+         triangles: [(0, 1, 4), (1, 2, 4), (2, 3, 4), (3, 0, 4)])"
+    )
+}
+
+/// An arm on the torso's shoulder socket (drawn first, so behind), the torso (a root part with a
+/// "wave" clip that leans its top), and a face carried through the torso's field, with a clip
+/// of its own that widens it. The arm's clip raises its far end.
+fn layered(attach_arm: &str) -> String {
+    let torso = quad(-1.0, -2.0, 1.0, 2.0);
+    let waved = "[(-1.0, -2.0), (1.0, -2.0), (1.6, 1.7), (-0.4, 2.4)]";
+    let arm = quad(0.6, 0.6, 2.6, 1.4);
+    let raised = "[(0.6, 0.6), (2.6, 1.2), (2.6, 2.0), (0.6, 1.4)]";
+    let face = quad(-0.5, 1.0, 0.5, 1.8);
+    let wide = "[(-0.6, 1.0), (0.6, 1.0), (0.6, 1.8), (-0.6, 1.8)]";
+    format!(
+        r#"(parts: [
+            (name: "arm", parent: "torso", attach: {attach_arm}, cage: {arm},
+             mesh: {arm_mesh}, solver: (cells: 48),
+             clips: {{ "wave": (looping: true, keys: [(time: 0.0, pose: {arm}),
+                                 (time: 0.5, pose: {raised}), (time: 1.0, pose: {arm})]) }},
+             groups: {{ "hand": [1, 2] }}),
+            (name: "torso", cage: {torso}, mesh: {torso_mesh}, solver: (cells: 48),
+             clips: {{ "wave": (looping: true, keys: [(time: 0.0, pose: {torso}),
+                                 (time: 0.5, pose: {waved}), (time: 1.0, pose: {torso})]) }},
+             sockets: {{ "shoulder": (at: (0.8, 1.0), direction: (1.0, 0.2)) }}),
+            (name: "face", parent: "torso", cage: {face}, mesh: {face_mesh},
+             solver: (cells: 48),
+             clips: {{ "wave": (looping: true, keys: [(time: 0.0, pose: {face}),
+                                 (time: 0.5, pose: {wide}), (time: 1.0, pose: {face})]) }}),
+        ])"#,
+        arm_mesh = mesh(0.6, 0.6, 2.6, 1.4),
+        torso_mesh = mesh(-1.0, -2.0, 1.0, 2.0),
+        face_mesh = mesh(-0.5, 1.0, 0.5, 1.8),
+    )
+}
+
+/// A solved character of `file` (collecting `RigReady`), frames of 0.05 s: the folder, the
+/// app, the character's entity and its parts' entities in the file's order.
+fn ready_character_of(name: &str, file: &str) -> (AssetDir, App, Entity, Vec<Entity>) {
+    let dir = asset_dir(name);
+    std::fs::write(dir.join("hero.cage.ron"), file).unwrap();
+    let mut app = app(&dir);
+    collect::<RigReady>(&mut app);
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_millis(
+        50,
+    )));
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("hero.cage.ron");
+    let root = app.world_mut().spawn(CageRig::new(handle)).id();
+    wait_ready(&mut app, root);
+    let parts = app
+        .world()
+        .get::<CageCharacter>(root)
+        .unwrap()
+        .parts
+        .clone();
+    (dir, app, root, parts)
+}
+
+fn parts_of(app: &App, root: Entity) -> CageParts {
+    let handle = app.world().get::<CageRig>(root).unwrap().asset.clone();
+    asset(app, &handle)
+        .parts
+        .expect("a layered file's asset has parts")
+}
+
+fn posed(app: &App, entity: Entity) -> Vec<Vec2> {
+    app.world().get::<PosedCage>(entity).unwrap().0.clone()
+}
+
+fn close(a: &[Vec2], b: &[Vec2], tolerance: f32) -> Result<(), String> {
+    if a.len() != b.len() {
+        return Err(format!("{} points against {}", a.len(), b.len()));
+    }
+    for (i, (p, q)) in a.iter().zip(b).enumerate() {
+        if p.distance(*q) > tolerance {
+            return Err(format!("point {i}: {p} against {q}"));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn a_layered_file_is_a_character_of_part_entities_ready_when_all_are() {
+    let (_dir, app, root, parts) =
+        ready_character_of("parts_spawn", &layered("Socket(\"shoulder\")"));
+    let world = app.world();
+    assert!(
+        world.get::<Mesh2d>(root).is_none(),
+        "the character draws nothing itself"
+    );
+    let readies: Vec<Entity> = seen::<RigReady>(&app).iter().map(|r| r.entity).collect();
+    assert_eq!(
+        readies.iter().filter(|&&e| e == root).count(),
+        1,
+        "{readies:?}"
+    );
+    for (k, (&entity, name)) in parts.iter().zip(["arm", "torso", "face"]).enumerate() {
+        let part = world.get::<CagePart>(entity).unwrap();
+        assert_eq!(
+            (part.character, part.index, part.name.as_str()),
+            (root, k, name)
+        );
+        assert_eq!(world.get::<RigStatus>(entity), Some(&RigStatus::Ready));
+        assert!(
+            world.get::<Mesh2d>(entity).is_some(),
+            "part {name} has its own mesh"
+        );
+        assert_eq!(
+            world.get::<ChildOf>(entity).map(ChildOf::parent),
+            Some(root)
+        );
+        let z = world.get::<Transform>(entity).unwrap().translation.z;
+        assert_eq!(
+            z,
+            PART_Z_STEP * k as f32,
+            "part {name} in the file's draw order"
+        );
+        assert!(readies.contains(&entity), "part {name} announced ready");
+    }
+}
+
+#[test]
+fn one_clip_drives_every_part_and_each_is_carried_as_the_character_composes_it() {
+    // The arm by its socket, rigidly or stretched; the face through the torso's field.
+    for attach in ["Socket(\"shoulder\")", "ScaledSocket(\"shoulder\")"] {
+        let (_dir, mut app, root, parts) = ready_character_of("parts_carry", &layered(attach));
+        let character = parts_of(&app, root).character;
+        let rows = character.bind().unwrap();
+        app.world_mut()
+            .entity_mut(root)
+            .insert(ClipPlayer::new("wave"));
+        let mut moved = 0.0f32;
+        for frame in 0..24 {
+            app.update();
+            let t = app.world().get::<ClipPlayer>(root).unwrap().time;
+            // Each part's own pose is its clip at the character's time ...
+            let expected_own = character.own_poses(Some("wave"), t);
+            let own: Vec<Vec<Vec2>> = parts.iter().map(|&e| pose(&app, e)).collect();
+            for (k, (got, want)) in own.iter().zip(&expected_own).enumerate() {
+                close(got, want, 1e-5)
+                    .unwrap_or_else(|e| panic!("{attach} frame {frame} part {k} own pose: {e}"));
+            }
+            // ... and its cage is that pose carried as `Character::compose` carries it.
+            let composed = character.compose(&own, &rows).unwrap();
+            for (k, want) in composed.iter().enumerate() {
+                let got = posed(&app, parts[k]);
+                close(&got, want, 1e-5)
+                    .unwrap_or_else(|e| panic!("{attach} frame {frame} part {k} cage: {e}"));
+                moved = moved.max(got[0].distance(expected_own[k][0]));
+            }
+        }
+        assert!(moved > 0.05, "{attach}: the arm rode its socket ({moved})");
+    }
+}
+
+#[test]
+fn moving_one_part_leaves_the_parts_it_overlaps_where_they_were() {
+    let (_dir, mut app, _root, parts) =
+        ready_character_of("parts_apart", &layered("Socket(\"shoulder\")"));
+    app.update();
+    let before: Vec<Vec<Vec2>> = parts.iter().map(|&e| mesh_positions(&mut app, e)).collect();
+    // The arm swings down across the torso; the torso and the face stay.
+    let arm = parts[0];
+    let swung: Vec<Vec2> = pose(&app, arm)
+        .iter()
+        .map(|&p| Vec2::new(0.8, 1.0) + Vec2::from_angle(-1.2).rotate(p - Vec2::new(0.8, 1.0)))
+        .collect();
+    app.world_mut().get_mut::<CagePose>(arm).unwrap().0 = swung;
+    app.update();
+    let after: Vec<Vec<Vec2>> = parts.iter().map(|&e| mesh_positions(&mut app, e)).collect();
+    assert!(close(&after[0], &before[0], 0.1).is_err(), "the arm moved");
+    for k in [1, 2] {
+        close(&after[k], &before[k], 1e-6).unwrap_or_else(|e| panic!("part {k}: {e}"));
+    }
+}
