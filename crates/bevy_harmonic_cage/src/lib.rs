@@ -225,7 +225,8 @@ pub use material::{CageMaterialPlugin, RigTexture};
 pub use messages::{CageProblem, ProblemStage, RigFailed, RigReady, RigWarning, WarningKind};
 pub use parts::{CageCharacter, CagePart, CagePartsPlugin, PART_Z_STEP};
 pub use pose::{
-    CagePose, CagePoseCurve, ConstrainedPose, PosedCage, cage_pose_target, cage_pose_target_named,
+    CagePose, CagePoseCurve, ConstrainedPose, DrawOrder, PosedCage, cage_pose_target,
+    cage_pose_target_named,
 };
 pub use prepare::CagePreparePlugin;
 pub use rig::{CageRig, CageRigPlugin, RigBinding, RigStatus};

@@ -10,17 +10,28 @@
 //! its parent ([`PosedCage`](crate::PosedCage)), and the character's clips (`FILE#Clip/NAME`,
 //! played by the character's `AnimationPlayer`) hold one curve per part, each part animated as
 //! its own target ([`cage_pose_target_named`] of its name). A part's place in the draw order is
-//! its `Transform`'s z: [`PART_Z_STEP`] times its place in the file, back to front.
+//! its `Transform`'s z: [`PART_Z_STEP`] times its rank among the character's parts sorted by
+//! their [`DrawOrder`] (their place in the file, and what the clips key), back to front.
+//!
+//! Names are unique across a file's parts, so game code names a group or socket without its
+//! part: a [`CageHandle`](crate::CageHandle), [`CageIk`](crate::CageIk) or
+//! [`CageSocket`](crate::CageSocket) spawned on the character's entity is moved (by
+//! [`route_to_parts`], in `Prepare`) to the part entity that has what it names. Its
+//! `Transform` keeps its meaning: a part's entity sits at the character's origin (only its z
+//! differs), so the character's space and each part's are one.
 
 use std::sync::Arc;
 
 use bevy::animation::AnimatedBy;
 use bevy::prelude::*;
 
+use bevy::ecs::component::Mutable;
+use harmonic_cage_rig::{Rig, quoted};
+
 use crate::asset::CageAsset;
 use crate::error::CageRigError;
-use crate::messages::{self, RigFailed, RigReady};
-use crate::pose::cage_pose_target_named;
+use crate::messages::{self, ChildWarnings, RigFailed, RigReady, WarningKind};
+use crate::pose::{DrawOrder, cage_pose_target_named};
 use crate::prepare::Prepared;
 use crate::rig::{CageRig, RigStatus};
 use crate::schedule::{self, CageSystems};
@@ -39,7 +50,12 @@ impl Plugin for CagePartsPlugin {
         schedule::configure(app);
         app.register_type::<CageCharacter>()
             .register_type::<CagePart>()
-            .add_systems(PostUpdate, spawn_parts.in_set(CageSystems::Prepare))
+            .add_systems(
+                PostUpdate,
+                (spawn_parts, sort_parts)
+                    .chain()
+                    .in_set(CageSystems::Prepare),
+            )
             .add_systems(
                 PostUpdate,
                 character_status
@@ -79,7 +95,7 @@ pub struct CagePart {
 
 /// Spawns the parts of every character whose file (or its list of parts) is new, despawning
 /// the parts of the version before; a rig whose handle moved to a one-part file loses them.
-fn spawn_parts(
+pub(crate) fn spawn_parts(
     mut commands: Commands,
     roots: Query<(Entity, &CageRig, Option<&CageCharacter>)>,
     assets: Res<Assets<CageAsset>>,
@@ -119,6 +135,7 @@ fn spawn_parts(
                             name: name.clone(),
                         },
                         cage_pose_target_named(&name),
+                        DrawOrder(index as f32),
                         AnimatedBy(root),
                         Transform::from_xyz(0.0, 0.0, PART_Z_STEP * index as f32),
                         Name::new(name),
@@ -131,6 +148,32 @@ fn spawn_parts(
             parts: entities,
             assets: wanted,
         });
+    }
+}
+
+/// Sets each part's z from its place among its character's parts sorted by [`DrawOrder`] (ties
+/// in the file's order), as `Character::draw_order` sorts them: written only where it moved.
+fn sort_parts(
+    characters: Query<&CageCharacter>,
+    orders: Query<&DrawOrder>,
+    mut transforms: Query<&mut Transform, With<CagePart>>,
+    mut sorted: Local<Vec<(f32, usize)>>,
+) {
+    for character in &characters {
+        sorted.clear();
+        for (k, &part) in character.parts.iter().enumerate() {
+            let order = orders.get(part).map_or(k as f32, |o| o.0);
+            sorted.push((order, k));
+        }
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (rank, &(_, k)) in sorted.iter().enumerate() {
+            if let Ok(mut transform) = transforms.get_mut(character.parts[k]) {
+                let z = PART_Z_STEP * rank as f32;
+                if transform.translation.z != z {
+                    transform.translation.z = z;
+                }
+            }
+        }
     }
 }
 
@@ -199,5 +242,58 @@ fn character_status(
             _ => {}
         }
         *status = next;
+    }
+}
+
+/// A child of a rig that names what it acts on: moved from a character's entity to the part
+/// that has the name.
+pub(crate) trait PartChild: Component<Mutability = Mutable> {
+    /// What the child is, for messages ("handle", "IK chain", "socket").
+    const WHAT: &'static str;
+    /// The name that picks the part (a group's, a socket's), if it names one.
+    fn name(&self) -> Option<&str>;
+    /// Whether `rig` has that name.
+    fn has(rig: &Rig, name: &str) -> bool;
+    /// The warning when no part has it.
+    fn unknown(name: &str) -> WarningKind;
+}
+
+/// Moves every `C` child of a character's entity to the part that has what it names, or warns
+/// once (on the character) that no part has it, naming the parts.
+pub(crate) fn route_to_parts<C: PartChild>(
+    mut commands: Commands,
+    roots: Query<(Entity, &CageRig, &CageCharacter, &Children)>,
+    children: Query<(Entity, &C)>,
+    assets: Res<Assets<CageAsset>>,
+    mut warnings: ChildWarnings,
+) {
+    for (root, rig, character, kids) in &roots {
+        let Some(parts) = assets.get(&rig.asset).and_then(|a| a.parts.as_ref()) else {
+            continue;
+        };
+        let (file, parts) = (&parts.character.name, &parts.character.parts);
+        if parts.len() != character.parts.len() {
+            continue; // being spawned afresh
+        }
+        for (entity, child) in children.iter_many(kids) {
+            let Some(name) = child.name() else { continue };
+            match parts.iter().position(|part| C::has(&part.rig, name)) {
+                Some(k) => {
+                    commands.entity(entity).insert(ChildOf(character.parts[k]));
+                }
+                None => {
+                    let names: Vec<String> = parts.iter().map(|p| quoted(&p.name)).collect();
+                    let message = format!(
+                        "{}: {} {} (on entity {entity}) names what no part of the character \
+                         has (its parts: {})",
+                        file,
+                        C::WHAT,
+                        quoted(name),
+                        names.join(", ")
+                    );
+                    warnings.once(root, entity, C::unknown(name), message);
+                }
+            }
+        }
     }
 }

@@ -62,6 +62,65 @@ pub struct ConstrainedPose(pub Vec<Vec2>);
 #[reflect(Component)]
 pub struct PosedCage(pub Vec<Vec2>);
 
+/// A part's place in its character's draw order (back to front, ties in the file's order): at
+/// first its place in the file, then what the character's clips key (`order` keys, stepped:
+/// [`Clip::order_at`]); each clip sets every part's (a part whose clip of that name keys
+/// nothing sits at its place in the file). The plugin sorts a character's parts by it each
+/// frame and sets their z ([`PART_Z_STEP`](crate::PART_Z_STEP) apart), the order
+/// `harmonic-cage render` draws them in.
+#[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]
+#[reflect(Component)]
+pub struct DrawOrder(pub f32);
+
+/// A clip's draw-order keys for one part as a Bevy curve over [`DrawOrder`]: the part's place
+/// in the file before the first key and in a clip without keys.
+#[derive(Debug, Clone, Reflect)]
+#[reflect(opaque)]
+#[reflect(Debug, Clone)]
+pub(crate) struct OrderCurve {
+    clip: Option<Arc<Clip>>,
+    place: f32,
+}
+
+impl OrderCurve {
+    /// The order curve of part number `place` in the file under its `clip` of a character's
+    /// clip (`None`: the part has no clip of that name).
+    pub(crate) fn new(clip: Option<Clip>, place: usize) -> Self {
+        Self {
+            clip: clip.map(Arc::new),
+            place: place as f32,
+        }
+    }
+
+    /// This curve over a part's [`DrawOrder`], for its clip.
+    pub(crate) fn animating(self) -> impl AnimationCurve {
+        bevy::animation::animation_curves::AnimatableCurve::new(
+            bevy::animation::animated_field!(DrawOrder::0),
+            self,
+        )
+    }
+}
+
+impl Curve<f32> for OrderCurve {
+    fn domain(&self) -> Interval {
+        let duration = self.clip.as_ref().map_or(0.0, |c| c.duration());
+        Interval::new(0.0, duration.max(SHORTEST)).unwrap_or(Interval::UNIT)
+    }
+
+    fn sample_unchecked(&self, t: f32) -> f32 {
+        self.clip
+            .as_ref()
+            .and_then(|c| c.order_at(t))
+            .unwrap_or(self.place)
+    }
+
+    /// Not clamped to the domain: the clip wraps (looping) or holds the time itself, as
+    /// [`CagePoseCurve`] samples it, so both curves of a part see one time.
+    fn sample_clamped(&self, t: f32) -> f32 {
+        self.sample_unchecked(t)
+    }
+}
+
 /// The name every cage pose target starts from.
 const TARGET: &str = "bevy_harmonic_cage::CagePose";
 

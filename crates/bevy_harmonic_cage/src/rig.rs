@@ -13,7 +13,7 @@ use harmonic_cage::{Binding, Method, SolverKind};
 use crate::asset::CageAsset;
 use crate::error::CageRigError;
 use crate::messages;
-use crate::pose::{CagePose, ConstrainedPose, PosedCage, cage_pose_target};
+use crate::pose::{CagePose, ConstrainedPose, DrawOrder, PosedCage, cage_pose_target};
 use crate::schedule::{self, CageSystems};
 
 /// What every rig needs whichever stages run: the [`CageSystems`] order and [`CageSettings`](
@@ -147,6 +147,7 @@ fn register(app: &mut App) {
         .register_type::<CagePose>()
         .register_type::<ConstrainedPose>()
         .register_type::<PosedCage>()
+        .register_type::<DrawOrder>()
         .register_type::<RigStatus>()
         .register_type::<RigBinding>();
 }

@@ -9,10 +9,11 @@ use bevy::prelude::*;
 use crate::asset::CageAsset;
 use crate::deform::Deformed;
 use crate::messages::{ChildWarnings, WarningKind};
+use crate::parts::{self, PartChild};
 use crate::rig::CageRig;
 use crate::schedule::{self, CageSystems};
 use crate::solve::Bound;
-use harmonic_cage_rig::quoted;
+use harmonic_cage_rig::{Rig, quoted};
 
 /// The socket stage, in [`CageSystems::Sockets`].
 pub struct CageSocketsPlugin;
@@ -21,7 +22,13 @@ impl Plugin for CageSocketsPlugin {
     fn build(&self, app: &mut App) {
         schedule::configure(app);
         app.register_type::<CageSocket>()
-            .add_systems(PostUpdate, place_sockets.in_set(CageSystems::Sockets));
+            .add_systems(PostUpdate, place_sockets.in_set(CageSystems::Sockets))
+            .add_systems(
+                PostUpdate,
+                parts::route_to_parts::<CageSocket>
+                    .in_set(CageSystems::Prepare)
+                    .after(parts::spawn_parts),
+            );
     }
 }
 
@@ -56,6 +63,24 @@ impl CageSocket {
     pub fn with_scale(mut self) -> Self {
         self.scale = true;
         self
+    }
+}
+
+impl PartChild for CageSocket {
+    const WHAT: &'static str = "socket";
+
+    fn name(&self) -> Option<&str> {
+        Some(&self.name)
+    }
+
+    fn has(rig: &Rig, name: &str) -> bool {
+        rig.rigging.sockets.contains_key(name)
+    }
+
+    fn unknown(name: &str) -> WarningKind {
+        WarningKind::UnknownSocket {
+            socket: name.to_string(),
+        }
     }
 }
 

@@ -17,7 +17,7 @@ use harmonic_cage_rig::{AlphaMask, CageFile, CageFileError, Character, escaped};
 
 use super::loader::{CageAssetLoader, CageLoaderSettings};
 use super::{CageAsset, CageParts};
-use crate::pose::{CagePoseCurve, cage_pose_target_named};
+use crate::pose::{CagePoseCurve, OrderCurve, cage_pose_target_named};
 
 /// Reads a parted file: each part's image, the character validated, a sub-asset per part.
 pub(super) async fn load_character(
@@ -99,10 +99,19 @@ fn character_clips(
         .into_iter()
         .map(|name| {
             let mut clip = AnimationClip::default();
-            for part in &character.parts {
-                if let Some(own) = part.rig.clips.get(name) {
-                    CagePoseCurve::new(own.clone())
-                        .add_to(&mut clip, cage_pose_target_named(&part.name));
+            for (place, part) in character.parts.iter().enumerate() {
+                let target = cage_pose_target_named(&part.name);
+                match part.rig.clips.get(name) {
+                    Some(own) => {
+                        CagePoseCurve::new(own.clone()).add_to(&mut clip, target);
+                        let order = OrderCurve::new(Some(own.clone()), place).animating();
+                        clip.add_curve_to_target(target, order);
+                    }
+                    // Every clip sets every part's place in the draw order.
+                    None => {
+                        let order = OrderCurve::new(None, place).animating();
+                        clip.add_curve_to_target(target, order);
+                    }
                 }
             }
             (name.to_string(), add_clip(format!("Clip/{name}"), clip))

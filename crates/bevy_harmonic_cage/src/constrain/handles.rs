@@ -14,7 +14,8 @@ use super::components::CageHandle;
 use super::{ConstrainedRigs, StartsAtRest, blend_factor, for_each_constrained, rest_centroid};
 use crate::asset::CageAsset;
 use crate::messages::{ChildWarnings, WarningKind};
-use harmonic_cage_rig::quoted;
+use crate::parts::PartChild;
+use harmonic_cage_rig::{Rig, quoted};
 
 impl StartsAtRest for CageHandle {
     fn placed(&self) -> bool {
@@ -29,6 +30,24 @@ impl StartsAtRest for CageHandle {
     fn rest_point(&self, asset: &CageAsset) -> Option<Vec2> {
         let group = asset.rigging.groups.get(&self.group)?;
         Some(rest_centroid(asset, group))
+    }
+}
+
+impl PartChild for CageHandle {
+    const WHAT: &'static str = "handle";
+
+    fn name(&self) -> Option<&str> {
+        Some(&self.group)
+    }
+
+    fn has(rig: &Rig, name: &str) -> bool {
+        rig.rigging.groups.contains_key(name)
+    }
+
+    fn unknown(name: &str) -> WarningKind {
+        WarningKind::UnknownGroup {
+            group: name.to_string(),
+        }
     }
 }
 

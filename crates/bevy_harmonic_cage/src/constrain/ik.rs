@@ -18,7 +18,8 @@ use super::{
 };
 use crate::asset::CageAsset;
 use crate::messages::{ChildWarnings, WarningKind};
-use harmonic_cage_rig::quoted;
+use crate::parts::PartChild;
+use harmonic_cage_rig::{Rig, quoted};
 
 /// The two-bone solve with no limit on the bend.
 #[cfg(test)]
@@ -174,6 +175,25 @@ fn reach(asset: &CageAsset, groups: &[&[usize]], target: Vec2, chain: &CageIk, p
         for &v in groups[k] {
             let moved = joint + rotation.rotate(before[v] - joints[k]);
             pose[v] = before[v].lerp(moved, weight);
+        }
+    }
+}
+
+/// A chain goes to the part of its first group (the others must be that part's too).
+impl PartChild for CageIk {
+    const WHAT: &'static str = "IK chain";
+
+    fn name(&self) -> Option<&str> {
+        self.chain.first().map(String::as_str)
+    }
+
+    fn has(rig: &Rig, name: &str) -> bool {
+        rig.rigging.groups.contains_key(name)
+    }
+
+    fn unknown(name: &str) -> WarningKind {
+        WarningKind::UnknownGroup {
+            group: name.to_string(),
         }
     }
 }

@@ -23,6 +23,7 @@ use bevy::ecs::component::Mutable;
 use bevy::prelude::*;
 
 use crate::asset::CageAsset;
+use crate::parts;
 use crate::pose::{CagePose, ConstrainedPose};
 use crate::rig::CageRig;
 use crate::schedule::{self, CageSystems};
@@ -40,6 +41,15 @@ impl Plugin for CageConstrainPlugin {
             .register_type::<CageIk>()
             .register_type::<JointLimits>()
             .register_type::<SpringsOff>()
+            .add_systems(
+                PostUpdate,
+                (
+                    parts::route_to_parts::<CageHandle>,
+                    parts::route_to_parts::<CageIk>,
+                )
+                    .in_set(CageSystems::Prepare)
+                    .after(parts::spawn_parts),
+            )
             .add_systems(
                 PostUpdate,
                 (

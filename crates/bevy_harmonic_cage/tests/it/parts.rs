@@ -10,7 +10,7 @@ use bevy::mesh::Mesh2d;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_harmonic_cage::prelude::*;
-use bevy_harmonic_cage::{CageParts, PART_Z_STEP, RigReady};
+use bevy_harmonic_cage::{CageParts, PART_Z_STEP, RigReady, RigWarning};
 use common::*;
 
 fn quad(x0: f32, y0: f32, x1: f32, y1: f32) -> String {
@@ -30,7 +30,8 @@ fn mesh(x0: f32, y0: f32, x1: f32, y1: f32) -> String {
 
 /// An arm on the torso's shoulder socket (drawn first, so behind), the torso (a root part with a
 /// "wave" clip that leans its top), and a face carried through the torso's field, with a clip
-/// of its own that widens it. The arm's clip raises its far end.
+/// of its own that widens it. The arm's clip raises its far end, and brings it between the
+/// torso and the face at 0.3 s, in front of both at 0.7 s (until the loop starts again).
 fn layered(attach_arm: &str) -> String {
     let torso = quad(-1.0, -2.0, 1.0, 2.0);
     let waved = "[(-1.0, -2.0), (1.0, -2.0), (1.6, 1.7), (-0.4, 2.4)]";
@@ -43,7 +44,8 @@ fn layered(attach_arm: &str) -> String {
             (name: "arm", parent: "torso", attach: {attach_arm}, cage: {arm},
              mesh: {arm_mesh}, solver: (cells: 48),
              clips: {{ "wave": (looping: true, keys: [(time: 0.0, pose: {arm}),
-                                 (time: 0.5, pose: {raised}), (time: 1.0, pose: {arm})]) }},
+                                 (time: 0.5, pose: {raised}), (time: 1.0, pose: {arm})],
+                                order: [(time: 0.3, order: 1.5), (time: 0.7, order: 5.0)]) }},
              groups: {{ "hand": [1, 2] }}),
             (name: "torso", cage: {torso}, mesh: {torso_mesh}, solver: (cells: 48),
              clips: {{ "wave": (looping: true, keys: [(time: 0.0, pose: {torso}),
@@ -198,4 +200,116 @@ fn moving_one_part_leaves_the_parts_it_overlaps_where_they_were() {
     for k in [1, 2] {
         close(&after[k], &before[k], 1e-6).unwrap_or_else(|e| panic!("part {k}: {e}"));
     }
+}
+
+#[test]
+fn sockets_handles_and_chains_on_the_character_act_on_the_part_with_their_name() {
+    let dir = asset_dir("parts_names");
+    std::fs::write(dir.join("hero.cage.ron"), layered("Socket(\"shoulder\")")).unwrap();
+    let mut app = app(&dir);
+    collect::<RigWarning>(&mut app);
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("hero.cage.ron");
+    let root = app.world_mut().spawn(CageRig::new(handle)).id();
+    let socket = app
+        .world_mut()
+        .spawn((CageSocket::new("shoulder"), ChildOf(root)))
+        .id();
+    let grab = app
+        .world_mut()
+        .spawn((CageHandle::group("hand"), ChildOf(root)))
+        .id();
+    let stray = app
+        .world_mut()
+        .spawn((CageSocket::new("nope"), ChildOf(root)))
+        .id();
+    wait_ready(&mut app, root);
+    app.update();
+    let parts = app
+        .world()
+        .get::<CageCharacter>(root)
+        .unwrap()
+        .parts
+        .clone();
+    let (arm, torso) = (parts[0], parts[1]);
+    let parent = |app: &App, e: Entity| app.world().get::<ChildOf>(e).map(ChildOf::parent);
+    assert_eq!(
+        parent(&app, socket),
+        Some(torso),
+        "the socket is the torso's"
+    );
+    assert_eq!(parent(&app, grab), Some(arm), "the group is the arm's");
+    assert_eq!(parent(&app, stray), Some(root), "no part has it: it stays");
+    let at = app
+        .world()
+        .get::<Transform>(socket)
+        .unwrap()
+        .translation
+        .truncate();
+    assert!(
+        at.distance(Vec2::new(0.8, 1.0)) < 1e-5,
+        "the socket at rest: {at}"
+    );
+    let warned: Vec<&RigWarning> = seen::<RigWarning>(&app)
+        .iter()
+        .filter(|w| w.entity == root)
+        .collect();
+    assert!(
+        warned.iter().any(|w| w.kind
+            == WarningKind::UnknownSocket {
+                socket: "nope".into()
+            }
+            && w.message.contains("`arm`, `torso`, `face`")),
+        "{warned:?}"
+    );
+    // The handle, placed at its group's rest centroid, lifts the hand; the torso stays.
+    let placed = app
+        .world()
+        .get::<Transform>(grab)
+        .unwrap()
+        .translation
+        .truncate();
+    assert!(placed.distance(Vec2::new(2.6, 1.0)) < 1e-5, "{placed}");
+    app.world_mut()
+        .get_mut::<Transform>(grab)
+        .unwrap()
+        .translation
+        .y += 0.3;
+    let torso_before = posed(&app, torso);
+    app.update();
+    let lifted = pose(&app, arm);
+    assert!(lifted[1].distance(Vec2::new(2.6, 0.9)) < 1e-5, "{lifted:?}");
+    assert!(lifted[2].distance(Vec2::new(2.6, 1.7)) < 1e-5, "{lifted:?}");
+    assert_eq!(posed(&app, torso), torso_before);
+}
+
+#[test]
+fn a_clip_that_keys_the_draw_order_moves_parts_in_z_as_the_character_orders_them() {
+    let (_dir, mut app, root, parts) =
+        ready_character_of("parts_order", &layered("Socket(\"shoulder\")"));
+    let character = parts_of(&app, root).character;
+    app.world_mut()
+        .entity_mut(root)
+        .insert(ClipPlayer::new("wave"));
+    let mut orders = std::collections::BTreeSet::new();
+    for frame in 0..50 {
+        app.update();
+        let t = app.world().get::<ClipPlayer>(root).unwrap().time;
+        let z = |k: usize| {
+            app.world()
+                .get::<Transform>(parts[k])
+                .unwrap()
+                .translation
+                .z
+        };
+        let mut by_z: Vec<usize> = (0..parts.len()).collect();
+        by_z.sort_by(|&a, &b| z(a).total_cmp(&z(b)));
+        let expected = character.draw_order(Some("wave"), t);
+        assert_eq!(by_z, expected, "frame {frame} at {t} s");
+        for (rank, &k) in expected.iter().enumerate() {
+            assert_eq!(z(k), PART_Z_STEP * rank as f32);
+        }
+        orders.insert(expected);
+    }
+    // Behind both, between them, in front of both: the clip's three orders were all seen.
+    assert_eq!(orders.len(), 3, "{orders:?}");
 }
