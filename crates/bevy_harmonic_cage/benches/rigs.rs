@@ -1,6 +1,8 @@
 //! Headless benchmark: 100 rigs of about 2 000 vertices each, each driven by its file's animation
 //! graph (Bevy's `AnimationPlayer` playing the file's clip) with a sword-like child on a socket,
-//! and then the same with a two-bone IK chain and a spring group on each rig too: the time per
+//! and then the same with a two-bone IK chain and a spring group on each rig too, and 100
+//! layered characters of 6 parts each (a torso, a head carried through its field, arms and legs
+//! on its sockets, every part playing the character's clip under a `ClipPlayer`): the time per
 //! frame the plugin adds (Bevy's animation of the poses and the socket transforms' propagation
 //! included), printed as a table.
 //!
@@ -121,11 +123,135 @@ fn cage_file() -> CageFile {
     }
 }
 
+/// What each rig of a configuration is.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// A one-part rig with a socket.
+    Plain,
+    /// The same with an IK chain and a spring group.
+    Constrained,
+    /// A layered character of six parts.
+    Characters,
+}
+
+/// Vertices along a part's mesh grid side (13 x 13 = 169 vertices a part).
+const PART_SIDE: usize = 12;
+
+/// `n` points on the ellipse of radii `r` about `c`, turned by `turn`.
+fn ring(n: usize, c: Vec2, r: Vec2, turn: f32) -> Vec<Vec2> {
+    (0..n)
+        .map(|i| {
+            let a = i as f32 * std::f32::consts::TAU / n as f32 + turn;
+            c + r * Vec2::from_angle(a)
+        })
+        .collect()
+}
+
+fn ron_points(points: &[Vec2]) -> String {
+    let inner: Vec<String> = points
+        .iter()
+        .map(|p| format!("({}, {})", p.x, p.y))
+        .collect();
+    format!("[{}]", inner.join(", "))
+}
+
+/// A grid mesh filling the box `c +- half`, as RON.
+fn grid_mesh(c: Vec2, half: Vec2) -> String {
+    let mut positions = Vec::new();
+    for j in 0..=PART_SIDE {
+        for i in 0..=PART_SIDE {
+            let f = Vec2::new(i as f32, j as f32) / PART_SIDE as f32 * 2.0 - Vec2::ONE;
+            positions.push(c + half * f);
+        }
+    }
+    let row = PART_SIDE + 1;
+    let mut triangles = Vec::new();
+    for j in 0..PART_SIDE {
+        for i in 0..PART_SIDE {
+            let k = j * row + i;
+            triangles.push(format!("({}, {}, {})", k, k + 1, k + row + 1));
+            triangles.push(format!("({}, {}, {})", k, k + row + 1, k + row));
+        }
+    }
+    format!(
+        "(positions: {}, triangles: [{}])",
+        ron_points(&positions),
+        triangles.join(", ")
+    )
+}
+
+/// A character of six parts, each with a ring cage, a grid mesh and a looping "pulse" clip: the
+/// torso (the root, with four sockets), the head carried through the torso's field, two arms
+/// and two legs on the torso's sockets.
+fn character_file() -> String {
+    let part = |name: &str, attach: &str, c: Vec2, r: Vec2, extra: &str| {
+        let n = if name == "torso" { 16 } else { 10 };
+        let rest = ring(n, c, r, 0.0);
+        let pulsed = ring(n, c, r * 1.08, 0.05);
+        format!(
+            r#"(name: "{name}", {attach} cage: {rest}, mesh: {mesh}, solver: (cells: 48),
+               clips: {{ "pulse": (looping: true, keys: [(time: 0.0, pose: {rest}),
+                   (time: 1.0, pose: {pulsed}), (time: 2.0, pose: {rest})]) }}, {extra}),"#,
+            rest = ron_points(&rest),
+            pulsed = ron_points(&pulsed),
+            mesh = grid_mesh(c, r * 0.6),
+        )
+    };
+    let sockets = r#"sockets: {
+        "shoulder_l": (at: (-0.7, 0.8), direction: (-1.0, 0.0)),
+        "shoulder_r": (at: (0.7, 0.8), direction: (1.0, 0.0)),
+        "hip_l": (at: (-0.45, -1.0), direction: (0.0, -1.0)),
+        "hip_r": (at: (0.45, -1.0), direction: (0.0, -1.0)),
+    }"#;
+    let on = |socket: &str| format!(r#"parent: "torso", attach: Socket("{socket}"),"#);
+    let parts = [
+        part(
+            "leg_l",
+            &on("hip_l"),
+            Vec2::new(-0.45, -2.0),
+            Vec2::new(0.25, 0.8),
+            "",
+        ),
+        part(
+            "leg_r",
+            &on("hip_r"),
+            Vec2::new(0.45, -2.0),
+            Vec2::new(0.25, 0.8),
+            "",
+        ),
+        part("torso", "", Vec2::ZERO, Vec2::new(1.0, 1.4), sockets),
+        part(
+            "head",
+            r#"parent: "torso","#,
+            Vec2::new(0.0, 0.7),
+            Vec2::new(0.35, 0.3),
+            "",
+        ),
+        part(
+            "arm_l",
+            &on("shoulder_l"),
+            Vec2::new(-1.5, 0.8),
+            Vec2::new(0.7, 0.25),
+            "",
+        ),
+        part(
+            "arm_r",
+            &on("shoulder_r"),
+            Vec2::new(1.5, 0.8),
+            Vec2::new(0.7, 0.25),
+            "",
+        ),
+    ];
+    format!("(parts: [{}])", parts.join("\n"))
+}
+
 /// `compute_threads`: `None` for Bevy's default task pools (on a 2-core machine that is one
 /// compute thread, so parallel queries run serially), `Some(n)` to give the compute pool `n`.
-/// `constrained`: each rig also has an IK chain (and its file's spring moves it); otherwise the
-/// rigs' file has no springs.
-fn app(rigs: usize, compute_threads: Option<usize>, constrained: bool) -> App {
+/// `Constrained`: each rig also has an IK chain (and its file's spring moves it); `Plain`: the
+/// rigs' file has no springs; `Characters`: each "rig" is a character of [`character_file`],
+/// loaded from `folder`.
+fn app(rigs: usize, compute_threads: Option<usize>, kind: Kind, folder: &std::path::Path) -> App {
+    let constrained = kind == Kind::Constrained;
     let mut app = App::new();
     let mut options = TaskPoolOptions::default();
     if let Some(n) = compute_threads {
@@ -135,7 +261,10 @@ fn app(rigs: usize, compute_threads: Option<usize>, constrained: bool) -> App {
         MinimalPlugins.set(TaskPoolPlugin {
             task_pool_options: options,
         }),
-        AssetPlugin::default(),
+        AssetPlugin {
+            file_path: folder.to_string_lossy().into_owned(),
+            ..default()
+        },
         bevy::mesh::MeshPlugin,
         bevy::animation::AnimationPlugin,
         bevy::transform::TransformPlugin,
@@ -145,6 +274,16 @@ fn app(rigs: usize, compute_threads: Option<usize>, constrained: bool) -> App {
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
         1.0 / 60.0,
     )));
+    if kind == Kind::Characters {
+        let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("hero.cage.ron");
+        for k in 0..rigs {
+            let mut player = ClipPlayer::new("pulse");
+            player.time = k as f32 * 0.01;
+            app.world_mut()
+                .spawn((CageRig::new(handle.clone()), player));
+        }
+        return app;
+    }
     let mut file = cage_file();
     if !constrained {
         file.springs.clear();
@@ -253,12 +392,12 @@ struct Row {
     solve_all: f64,
 }
 
-fn measure(compute_threads: Option<usize>, constrained: bool) -> Row {
-    let mut base = app(0, compute_threads, constrained);
+fn measure(compute_threads: Option<usize>, kind: Kind, folder: &std::path::Path) -> Row {
+    let mut base = app(0, compute_threads, kind, folder);
     // Two apps of rigs, one validating every pose and one not (its validate stage off), so that
     // each validated frame's pose is one 60 Hz frame on from the last validated one.
-    let mut rigs = app(RIGS, compute_threads, constrained);
-    let mut unchecked = app(RIGS, compute_threads, constrained);
+    let mut rigs = app(RIGS, compute_threads, kind, folder);
+    let mut unchecked = app(RIGS, compute_threads, kind, folder);
     unchecked
         .world_mut()
         .resource_mut::<CageSettings>()
@@ -314,15 +453,27 @@ fn main() {
         .filter(|a| a.starts_with("--threads="))
     {
         let n: usize = arg["--threads=".len()..].parse().expect("--threads=N");
-        let constrained = std::env::args().any(|a| a == "--constrained");
-        let row = measure((n > 0).then_some(n), constrained);
+        let kind = if std::env::args().any(|a| a == "--constrained") {
+            Kind::Constrained
+        } else if std::env::args().any(|a| a == "--characters") {
+            Kind::Characters
+        } else {
+            Kind::Plain
+        };
+        // The characters' file, in a folder of this process's own.
+        let folder =
+            std::env::temp_dir().join(format!("harmonic_cage_bench_{}", std::process::id()));
+        std::fs::create_dir_all(&folder).expect("a bench folder");
+        std::fs::write(folder.join("hero.cage.ron"), character_file()).expect("the bench file");
+        let row = measure((n > 0).then_some(n), kind, &folder);
+        std::fs::remove_dir_all(&folder).ok();
         let ms = |(median, p95): (f64, f64)| format!("{:.3} | {:.3}", median * 1e3, p95 * 1e3);
         println!(
             "| {} | {} | {} | {} | {} | {:.3} / {:.3} ms | {:.2} s |",
-            if constrained {
-                "graph, socket, IK chain, spring"
-            } else {
-                "graph, socket"
+            match kind {
+                Kind::Constrained => "graph, socket, IK chain, spring",
+                Kind::Plain => "graph, socket",
+                Kind::Characters => "6 parts (4 on sockets, 1 in the field), ClipPlayer",
             },
             row.threads,
             ms(row.base),
@@ -336,8 +487,10 @@ fn main() {
     }
     println!(
         "## {RIGS} rigs of {} vertices each, each driven by an animation graph with one socket \
-         (and then one IK chain and one spring group too), headless (MinimalPlugins), {cores} cores\n",
-        (SIDE + 1) * (SIDE + 1)
+         (and then one IK chain and one spring group too), and {RIGS} characters of 6 parts of \
+         {} vertices, headless (MinimalPlugins), {cores} cores\n",
+        (SIDE + 1) * (SIDE + 1),
+        (PART_SIDE + 1) * (PART_SIDE + 1)
     );
     println!(
         "Frame times in ms, median | 95th percentile. *compute threads*: Bevy's compute pool \
@@ -353,12 +506,12 @@ fn main() {
     if cores >= 2 {
         configs.push(cores);
     }
-    for constrained in [false, true] {
+    for kind in ["", "--constrained", "--characters"] {
         for &n in &configs {
             let mut run = std::process::Command::new(&me);
             run.arg(format!("--threads={n}"));
-            if constrained {
-                run.arg("--constrained");
+            if !kind.is_empty() {
+                run.arg(kind);
             }
             let status = run.status().expect("re-run the bench");
             assert!(status.success(), "bench configuration {n} failed");

@@ -20,8 +20,6 @@
 //! `Transform` keeps its meaning: a part's entity sits at the character's origin (only its z
 //! differs), so the character's space and each part's are one.
 
-use std::sync::Arc;
-
 use bevy::animation::AnimatedBy;
 use bevy::prelude::*;
 
@@ -29,7 +27,6 @@ use bevy::ecs::component::Mutable;
 use harmonic_cage_rig::{Rig, quoted};
 
 use crate::asset::CageAsset;
-use crate::error::CageRigError;
 use crate::messages::{self, ChildWarnings, RigFailed, RigReady, WarningKind};
 use crate::pose::{DrawOrder, cage_pose_target_named};
 use crate::prepare::Prepared;
@@ -102,11 +99,14 @@ pub(crate) fn spawn_parts(
 ) {
     for (root, rig, character) in &roots {
         let parts = assets.get(&rig.asset).and_then(|a| a.parts.as_ref());
-        let wanted: Vec<AssetId<CageAsset>> = parts
-            .map(|p| p.assets.iter().map(Handle::id).collect())
-            .unwrap_or_default();
+        let wanted = || {
+            parts
+                .into_iter()
+                .flat_map(|p| p.assets.iter().map(Handle::id))
+        };
         match (character, parts) {
-            (Some(c), _) if c.assets == wanted => continue,
+            // Compared in place: this runs every frame for every rig.
+            (Some(c), _) if c.assets.iter().copied().eq(wanted()) => continue,
             (None, None) => continue,
             _ => {}
         }
@@ -146,7 +146,7 @@ pub(crate) fn spawn_parts(
             .collect();
         commands.entity(root).insert(CageCharacter {
             parts: entities,
-            assets: wanted,
+            assets: wanted().collect(),
         });
     }
 }
@@ -188,25 +188,19 @@ fn character_status(
     mut failed: MessageWriter<RigFailed>,
 ) {
     for (root, character, prepared, mut status) in &mut roots {
-        let statuses: Vec<&RigStatus> = character
-            .parts
-            .iter()
-            .filter_map(|&e| parts.get(e).ok())
-            .collect();
-        if statuses.len() != character.parts.len() || statuses.is_empty() {
+        // Read in place (no list a frame): every part's status is one query away.
+        let statuses = || character.parts.iter().filter_map(|&e| parts.get(e).ok());
+        let count = statuses().count();
+        if count != character.parts.len() || count == 0 {
             continue; // spawned this frame
         }
-        let first = |pick: fn(&RigStatus) -> Option<&Arc<CageRigError>>| {
-            statuses.iter().find_map(|s| pick(s)).cloned()
-        };
-        let next = if let Some(error) = first(|s| match s {
-            RigStatus::Failed { error } => Some(error),
+        let next = if let Some(error) = statuses().find_map(|s| match s {
+            RigStatus::Failed { error } => Some(error.clone()),
             _ => None,
         }) {
             RigStatus::Failed { error }
-        } else if statuses.iter().any(|s| !s.is_bound()) {
-            let done: f32 = statuses
-                .iter()
+        } else if statuses().any(|s| !s.is_bound()) {
+            let done: f32 = statuses()
                 .map(|s| match s {
                     RigStatus::Solving { progress } => *progress,
                     s if s.is_bound() => 1.0,
@@ -214,11 +208,11 @@ fn character_status(
                 })
                 .sum();
             RigStatus::Solving {
-                progress: done / statuses.len() as f32,
+                progress: done / count as f32,
             }
         } else if let Some(error) = prepared.refused.clone().or_else(|| {
-            first(|s| match s {
-                RigStatus::Stale { error } => Some(error),
+            statuses().find_map(|s| match s {
+                RigStatus::Stale { error } => Some(error.clone()),
                 _ => None,
             })
         }) {
