@@ -313,3 +313,57 @@ fn a_clip_that_keys_the_draw_order_moves_parts_in_z_as_the_character_orders_them
     // Behind both, between them, in front of both: the clip's three orders were all seen.
     assert_eq!(orders.len(), 3, "{orders:?}");
 }
+
+#[test]
+fn a_reload_rebinds_the_parts_in_place_and_respawns_them_when_the_parts_change() {
+    let file = layered("Socket(\"shoulder\")");
+    let (dir, mut app, root, parts) = ready_character_of("parts_reload", &file);
+    let path = dir.join("hero.cage.ron");
+    let reload = |app: &mut App| {
+        app.world()
+            .resource::<AssetServer>()
+            .reload("hero.cage.ron")
+    };
+    let binding = |app: &App, e: Entity| app.world().get::<RigBinding>(e).unwrap().binding.clone();
+    let face = parts[2];
+    let first = binding(&app, face).expect("solved");
+    // A smaller face: the face part rebinds on its entity, the others keep theirs.
+    let smaller = file.replace(
+        "[(-0.5, 1), (0.5, 1), (0.5, 1.8), (-0.5, 1.8)]",
+        "[(-0.45, 1), (0.45, 1), (0.45, 1.8), (-0.45, 1.8)]",
+    );
+    assert_ne!(smaller, file, "the face's cage is in the file as written");
+    std::fs::write(&path, &smaller).unwrap();
+    reload(&mut app);
+    assert!(run_until(&mut app, |app| binding(app, face)
+        .is_some_and(|b| !std::sync::Arc::ptr_eq(&b, &first))
+        && status(app, root) == RigStatus::Ready));
+    assert_eq!(app.world().get::<CageCharacter>(root).unwrap().parts, parts);
+    assert!(posed(&app, face)[0].distance(Vec2::new(-0.45, 1.0)) < 1e-5);
+    // A renamed part: the parts are spawned afresh, the old ones gone.
+    std::fs::write(&path, smaller.replace("\"face\"", "\"eyes\"")).unwrap();
+    reload(&mut app);
+    assert!(run_until(&mut app, |app| {
+        app.world().get::<CageCharacter>(root).unwrap().parts != parts
+            && status(app, root) == RigStatus::Ready
+    }));
+    let renewed = app
+        .world()
+        .get::<CageCharacter>(root)
+        .unwrap()
+        .parts
+        .clone();
+    let names: Vec<String> = renewed
+        .iter()
+        .map(|&e| app.world().get::<CagePart>(e).unwrap().name.clone())
+        .collect();
+    assert_eq!(names, ["arm", "torso", "eyes"]);
+    assert!(parts.iter().all(|&e| app.world().get_entity(e).is_err()));
+    // A broken file: the character runs on its last good version, and says so.
+    std::fs::write(&path, "(parts: [").unwrap();
+    reload(&mut app);
+    assert!(run_until(&mut app, |app| matches!(
+        status(app, root),
+        RigStatus::Stale { .. }
+    )));
+}
