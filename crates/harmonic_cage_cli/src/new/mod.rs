@@ -1,6 +1,6 @@
-//! `harmonic-cage new`: a rig file from a picture, or a layered character from a folder of
-//! part pictures (`layers`). Each cage is traced from its picture's alpha
-//! ([`harmonic_cage_rig::trace`]), the file written with the sprites' settings, then checked as
+//! `harmonic-cage new`: a rig file from a picture (with another rig's clips and rigging carried
+//! onto it: `retarget`), or a layered character from a folder of part pictures (`layers`).
+//! Each cage is traced from its picture's alpha ([`harmonic_cage_rig::trace`]), the file written with the sprites' settings, then checked as
 //! `validate` checks it, with a preview of the art, the cages and their vertex indices.
 
 use std::io::Write;
@@ -17,6 +17,7 @@ use crate::validate;
 
 mod layers;
 mod psd;
+mod retarget;
 
 /// `new` arguments.
 #[derive(Debug, Args)]
@@ -49,6 +50,11 @@ pub struct NewArgs {
     /// Overwrite the rig file if it exists.
     #[arg(long)]
     pub force: bool,
+    /// A rig whose clips, groups, sockets and springs the traced rig takes, carried onto its
+    /// cage (a one-part picture and rig; the picture placed as the rig's sprite is, so give
+    /// the `--scale` that makes them match).
+    #[arg(long, value_name = "RIG")]
+    pub clips_from: Option<PathBuf>,
 }
 
 pub fn run(args: NewArgs) -> Result<(), InputError> {
@@ -73,7 +79,16 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
         .art
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("psd"));
-    let file = if args.art.is_dir() || is_psd {
+    let layered = args.art.is_dir() || is_psd;
+    if layered && args.clips_from.is_some() {
+        return Err(format!(
+            "{}: `--clips-from` carries a one-part rig's clips onto a one-part picture's cage; \
+             this art is layered",
+            args.art.display()
+        )
+        .into());
+    }
+    let file = if layered {
         let layers = if is_psd {
             psd::import(&args.art, &args.out)?
         } else {
@@ -94,8 +109,12 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
         }
         layers::parted(&layers, parts, args.scale)?
     } else {
-        let (body, report) = traced_body(&args.art, &args, &settings, (0, 0), None)?;
+        let (mut body, report) = traced_body(&args.art, &args, &settings, (0, 0), None)?;
         writeln!(stdout, "{out}: {report}")?;
+        if let Some(reference) = &args.clips_from {
+            let carried = retarget::retarget(&mut body, reference)?;
+            writeln!(stdout, "{out}: {carried}")?;
+        }
         body.to_file(harmonic_cage_rig::FORMAT_VERSION)
     };
     std::fs::write(&args.out, file.to_ron()).map_err(|e| format!("{out}: {e}"))?;

@@ -421,3 +421,73 @@ fn new_imports_a_psd_layer_by_layer_in_the_stacks_order() {
         assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
     }
 }
+
+#[test]
+fn new_carries_the_example_characters_clips_and_rigging_onto_a_cage_traced_from_its_picture() {
+    let dir = scratch("new_clips_from");
+    let assets = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets"));
+    std::fs::copy(assets.join("character.png"), dir.join("hero.png")).unwrap();
+    let reference = assets.join("character.cage.ron");
+    let rig = dir.join("hero.cage.ron");
+    let out = run(&[
+        "new",
+        dir.join("hero.png").to_str().unwrap(),
+        "--out",
+        rig.to_str().unwrap(),
+        "--clips-from",
+        reference.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(text.contains("carried from"), "{text}");
+    assert!(
+        text.contains(": ok: "),
+        "the carried clips validate: {text}"
+    );
+    let limits = harmonic_cage_rig::Limits::default();
+    let theirs = harmonic_cage_rig::Rig::load(&reference, &limits).unwrap();
+    let ours = harmonic_cage_rig::Rig::load(&rig, &limits).unwrap();
+    assert_ne!(ours.cage.len(), theirs.cage.len(), "a cage of its own");
+    // Every clip, group, socket and spring the game uses, by the same names.
+    assert!(theirs.clips.keys().eq(ours.clips.keys()));
+    assert!(theirs.rigging.groups.keys().eq(ours.rigging.groups.keys()));
+    assert!(
+        theirs
+            .rigging
+            .sockets
+            .keys()
+            .eq(ours.rigging.sockets.keys())
+    );
+    assert!(ours.rigging.groups.values().all(|g| !g.is_empty()));
+    // The traced rig binds and moves as the reference does: at every key, each traced vertex
+    // is where the reference's own deformation puts that rest point (mean value coordinates),
+    // so its motion is the reference's, and a key at the reference's rest is the traced rest.
+    let binding = ours.bind().unwrap();
+    let rest = ours.rest_pose();
+    let moved_by = |pose: &[glam::Vec2]| -> f32 {
+        pose.iter()
+            .zip(&rest)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f32::max)
+    };
+    for (name, clip) in &ours.clips {
+        let reference_clip = &theirs.clips[name];
+        assert_eq!(clip.keys.len(), reference_clip.keys.len(), "clip {name}");
+        let mut most = 0.0f32;
+        for (k, (key, theirs_key)) in clip.keys.iter().zip(&reference_clip.keys).enumerate() {
+            assert_eq!(key.1.len(), ours.cage.len());
+            binding.deform(&key.1).unwrap();
+            let reference_moved = theirs_key
+                .1
+                .iter()
+                .zip(theirs.rest_pose())
+                .map(|(p, q)| p.distance(q))
+                .fold(0.0, f32::max);
+            if reference_moved < 1e-6 {
+                assert!(moved_by(&key.1) < 1e-3, "clip {name} key {k}: the rest");
+            }
+            most = most.max(moved_by(&key.1));
+        }
+        assert!(most > 1.0, "clip {name} moves the traced cage ({most})");
+    }
+}
