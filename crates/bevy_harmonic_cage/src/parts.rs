@@ -95,6 +95,7 @@ pub struct CagePart {
 pub(crate) fn spawn_parts(
     mut commands: Commands,
     roots: Query<(Entity, &CageRig, Option<&CageCharacter>)>,
+    kids: Query<&Children>,
     assets: Res<Assets<CageAsset>>,
 ) {
     for (root, rig, character) in &roots {
@@ -112,6 +113,12 @@ pub(crate) fn spawn_parts(
         }
         if let Some(c) = character {
             for &part in &c.parts {
+                // The game's children of a part (handles, chains, sockets the plugin moved
+                // there, and what hangs on them) go back to the character, to be moved onto
+                // the new parts: only the part entities the plugin made are despawned.
+                for &child in kids.get(part).into_iter().flatten() {
+                    commands.entity(child).insert(ChildOf(root));
+                }
                 commands.entity(part).try_despawn();
             }
         }

@@ -105,7 +105,8 @@ fn place_sockets(
                 if bound.names.is_empty() {
                     "no sockets".to_string()
                 } else {
-                    bound.names.join(", ")
+                    let names: Vec<String> = bound.names.iter().map(|n| quoted(n)).collect();
+                    names.join(", ")
                 }
             );
             let kind = WarningKind::UnknownSocket {

@@ -318,6 +318,14 @@ fn a_clip_that_keys_the_draw_order_moves_parts_in_z_as_the_character_orders_them
 fn a_reload_rebinds_the_parts_in_place_and_respawns_them_when_the_parts_change() {
     let file = layered("Socket(\"shoulder\")");
     let (dir, mut app, root, parts) = ready_character_of("parts_reload", &file);
+    // A socket the game spawned on the character, moved onto the torso part.
+    let socket = app
+        .world_mut()
+        .spawn((CageSocket::new("shoulder"), ChildOf(root)))
+        .id();
+    app.update();
+    let parent = |app: &App| app.world().get::<ChildOf>(socket).map(ChildOf::parent);
+    assert_eq!(parent(&app), Some(parts[1]));
     let path = dir.join("hero.cage.ron");
     let reload = |app: &mut App| {
         app.world()
@@ -359,6 +367,13 @@ fn a_reload_rebinds_the_parts_in_place_and_respawns_them_when_the_parts_change()
         .collect();
     assert_eq!(names, ["arm", "torso", "eyes"]);
     assert!(parts.iter().all(|&e| app.world().get_entity(e).is_err()));
+    // The game's socket outlived the old torso, and sits on the new one.
+    app.update();
+    assert_eq!(
+        parent(&app),
+        Some(renewed[1]),
+        "the socket moved to the new torso"
+    );
     // A broken file: the character runs on its last good version, and says so.
     std::fs::write(&path, "(parts: [").unwrap();
     reload(&mut app);
