@@ -172,7 +172,7 @@ fn sort_parts(
             let order = orders.get(part).map_or(k as f32, |o| o.0);
             sorted.push((order, k));
         }
-        sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        harmonic_cage_rig::back_to_front(&mut sorted);
         for (rank, &(_, k)) in sorted.iter().enumerate() {
             if let Ok(mut transform) = transforms.get_mut(character.parts[k]) {
                 let z = PART_Z_STEP * rank as f32;

@@ -103,8 +103,7 @@ impl OrderCurve {
 
 impl Curve<f32> for OrderCurve {
     fn domain(&self) -> Interval {
-        let duration = self.clip.as_ref().map_or(0.0, |c| c.duration());
-        Interval::new(0.0, duration.max(SHORTEST)).unwrap_or(Interval::UNIT)
+        clip_domain(self.clip.as_ref().map_or(0.0, |c| c.duration()))
     }
 
     fn sample_unchecked(&self, t: f32) -> f32 {
@@ -178,13 +177,19 @@ impl CagePoseCurve {
 /// Bevy's intervals are never empty: a clip of one key (a held pose) lasts this long.
 const SHORTEST: f32 = 1e-6;
 
+/// The domain of a curve over a clip of `duration` seconds (at least [`SHORTEST`]): the pose's
+/// and the draw order's curves of one clip share it.
+fn clip_domain(duration: f32) -> Interval {
+    Interval::new(0.0, duration.max(SHORTEST)).unwrap_or(Interval::UNIT)
+}
+
 impl AnimationCurve for CagePoseCurve {
     fn clone_value(&self) -> Box<dyn AnimationCurve> {
         Box::new(self.clone())
     }
 
     fn domain(&self) -> Interval {
-        Interval::new(0.0, self.clip.duration().max(SHORTEST)).unwrap_or(Interval::UNIT)
+        clip_domain(self.clip.duration())
     }
 
     fn evaluator_id(&self) -> EvaluatorId<'_> {

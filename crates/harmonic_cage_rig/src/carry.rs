@@ -71,6 +71,21 @@ impl Character {
         own: &[Vec2],
         parent_points: &[Vec2],
     ) -> Result<Vec<Vec2>, DeformError> {
+        let mut cage = Vec::new();
+        self.carry_into(k, own, parent_points, &mut cage)?;
+        Ok(cage)
+    }
+
+    /// [`Character::carry`] into a caller's buffer (cleared first; no allocation once it has
+    /// grown: for every frame).
+    pub fn carry_into(
+        &self,
+        k: usize,
+        own: &[Vec2],
+        parent_points: &[Vec2],
+        cage: &mut Vec<Vec2>,
+    ) -> Result<(), DeformError> {
+        cage.clear();
         let part = &self.parts[k];
         let expected = part.rig.cage.len();
         if own.len() != expected {
@@ -80,7 +95,8 @@ impl Character {
             });
         }
         let Some(p) = part.parent else {
-            return Ok(own.to_vec());
+            cage.extend_from_slice(own);
+            return Ok(());
         };
         let parent = &self.parts[p].rig;
         let sockets = 3 * parent.rigging.sockets.len();
@@ -91,20 +107,16 @@ impl Character {
                 got: parent_points.len(),
             });
         }
-        Ok(match &part.attachment {
-            Attachment::Root => own.to_vec(),
+        match &part.attachment {
+            Attachment::Root => cage.extend_from_slice(own),
             Attachment::Field { frames, first } => {
                 let carried = &parent_points[sockets..];
                 let rest = part.rig.cage.vertices();
-                frames
-                    .iter()
-                    .enumerate()
-                    .map(|(v, frame)| {
-                        let at = first + 3 * v;
-                        let d = [carried[at], carried[at + 1], carried[at + 2]];
-                        local_map(frame, d, own[v] - rest[v].as_vec2())
-                    })
-                    .collect()
+                cage.extend(frames.iter().enumerate().map(|(v, frame)| {
+                    let at = first + 3 * v;
+                    let d = [carried[at], carried[at + 1], carried[at + 2]];
+                    local_map(frame, d, own[v] - rest[v].as_vec2())
+                }));
             }
             Attachment::Socket { index, scaled, .. } => {
                 let socket = parent
@@ -119,9 +131,10 @@ impl Character {
                     parent_points[3 * index + 2],
                 ];
                 let map = socket_map(socket, d, *scaled);
-                own.iter().map(|&q| map(q)).collect()
+                cage.extend(own.iter().map(|&q| map(q)));
             }
-        })
+        }
+        Ok(())
     }
 
     /// The parts' draw order at time `t` of `clip`: part indices back to front, each sorted
@@ -139,9 +152,15 @@ impl Character {
                 (keyed.unwrap_or(k as f32), k)
             })
             .collect();
-        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        back_to_front(&mut order);
         order.into_iter().map(|(_, k)| k).collect()
     }
+}
+
+/// Sorts parts given as `(draw-order key, place in the file)` back to front: by key, ties in file
+/// order. [`Character::draw_order`] and the Bevy plugin's z sort both order parts with it.
+pub fn back_to_front(parts: &mut [(f32, usize)]) {
+    parts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
 }
 
 /// Where a rest-space displacement `delta` at `frame`'s point lands once the parent's field has

@@ -129,6 +129,7 @@ mod rigging;
 mod sprite;
 mod trace;
 
+pub use carry::back_to_front;
 pub use character::{Attachment, Character, MAIN_PART, Part, PartRows};
 pub use check::{MAX_CELLS, MIN_TOLERANCE};
 pub use clip::Clip;
@@ -146,5 +147,5 @@ pub use parse::{parse, parse_bytes};
 pub use paths::{baked_path, sibling};
 pub use rig::Rig;
 pub use rigging::{MAX_DAMPING, MAX_STIFFNESS, Rigging, SOCKET_REACH, Socket, SocketFrame, Spring};
-pub use sprite::{AlphaMask, CutOff, SpriteError, SpriteMesh, tessellate};
+pub use sprite::{AlphaMask, CutOff, SPRITE_INSET, SpriteError, SpriteMesh, tessellate};
 pub use trace::{TraceError, TraceSettings, TracedCage, WORKING_SIZE, trace};

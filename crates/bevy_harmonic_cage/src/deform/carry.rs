@@ -9,7 +9,8 @@
 //! points it carries: its sockets' frames and the carried parts' frames), a few rows per
 //! part, evaluated here rather than taken from the parent's deformation, so the whole tree is
 //! carried in one pass before any mesh is deformed. A part whose parent has no binding yet
-//! (still solving) keeps its last cage, as a mesh keeps its last shape.
+//! (still solving) keeps its last cage, as a mesh keeps its last shape. A character none of whose
+//! parts' poses or bindings changed is not carried again: its parts keep their cages.
 
 use bevy::prelude::*;
 
@@ -26,23 +27,37 @@ type Carried<'w, 's> = Query<
     (
         Ref<'static, ConstrainedPose>,
         &'static mut PosedCage,
-        Option<&'static Bound>,
+        Option<Ref<'static, Bound>>,
         Has<CagePart>,
     ),
 >;
 
-/// Writes every rig's [`PosedCage`] (only where it changes).
+/// The carry's buffers, kept from frame to frame so that carrying allocates nothing once they
+/// have grown: per part, its carried cage (and whether it was carried this frame), and the
+/// parent's carried points.
+#[derive(Default)]
+pub(super) struct CarryBuffers {
+    cages: Vec<(bool, Vec<Vec2>)>,
+    points: Vec<Vec2>,
+}
+
+/// Writes every rig's [`PosedCage`] (only where it changes). A character is carried again only
+/// when one of its parts' own poses or bindings changed (or its asset did): a still character
+/// costs a look at its parts' change ticks.
 pub(super) fn carry_parts(
-    characters: Query<(&CageRig, &CageCharacter)>,
+    characters: Query<(Ref<CageRig>, Ref<CageCharacter>)>,
     mut rigs: Carried,
     assets: Res<Assets<CageAsset>>,
-    mut poses: Local<Vec<Option<Vec<Vec2>>>>,
+    mut asset_events: MessageReader<AssetEvent<CageAsset>>,
+    mut buffers: Local<CarryBuffers>,
 ) {
     for (constrained, mut posed, _, part) in &mut rigs {
         if !part && constrained.is_changed() && posed.0 != constrained.0 {
             posed.0.clone_from(&constrained.0);
         }
     }
+    let assets_changed = asset_events.read().count() > 0;
+    let CarryBuffers { cages, points } = &mut *buffers;
     for (rig, entities) in &characters {
         let Some(parts) = assets.get(&rig.asset).and_then(|a| a.parts.as_ref()) else {
             continue;
@@ -51,37 +66,50 @@ pub(super) fn carry_parts(
         if entities.parts.len() != character.parts.len() {
             continue; // the parts of a reloaded file are being spawned
         }
-        poses.clear();
-        poses.resize(character.parts.len(), None);
+        let moved = entities.parts.iter().any(|&e| {
+            rigs.get(e).is_ok_and(|(own, _, bound, _)| {
+                own.is_changed() || bound.is_some_and(|b| b.is_changed())
+            })
+        });
+        if !(moved || rig.is_changed() || entities.is_changed() || assets_changed) {
+            continue;
+        }
+        cages.resize_with(cages.len().max(character.parts.len()), Default::default);
+        for (carried, _) in cages.iter_mut() {
+            *carried = false;
+        }
         for &k in character.carry_order() {
             let entity = entities.parts[k];
-            let points = match character.parts[k].parent {
-                None => Vec::new(),
+            points.clear();
+            if let Some(p) = character.parts[k].parent {
                 // The parent's carried points, from its binding and its cage as just carried.
-                Some(p) => {
-                    let Some(parent) = &poses[p] else { continue };
-                    let Some(bound) = rigs.get(entities.parts[p]).ok().and_then(|r| r.2) else {
-                        continue;
-                    };
-                    match bound.sockets.binding.deform(parent) {
-                        Ok(points) => points,
-                        // A binding of another version of the parent (a reload re-solving).
-                        Err(_) => continue,
-                    }
+                let (carried, parent) = &cages[p];
+                if !carried {
+                    continue;
                 }
-            };
+                let Some(bound) = rigs.get(entities.parts[p]).ok().and_then(|r| r.2) else {
+                    continue;
+                };
+                let binding = &bound.sockets.binding;
+                points.resize(binding.mesh_vertices(), Vec2::ZERO);
+                // A binding of another version of the parent (a reload re-solving) waits.
+                if binding.deform_into(parent, points).is_err() {
+                    continue;
+                }
+            }
             let Ok((own, mut posed, _, _)) = rigs.get_mut(entity) else {
                 continue;
             };
+            let (carried, cage) = &mut cages[k];
             // A pose of another length is the prepare stage's to report; rows of another
             // version of the parent wait for its new binding.
-            let Ok(cage) = character.carry(k, &own.0, &points) else {
+            if character.carry_into(k, &own.0, points, cage).is_err() {
                 continue;
-            };
-            if posed.0 != cage {
-                posed.0.clone_from(&cage);
             }
-            poses[k] = Some(cage);
+            *carried = true;
+            if posed.0 != *cage {
+                posed.0.clone_from(cage);
+            }
         }
     }
 }

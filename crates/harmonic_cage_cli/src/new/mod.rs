@@ -8,7 +8,8 @@ use std::path::{Component, Path, PathBuf};
 
 use clap::Args;
 use harmonic_cage_rig::{
-    AlphaMask, Attach, Limits, PartSpec, SolverSpec, SpriteSpec, TraceSettings, quoted, trace,
+    AlphaMask, Attach, Limits, PartSpec, SPRITE_INSET, SolverSpec, SpriteSpec, TraceSettings,
+    quoted, trace,
 };
 
 use crate::input::InputError;
@@ -161,9 +162,15 @@ fn traced_body(
     let bytes = std::fs::read(path).map_err(|e| format!("{art}: {e}"))?;
     let mask =
         AlphaMask::from_png(&bytes, &Limits::default()).map_err(|e| format!("{art}: {e}"))?;
-    let traced = trace(&mask, settings).map_err(|e| format!("{art}: {e}"))?;
     let (w, h) = (mask.width() as f32, mask.height() as f32);
     let (cw, ch) = canvas.map_or((w, h), |(cw, ch)| (cw as f32, ch as f32));
+    // About 48 mesh cells along the canvas's longer side: one density for every part.
+    let spacing_pixels = (cw.max(ch) / 48.0).max(1.0);
+    let mut traced = trace(&mask, settings).map_err(|e| format!("{art}: {e}"))?;
+    // The sprite's mesh stops `SPRITE_INSET` spacings inside the cage: grown by that, the cage
+    // lets it reach every opaque pixel (a cage that would cross itself grown is kept as it is,
+    // and `validate` below counts what its mesh leaves out).
+    traced.grow(SPRITE_INSET * f64::from(spacing_pixels));
     let (ax, ay) = (at.0 as f32, at.1 as f32);
     let s = args.scale;
     // Pixel corners of the picture to world units through the canvas.
@@ -178,8 +185,7 @@ fn traced_body(
         })
         .collect();
     let image = relative_to(path, &args.out)?;
-    // About 48 mesh cells along the canvas's longer side: one density for every part.
-    let spacing = (cw.max(ch) / 48.0).max(1.0) * s;
+    let spacing = spacing_pixels * s;
     let body = PartSpec {
         name: String::new(),
         parent: None,

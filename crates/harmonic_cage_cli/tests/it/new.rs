@@ -76,13 +76,11 @@ fn new_traces_a_picture_into_a_rig_that_validates_and_keeps_the_legs_apart() {
         parsed.cage
     );
     assert!(dir.join("walker.preview.png").exists());
-    // The written file is what `validate` passes, and `render` draws.
+    // The written file is what `validate` passes, its mesh drawing every opaque pixel.
     let out = run(&["validate", rig.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
+    let report = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{report}");
+    assert!(!report.contains("opaque pixels"), "{report}");
     // Not over an existing file without `--force`.
     let again = run(&[
         "new",
@@ -96,6 +94,32 @@ fn new_traces_a_picture_into_a_rig_that_validates_and_keeps_the_legs_apart() {
         "{}",
         stderr(&again)
     );
+}
+
+/// The same walker drawn at several sizes, up to one whose mesh cells are 40 pixels wide (the
+/// mesh stops a quarter cell inside the cage, so the margin widens to keep it off the art): each
+/// traced rig validates with every opaque pixel drawn.
+#[test]
+fn new_draws_every_opaque_pixel_at_any_picture_size() {
+    let dir = scratch("new-sizes");
+    for zoom in [1u32, 3, 8, 16] {
+        let art = dir.join(format!("walker{zoom}.png"));
+        write_png(&art, 120 * zoom, 160 * zoom, |x, y| {
+            let (x, y) = (x / zoom, y / zoom);
+            let head = (x as i32 - 60).pow(2) + (y as i32 - 20).pow(2) < 150;
+            let body = (25..95).contains(&x) && (30..80).contains(&y);
+            let legs = (80..160).contains(&y) && ((25..50).contains(&x) || (70..95).contains(&x));
+            head || body || legs
+        });
+        let rig = dir.join(format!("walker{zoom}.cage.ron"));
+        let out = run(&["new", art.to_str().unwrap(), "--out", rig.to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(out.status.success(), "{text}{}", stderr(&out));
+        assert!(
+            text.contains(": ok: ") && !text.contains("opaque pixels ("),
+            "{text}"
+        );
+    }
 }
 
 #[test]

@@ -70,6 +70,31 @@ pub struct TracedCage {
     pub margin: f64,
 }
 
+impl TracedCage {
+    /// Moves every edge of the cage `pixels` outwards (each vertex where its moved edges meet),
+    /// when the cage stays simple; returns whether it did. The simplification may lay an edge
+    /// along the art's outermost pixels, and a sprite's mesh stops [`crate::SPRITE_INSET`]
+    /// spacings inside its cage: `harmonic-cage new` grows the cage by that much, so the mesh
+    /// reaches every opaque pixel. A gap must be twice `pixels` wider to stay a notch, and the margin
+    /// widens by it.
+    pub fn grow(&mut self, pixels: f64) -> bool {
+        if !(pixels.is_finite() && pixels > 0.0) {
+            return pixels == 0.0;
+        }
+        let grown = crate::sprite::region::inset(&self.vertices, -pixels);
+        if harmonic_cage::Cage::new(grown.iter().copied()).is_err() {
+            return false;
+        }
+        let opaque_area =
+            polygon_area(&self.vertices).abs() / self.area_ratio.max(f64::MIN_POSITIVE);
+        self.area_ratio = polygon_area(&grown).abs() / opaque_area.max(f64::MIN_POSITIVE);
+        self.vertices = grown;
+        self.notch_width += 2.0 * pixels;
+        self.margin += pixels;
+        true
+    }
+}
+
 /// Why a picture could not be traced.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TraceError {

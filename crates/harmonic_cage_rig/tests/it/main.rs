@@ -7,4 +7,5 @@ mod hostile;
 mod parts;
 mod rigging;
 mod sprite;
+mod sprite_cover;
 mod trace;

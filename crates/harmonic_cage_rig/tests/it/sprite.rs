@@ -303,7 +303,8 @@ fn a_spacing_that_divides_the_side_up_to_rounding_makes_no_empty_row() {
 }
 
 /// A cage that cuts a corner off the art: the pixels left out are counted exactly (against an
-/// independent count of the centres past the cut) and reported as a note, where they are.
+/// independent count of the centres past the cut, or within the mesh's inset of it) and reported
+/// as a note, where they are.
 #[test]
 fn opaque_pixels_outside_the_cage_are_a_finding() {
     let png = {
@@ -326,7 +327,11 @@ fn opaque_pixels_outside_the_cage_are_a_finding() {
         let rig = crate::common::load_with_image(&text, Some(&png)).unwrap();
         let expected = (0..16)
             .flat_map(|py| (0..12).map(move |px| (px, py)))
-            .filter(|&(px, py)| (-6.0 + px as f32 + 0.5) + (8.0 - py as f32 - 0.5) > cut)
+            .filter(|&(px, py)| {
+                // Past the cut, or nearer it than the mesh's inset (a quarter of the spacing).
+                let reach = harmonic_cage_rig::SPRITE_INSET as f32 * std::f32::consts::SQRT_2;
+                (-6.0 + px as f32 + 0.5) + (8.0 - py as f32 - 0.5) > cut - reach
+            })
             .count();
         let found: Vec<_> = rig
             .findings()

@@ -1,15 +1,21 @@
 //! A mesh from a sprite: the opaque part of an image, tessellated on a regular grid and cut to the
 //! cage.
 //!
-//! A grid of the requested spacing covers the image; a cell is kept when some pixel under it is
-//! opaque, its four corners lie in the closed cage, and none of its two triangles' edges crosses the
-//! cage (a concave cage, like the gap between two legs, can pass between two inside corners). Every
-//! kept vertex is therefore bindable, and every mesh edge stays inside the rest cage: what
-//! `harmonic_cage::check_rest` checks.
+//! A grid of the requested spacing covers the image. The mesh fills the cage moved a quarter pixel
+//! inwards ([`region`]) within the image: the grid's nodes inside it, its edge cut into pieces of
+//! about a spacing, triangulated with that edge as a constraint ([`triangulate`]), so a cell the
+//! cage crosses is cut to the cage rather than dropped. A triangle is kept when some pixel under it
+//! is opaque. So every opaque pixel whose centre the cage holds (more than a quarter pixel in) is
+//! drawn, every vertex is bindable, and every mesh edge stays inside the rest cage, which
+//! `harmonic_cage::check_rest` confirms before the mesh is returned.
+
+pub(crate) mod region;
+mod triangulate;
 
 use glam::{DVec2, Vec2};
-use harmonic_cage::{Cage, Location, Problem, check_rest};
+use harmonic_cage::{Cage, check_rest};
 use thiserror::Error;
+use triangulate::{Grid, triangulate};
 
 use crate::file::SpriteSpec;
 use crate::image::{ImageError, decode_alpha};
@@ -70,6 +76,16 @@ pub enum SpriteError {
     /// No opaque pixel lies inside the cage.
     #[error("no opaque part of the sprite lies inside the cage")]
     Empty,
+    /// The cage has a feature so thin that the mesh cannot keep inside it (moved in by less
+    /// than `inset` world units, the cage's edges still cross).
+    #[error(
+        "the cage has a slit or spike too thin to mesh the sprite inside (moved in by {inset:e} \
+         units its edges still cross): widen the cage's narrowest part"
+    )]
+    TooThin {
+        /// The last inset tried.
+        inset: f64,
+    },
 }
 
 impl AlphaMask {
@@ -123,15 +139,16 @@ pub struct SpriteMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Texture coordinates, one per vertex.
     pub uvs: Vec<[f32; 2]>,
-    /// The opaque pixels whose centres lie outside the cage (the mesh cannot draw them), if
-    /// any.
+    /// The opaque pixels whose centres lie outside the cage or within a quarter pixel of its
+    /// edge (the mesh cannot draw them), if any.
     pub cut_off: Option<CutOff>,
 }
 
 /// Opaque pixels of a sprite that its cage leaves out: how many, of how many, and where.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CutOff {
-    /// Opaque pixels whose centres are outside the rest cage.
+    /// Opaque pixels whose centres are outside the rest cage (or within a quarter pixel of its
+    /// edge, where the mesh stops).
     pub pixels: usize,
     /// All the sprite's opaque pixels.
     pub opaque: usize,
@@ -158,41 +175,31 @@ impl std::fmt::Display for CutOff {
     }
 }
 
-/// The opaque pixels (alpha at least `threshold`) of `rect` whose centres lie outside `cage`,
-/// the rect mapped to `size` world units with its top-left at `corner`: a scanline per pixel
-/// row (the cage's crossings sorted; even-odd), so the cost is the rows times the cage's edges
-/// plus one test a pixel.
+/// The opaque pixels (alpha at least `threshold`) of `rect` whose centres lie outside `region`
+/// (what the mesh fills), the rect mapped to `size` world units with its top-left at `corner`: a
+/// scanline per pixel row, so the cost is the rows times the region's edges plus one test a
+/// pixel.
 fn cut_off(
-    cage: &Cage,
+    region: &[DVec2],
     mask: &AlphaMask,
     rect: (u32, u32, u32, u32),
     threshold: u8,
     (left, top): (f64, f64),
     (w, h): (f64, f64),
 ) -> Option<CutOff> {
-    let vertices = cage.vertices();
-    let n = vertices.len();
     let (mut pixels, mut opaque) = (0, 0);
     let (mut min, mut max) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
     let mut crossings = Vec::new();
     for row in 0..rect.3 {
         let y = top - (row as f64 + 0.5) * h / rect.3 as f64;
-        crossings.clear();
-        for k in 0..n {
-            let (a, b) = (vertices[k], vertices[(k + 1) % n]);
-            if (a.y > y) != (b.y > y) {
-                crossings.push(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
-            }
-        }
-        crossings.sort_by(f64::total_cmp);
+        region::row_crossings(region, y, &mut crossings);
         for column in 0..rect.2 {
             if mask.alpha(rect.0 + column, rect.1 + row) < threshold {
                 continue;
             }
             opaque += 1;
             let x = left + (column as f64 + 0.5) * w / rect.2 as f64;
-            let inside = crossings.partition_point(|&c| c < x) % 2 == 1;
-            if !inside {
+            if !region::inside_row(&crossings, x) {
                 pixels += 1;
                 min = min.min(DVec2::new(x, y));
                 max = max.max(DVec2::new(x, y));
@@ -206,6 +213,10 @@ fn cut_off(
         max: max.as_vec2(),
     })
 }
+
+/// How far inside the cage a sprite's mesh stays, in grid spacings: a mesh vertex on the cage would
+/// fold out of it in a pose that closes a concave corner, and the per-frame check needs room.
+pub const SPRITE_INSET: f64 = 0.25;
 
 /// Tessellates the opaque part of `mask` that lies inside `cage`, as `spec` places and spaces it.
 pub fn tessellate(
@@ -252,21 +263,45 @@ pub fn tessellate(
     // spacing of 160 / 48 is 48.000001) has that many cells, not one more of no height: a last
     // cell under a thousandth of the spacing is dropped.
     let cells = |extent: f64| (extent / s - 1e-3).ceil().max(1.0) as usize;
-    let (cells_x, cells_y) = (cells(w), cells(h));
-    let left = spec.center.0 as f64 - w / 2.0;
-    let top = spec.center.1 as f64 + h / 2.0;
-    // The last column and row are clamped to the image, so no vertex overhangs it (uvs <= 1).
-    let node =
-        |i: usize, j: usize| DVec2::new(left + (i as f64 * s).min(w), top - (j as f64 * s).min(h));
-    let tolerance = harmonic_cage::BOUNDARY_TOLERANCE * cage.diagonal();
-    // Every grid node, row by row from the top, and whether it lies in the closed cage.
-    let all: Vec<DVec2> = (0..=cells_y)
-        .flat_map(|j| (0..=cells_x).map(move |i| (i, j)))
-        .map(|(i, j)| node(i, j))
-        .collect();
-    let outside = |p: DVec2| matches!(cage.locate(p, tolerance), Location::Outside(_));
-    let inside: Vec<bool> = all.iter().map(|p| !outside(*p)).collect();
-    let index = |i: usize, j: usize| j * (cells_x + 1) + i;
+    let grid = Grid {
+        left: spec.center.0 as f64 - w / 2.0,
+        top: spec.center.1 as f64 + h / 2.0,
+        spacing: s,
+        width: w,
+        height: h,
+        cells_x: cells(w),
+        cells_y: cells(h),
+    };
+    let threshold = (spec.threshold.clamp(0.0, 1.0) * 255.0).round() as u8;
+    // A cage with a feature thinner than the inset (a slit under a pixel) is moved in less.
+    let mut inset = SPRITE_INSET * s;
+    for _ in 0..INSET_TRIES {
+        let region = region::inset(cage.vertices(), inset);
+        if let Some(mesh) = mesh_in(cage, &region, &grid, mask, rect, threshold.max(1))? {
+            return Ok(mesh);
+        }
+        inset /= 8.0;
+    }
+    Err(SpriteError::TooThin { inset: inset * 8.0 })
+}
+
+/// Insets tried, each an eighth of the one before, before a cage is called too thin to mesh in.
+const INSET_TRIES: usize = 4;
+
+/// The mesh of the opaque triangles filling `region` within the grid's window, or `None` if the
+/// region crosses itself or the cage (it was moved in too far for some feature of the cage).
+fn mesh_in(
+    cage: &Cage,
+    region: &[DVec2],
+    grid: &Grid,
+    mask: &AlphaMask,
+    rect: (u32, u32, u32, u32),
+    threshold: u8,
+) -> Result<Option<SpriteMesh>, SpriteError> {
+    let Ok((all, mut triangles)) = triangulate(region, grid) else {
+        return Ok(None);
+    };
+    let (left, top, w, h) = (grid.left, grid.top, grid.width, grid.height);
     // The pixels under `[from, to]` (world units along the sprite) of a rect's side starting at
     // pixel `at` and `pixels` long.
     let pixel_span = |from: f64, to: f64, extent: f64, (at, pixels): (u32, u32)| {
@@ -278,76 +313,31 @@ pub fn tessellate(
             .clamp(0.0, pixels as f64) as u32;
         (at + a, at + b)
     };
-    let threshold = (spec.threshold.clamp(0.0, 1.0) * 255.0).round() as u8;
-    let mut triangles = Vec::new();
-    for j in 0..cells_y {
-        for i in 0..cells_x {
-            let corners = [
-                index(i, j + 1),
-                index(i + 1, j + 1),
-                index(i + 1, j),
-                index(i, j),
-            ];
-            if !corners.iter().all(|&c| inside[c]) {
-                continue;
-            }
-            let xs = pixel_span(
-                i as f64 * s,
-                ((i + 1) as f64 * s).min(w),
-                w,
-                (rect.0, rect.2),
-            );
-            let ys = pixel_span(
-                j as f64 * s,
-                ((j + 1) as f64 * s).min(h),
-                h,
-                (rect.1, rect.3),
-            );
-            if mask.any_at_least(xs, ys, threshold.max(1)) {
-                let [a, b, c, d] = corners.map(|c| c as u32);
-                triangles.push([a, b, c]);
-                triangles.push([a, c, d]);
-            }
-        }
-    }
-    // Drop the triangles with an edge that leaves a concave cage between two inside corners.
-    let crossing: std::collections::HashSet<[u32; 2]> = check_rest(cage, &all, &triangles)
-        .into_iter()
-        .filter_map(|p| match p {
-            Problem::EdgeCrossesCage { edge, .. } => Some(edge),
-            _ => None,
-        })
-        .collect();
-    // The containment check finds edges that leave through cage vertices too; the midpoint and
-    // centroid tests stay as a second, independent guard for the triangles kept.
+    // A triangle is kept when a pixel under its box is opaque: every opaque pixel whose centre
+    // the region holds is in some triangle, and that triangle's box holds the pixel.
+    let f32_point = |v: u32| all[v as usize].as_vec2();
     triangles.retain(|t| {
         let [a, b, c] = t.map(|v| all[v as usize]);
-        [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]
-            .iter()
-            .all(|&[a, b]| !crossing.contains(&[a.min(b), a.max(b)]))
-            && ![
-                (a + b) / 2.0,
-                (b + c) / 2.0,
-                (c + a) / 2.0,
-                (a + b + c) / 3.0,
-            ]
-            .into_iter()
-            .any(outside)
+        let (min, max) = (a.min(b).min(c), a.max(b).max(c));
+        let xs = pixel_span(min.x - left, max.x - left, w, (rect.0, rect.2));
+        let ys = pixel_span(top - max.y, top - min.y, h, (rect.1, rect.3));
+        // In `f32`, as the mesh is stored, every triangle keeps an area.
+        let [p, q, r] = t.map(f32_point);
+        mask.any_at_least(xs, ys, threshold) && (q - p).perp_dot(r - p) > 0.0
     });
     if triangles.is_empty() {
         return Err(SpriteError::Empty);
     }
-    // Keep only the nodes the triangles use, in grid order.
+    // Keep only the vertices the triangles use, in the triangulation's order.
     let mut remap = vec![u32::MAX; all.len()];
     let mut used: Vec<usize> = triangles.iter().flatten().map(|&v| v as usize).collect();
     used.sort_unstable();
     used.dedup();
-    let cut_off = cut_off(cage, mask, rect, threshold.max(1), (left, top), (w, h));
     let mut mesh = SpriteMesh {
         positions: Vec::with_capacity(used.len()),
         triangles,
         uvs: Vec::with_capacity(used.len()),
-        cut_off,
+        cut_off: cut_off(region, mask, rect, threshold, (left, top), (w, h)),
     };
     for (new, &old) in used.iter().enumerate() {
         remap[old] = new as u32;
@@ -356,10 +346,16 @@ pub fn tessellate(
         // Into the sheet: the rect's share of the image, offset to where the rect starts.
         let u = (rect.0 as f64 + (p.x - left) / w * rect.2 as f64) / mask.width as f64;
         let v = (rect.1 as f64 + (top - p.y) / h * rect.3 as f64) / mask.height as f64;
-        mesh.uvs.push([u as f32, v as f32]);
+        mesh.uvs
+            .push([(u as f32).clamp(0.0, 1.0), (v as f32).clamp(0.0, 1.0)]);
     }
     for t in &mut mesh.triangles {
         *t = t.map(|v| remap[v as usize]);
     }
-    Ok(mesh)
+    // The guard that makes the mesh's containment a fact, not a hope: its `f32` vertices in the
+    // closed cage and no edge leaving it (what `check_rest` asks of every rig).
+    let rest: Vec<DVec2> = mesh.positions.iter().map(|p| p.as_dvec2()).collect();
+    Ok(check_rest(cage, &rest, &mesh.triangles)
+        .is_empty()
+        .then_some(mesh))
 }
