@@ -2,13 +2,14 @@
 //! the overlays (grid labels, wireframe, rigging, vertex indices in a small built-in font).
 
 use glam::{DVec2, Vec2};
-use harmonic_cage::{Binding, Grid, Label, Labels};
+use harmonic_cage::{Binding, Grid, Label, Labels, Problem};
 use harmonic_cage_rig::Rig;
 use tiny_skia::{
     FillRule, FilterQuality, Paint, PathBuilder, Pattern, Pixmap, Rect, SpreadMode, Stroke,
     Transform,
 };
 
+use super::text;
 use crate::input::InputError;
 
 /// World to pixel: y up in the world, down in the image.
@@ -268,9 +269,9 @@ pub const GROUP_COLOUR: (u8, u8, u8) = (40, 160, 60);
 /// The colour of sockets in the `rigging` overlay.
 pub const SOCKET_COLOUR: (u8, u8, u8) = (30, 90, 220);
 
-/// The `rigging` overlay: every group's vertices on the posed cage, and every socket where the
-/// pose takes it (its frame points' `rows`, deformed: the socket's frame, as the game places a
-/// `CageSocket`), with a tick along its posed direction.
+/// The `rigging` overlay: every group's vertices on the posed cage with its name, and every
+/// socket where the pose takes it (its frame points' `rows`, deformed: the socket's frame, as the
+/// game places a `CageSocket`), with a tick along its posed direction and its name.
 pub(super) fn draw_rigging(
     pixmap: &mut Pixmap,
     view: &View,
@@ -290,10 +291,16 @@ pub(super) fn draw_rigging(
             );
         }
     };
-    for vertices in rig.rigging.groups.values() {
+    let (gr, gg, gb) = GROUP_COLOUR;
+    let group_ink = rgb(gr / 2, gg / 2, gb / 2);
+    for (name, vertices) in &rig.rigging.groups {
         for &v in vertices {
             dot(pixmap, pose[v], 5.0, GROUP_COLOUR);
         }
+        // The name at the group's centre, a line above it so the dots stay visible.
+        let centre = vertices.iter().map(|&v| pose[v]).sum::<Vec2>() / vertices.len().max(1) as f32;
+        let (x, y) = view.px(centre.as_dvec2());
+        text::draw_centred(pixmap, (x, y - 14.0), name, &group_ink);
     }
     if rig.rigging.sockets.is_empty() {
         return Ok(());
@@ -309,57 +316,120 @@ pub(super) fn draw_rigging(
         width: 2.5,
         ..Stroke::default()
     };
-    for (socket, frame) in sockets.iter().zip(posed.chunks_exact(3)) {
+    let names = rig.rigging.sockets.keys();
+    for ((socket, frame), name) in sockets.iter().zip(posed.chunks_exact(3)).zip(names) {
         let frame = socket.frame([frame[0], frame[1], frame[2]]);
         let tick = frame.position + Vec2::from_angle(frame.rotation) * (18.0 / view.scale as f32);
         line(pixmap, view, frame.position, tick, &paint, &stroke);
         dot(pixmap, frame.position, 5.0, SOCKET_COLOUR);
+        // The name under the socket, away from its tick.
+        let (x, y) = view.px(frame.position.as_dvec2());
+        text::draw_centred(pixmap, (x, y + 14.0), name, &paint);
     }
     Ok(())
 }
 
-/// Each vertex's index in small digits beside it, outward from the polygon's centre.
+/// Each vertex's index beside it, outward from the polygon's centre.
 pub(super) fn draw_indices(pixmap: &mut Pixmap, view: &View, pose: &[Vec2]) {
     let centre = pose.iter().copied().sum::<Vec2>() / pose.len().max(1) as f32;
+    let (cx, cy) = view.px(centre.as_dvec2());
     let ink = rgb(20, 20, 30);
-    let mut halo = rgb(255, 255, 255);
-    halo.set_color_rgba8(255, 255, 255, 210);
     for (k, &p) in pose.iter().enumerate() {
         let (x, y) = view.px(p.as_dvec2());
-        let (cx, cy) = view.px(centre.as_dvec2());
         let out = Vec2::new(x - cx, y - cy).normalize_or_zero() * 12.0;
-        let text = k.to_string();
-        let width = text.len() as f32 * 8.0;
-        let (left, top) = (x + out.x - width / 2.0, y + out.y - 6.0);
-        if let Some(rect) = Rect::from_xywh(left - 2.0, top - 2.0, width + 2.0, 14.0) {
-            pixmap.fill_rect(rect, &halo, Transform::identity(), None);
-        }
-        for (i, digit) in text.bytes().enumerate() {
-            let rows = DIGITS[(digit - b'0') as usize];
-            for (r, row) in rows.iter().enumerate() {
-                for c in 0..3 {
-                    if row & (0b100 >> c) != 0 {
-                        let px = left + i as f32 * 8.0 + c as f32 * 2.0;
-                        if let Some(rect) = Rect::from_xywh(px, top + r as f32 * 2.0, 2.0, 2.0) {
-                            pixmap.fill_rect(rect, &ink, Transform::identity(), None);
-                        }
+        text::draw_centred(pixmap, (x + out.x, y + out.y), &k.to_string(), &ink);
+    }
+}
+
+/// The colour a tangled pose's faults are drawn in.
+pub const FAULT_COLOUR: (u8, u8, u8) = (230, 0, 20);
+
+/// Marks what a pose check found on a part's posed mesh and cage: flipped triangles filled,
+/// crossing mesh edges and tangled cage edges drawn thick, vertices outside ringed, all in
+/// [`FAULT_COLOUR`].
+pub(super) fn draw_faults(
+    pixmap: &mut Pixmap,
+    view: &View,
+    rig: &Rig,
+    cage: &[Vec2],
+    posed: &[Vec2],
+    problems: &[Problem],
+) {
+    let (r, g, b) = FAULT_COLOUR;
+    let mut paint = rgb(r, g, b);
+    paint.anti_alias = true;
+    let thick = Stroke {
+        width: 4.0,
+        ..Stroke::default()
+    };
+    let at = |v: u32| posed.get(v as usize).copied();
+    let cage_edge = |k: usize| (cage[k % cage.len()], cage[(k + 1) % cage.len()]);
+    for problem in problems {
+        match problem {
+            Problem::FlippedTriangle { triangle } => {
+                let Some(t) = rig.triangles.get(*triangle as usize) else {
+                    continue;
+                };
+                let [Some(a), Some(b), Some(c)] = t.map(at) else {
+                    continue;
+                };
+                let mut path = PathBuilder::new();
+                let [a, b, c] = [a, b, c].map(|p| view.px(p.as_dvec2()));
+                path.move_to(a.0, a.1);
+                path.line_to(b.0, b.1);
+                path.line_to(c.0, c.1);
+                path.close();
+                if let Some(path) = path.finish() {
+                    pixmap.fill_path(
+                        &path,
+                        &paint,
+                        FillRule::Winding,
+                        Transform::identity(),
+                        None,
+                    );
+                }
+            }
+            Problem::EdgeCrossesCage { edge, cage_edge: k } => {
+                if let (Some(p), Some(q)) = (at(edge[0]), at(edge[1])) {
+                    line(pixmap, view, p, q, &paint, &thick);
+                }
+                let (a, b) = cage_edge(*k);
+                line(pixmap, view, a, b, &paint, &thick);
+            }
+            Problem::VertexOutside { vertex, .. } => {
+                if let Some(p) = at(*vertex) {
+                    let (x, y) = view.px(p.as_dvec2());
+                    if let Some(ring) = PathBuilder::from_circle(x, y, 6.0) {
+                        pixmap.stroke_path(&ring, &paint, &thick, Transform::identity(), None);
                     }
+                }
+            }
+            Problem::CageSelfIntersection { first, second } => {
+                for k in [*first, *second] {
+                    let (a, b) = cage_edge(k);
+                    line(pixmap, view, a, b, &paint, &thick);
+                }
+            }
+            Problem::CageDegenerate { .. } | Problem::BadTriangle { .. } => {
+                for k in 0..cage.len() {
+                    let (a, b) = cage_edge(k);
+                    line(pixmap, view, a, b, &paint, &thick);
                 }
             }
         }
     }
 }
 
-/// A 3 x 5 pixel font of the digits, a row per entry, the high bit leftmost.
-const DIGITS: [[u8; 5]; 10] = [
-    [0b111, 0b101, 0b101, 0b101, 0b111],
-    [0b010, 0b110, 0b010, 0b010, 0b111],
-    [0b111, 0b001, 0b111, 0b100, 0b111],
-    [0b111, 0b001, 0b111, 0b001, 0b111],
-    [0b101, 0b101, 0b111, 0b001, 0b001],
-    [0b111, 0b100, 0b111, 0b001, 0b111],
-    [0b111, 0b100, 0b111, 0b101, 0b111],
-    [0b111, 0b001, 0b010, 0b010, 0b010],
-    [0b111, 0b101, 0b111, 0b101, 0b111],
-    [0b111, 0b101, 0b111, 0b001, 0b111],
-];
+/// Writes `lines` (the check's words) at the picture's top-left, in [`FAULT_COLOUR`].
+pub(super) fn draw_fault_words(pixmap: &mut Pixmap, lines: &[String]) {
+    let (r, g, b) = FAULT_COLOUR;
+    let ink = rgb(r, g, b);
+    for (k, words) in lines.iter().enumerate() {
+        text::draw(
+            pixmap,
+            (6.0, 6.0 + k as f32 * (text::LINE + 6.0)),
+            words,
+            &ink,
+        );
+    }
+}

@@ -5,13 +5,19 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use glam::DVec2;
+use harmonic_cage::{PoseCheck, Problem};
 use harmonic_cage_rig::{Character, Limits, PartRows, Rig, check_png, quoted, sibling};
 use tiny_skia::{Color, Pixmap};
 
 use crate::input::InputError;
-use draw::{View, draw_cage, draw_indices, draw_labels, draw_mesh, draw_rigging, draw_wireframe};
+use draw::{
+    View, draw_cage, draw_fault_words, draw_faults, draw_indices, draw_labels, draw_mesh,
+    draw_rigging, draw_wireframe,
+};
 
 mod draw;
+mod text;
 
 /// `render` arguments.
 #[derive(Debug, Args)]
@@ -26,9 +32,10 @@ pub struct RenderArgs {
     pub time: f32,
     /// Overlays, any of: `labels` (grid cells on the rest cage), `weights:I` (vertex I's weight
     /// as a heat map), `mesh` (wireframe), `rigging` (the file's vertex groups, green, and
-    /// its sockets, where the pose takes them, with their direction; `parts`, its old name, is
-    /// read the same), `vertices` (each cage vertex's index beside it). Repeat the flag for
-    /// several.
+    /// its sockets, where the pose takes them, with their direction, each named; `parts`, its
+    /// old name, is read the same), `vertices` (each cage vertex's index beside it). Repeat the
+    /// flag for several. A pose the per-frame check finds tangled is always marked: its faults
+    /// in red and the check's words on the picture (and on stdout).
     #[arg(long)]
     pub overlay: Vec<String>,
     /// The PNG to write.
@@ -155,7 +162,21 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         .iter()
         .map(|p| texture(&p.rig, &file, &limits))
         .collect::<Result<Vec<_>, _>>()?;
+    // Each part's pose check, as the game's per-frame check makes it (the rest mesh).
+    let checks: Vec<PoseCheck> = character
+        .parts
+        .iter()
+        .map(|p| {
+            let rest: Vec<DVec2> = p.rig.positions.iter().map(|q| q.as_dvec2()).collect();
+            PoseCheck::new(&rest, &p.rig.triangles)
+        })
+        .collect();
     for (frame, (t, cages, posed)) in scenes.iter().enumerate() {
+        let faults: Vec<Vec<Problem>> = checks
+            .iter()
+            .zip(cages.iter().zip(posed))
+            .map(|(check, (cage, posed))| check.check(cage, posed))
+            .collect();
         let mut pixmap = Pixmap::new(width, height).ok_or("image size out of range")?;
         if args.background == Background::Paper {
             pixmap.fill(Color::from_rgba8(244, 241, 234, 255));
@@ -185,10 +206,20 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
                 draw_rigging(&mut pixmap, &view, &part.rig, &cages[k], &rows[k].sockets)
                     .map_err(|e| format!("{}: {e}", part.rig.name))?;
             }
+            draw_faults(
+                &mut pixmap,
+                &view,
+                &part.rig,
+                &cages[k],
+                &posed[k],
+                &faults[k],
+            );
             if overlays.vertices {
                 draw_indices(&mut pixmap, &view, &cages[k]);
             }
         }
+        let words = fault_words(&character, &faults);
+        draw_fault_words(&mut pixmap, &words);
         let out = match args.frames {
             Some(n) => frame_path(&args.out, frame, n),
             None => args.out.clone(),
@@ -196,13 +227,42 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         pixmap
             .save_png(&out)
             .map_err(|e| format!("{}: {e}", out.display()))?;
-        writeln!(
-            std::io::stdout(),
-            "{}: {width}x{height} pixels",
-            out.display()
-        )?;
+        let mut stdout = std::io::stdout().lock();
+        writeln!(stdout, "{}: {width}x{height} pixels", out.display())?;
+        for line in &words {
+            writeln!(stdout, "{}: {line}", out.display())?;
+        }
     }
     Ok(())
+}
+
+/// The most lines of a pose check's findings written on one picture.
+const FAULT_LINES: usize = 4;
+
+/// What the pose checks found, a line each (the part named in a layered file), at most
+/// [`FAULT_LINES`] and a count of the rest.
+fn fault_words(character: &Character, faults: &[Vec<Problem>]) -> Vec<String> {
+    let layered = character.parts.len() > 1;
+    let mut lines: Vec<String> = character
+        .parts
+        .iter()
+        .zip(faults)
+        .flat_map(|(part, problems)| {
+            problems.iter().map(move |p| {
+                if layered {
+                    format!("part {}: tangled: {p}", quoted(&part.name))
+                } else {
+                    format!("tangled: {p}")
+                }
+            })
+        })
+        .collect();
+    let total = lines.len();
+    if total > FAULT_LINES {
+        lines.truncate(FAULT_LINES - 1);
+        lines.push(format!("and {} more", total - (FAULT_LINES - 1)));
+    }
+    lines
 }
 
 /// The times to draw: `time`, or `frames` spread over the clip (the longest of the parts' clips

@@ -103,6 +103,9 @@ fn render_overlays_and_a_posed_textured_character() {
             (with, with),
             "{sockets} {groups}"
         );
+        // The groups' names, in a darker green: a few pixels of ink a letter.
+        let names = count(&parts, (20, 80, 30));
+        assert_eq!(names > 300, with, "{names}");
         assert_eq!(
             (sockets == 0, groups == 0),
             (!with, !with),
@@ -215,4 +218,48 @@ fn render_writes_a_clip_as_frames_on_a_transparent_background() {
         "{}",
         stderr(&too_many)
     );
+}
+
+/// A pose the check finds tangled is marked in the fault colour, with the check's words on the
+/// picture and on stdout; swept over the clip, exactly the times past the fold (t = 2/3, where
+/// vertex 2 crosses edge 0) are marked, and the clean ones carry no fault colour at all.
+#[test]
+fn render_marks_a_tangled_pose_in_red_with_the_checks_words() {
+    let dir = scratch("render-tangled");
+    let png = dir.join("fold.png");
+    for k in 0..=12 {
+        let t = k as f32 / 12.0;
+        let time = t.to_string();
+        let out = run(&[
+            "render",
+            "tests/broken/clip_folds_cage.cage.ron",
+            "--clip",
+            "fold",
+            "--time",
+            &time,
+            "--size",
+            "300",
+            "--out",
+            png.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let (_, _, pixels) = read_png(&png);
+        let red = pixels
+            .chunks_exact(4)
+            .filter(|p| (p[0], p[1], p[2]) == (230, 0, 20))
+            .count();
+        // Only strictly past the fold: at 2/3 vertex 2 lies on edge 0, touching, not crossing.
+        let folded = t > 2.0 / 3.0 + 1e-3;
+        if folded {
+            assert!(
+                text.contains("tangled: the cage intersects itself: edges 0 and 2"),
+                "t = {t}: {text}"
+            );
+            assert!(red > 500, "t = {t}: {red} pixels of the fault colour");
+        } else if t < 2.0 / 3.0 - 1e-3 {
+            assert!(!text.contains(": tangled:"), "t = {t}: {text}");
+            assert_eq!(red, 0, "t = {t}");
+        }
+    }
 }
