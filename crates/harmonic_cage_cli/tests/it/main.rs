@@ -3,6 +3,7 @@
 mod bench;
 mod commands;
 mod estimates;
+mod guide;
 mod hostile;
 mod new;
 mod parts;
