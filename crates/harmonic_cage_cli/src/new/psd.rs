@@ -1,6 +1,6 @@
 //! A PSD's layer stack for `new`: each visible layer with pixels becomes a part, back to front
 //! as the stack is, its pixels written beside the rig file as a PNG (`hero.torso.png`) that its
-//! sprite names. The `psd` crate reads the file; it was written for files Photoshop made and
+//! sprite names; layer groups become parents (see [`hang_groups`]). The `psd` crate reads the file; it was written for files Photoshop made and
 //! panics on some malformed ones, so the header is checked here first (signature, version,
 //! 8-bit RGB, the canvas within the image limit, which bounds every layer's pixels) and a panic
 //! while parsing is reported as the file's error.
@@ -26,15 +26,32 @@ pub fn import(path: &Path, rig: &Path) -> Result<Layers, InputError> {
         .to_string();
     let mut layers = Vec::new();
     let mut names: Vec<String> = Vec::new();
-    // Index 0 is the bottom layer: the stack's order is the draw order back to front.
-    for layer in psd.layers() {
+    // Per kept layer: its group, and its opaque pixels on the canvas (for the pivots).
+    let mut kept: Vec<(Option<u32>, Opaque)> = Vec::new();
+    // A layer in a hidden group is hidden (its own flag says nothing of its groups').
+    let shown_group = |mut id: Option<u32>| {
+        let mut depth = 0;
+        while let Some(g) = id.and_then(|g| psd.groups().get(&g)) {
+            // The same inverted flag as the layers' (below).
+            if g.visible() || depth > psd.groups().len() {
+                return false;
+            }
+            id = g.parent_id();
+            depth += 1;
+        }
+        true
+    };
+    // Photoshop stores the layers bottom first and the `psd` crate lists them reversed, top
+    // first (its own flattening reads them in that order, whatever `layer_by_idx` says):
+    // reversed again, the stack is the draw order back to front.
+    for layer in psd.layers().iter().rev() {
         let (left, top) = (layer.layer_left().max(0), layer.layer_top().max(0));
         let right = (layer.layer_right() + 1).min(width as i32);
         let bottom = (layer.layer_bottom() + 1).min(height as i32);
         // psd 0.3.5 reports the visibility flag inverted (`visible()` is true for a hidden
         // layer; fixed after that release, chinedufn/psd#56), so the version is pinned and the
         // flag read the right way round here.
-        let shown = !layer.visible();
+        let shown = !layer.visible() && shown_group(layer.parent_id());
         if !shown || right <= left || bottom <= top {
             continue;
         }
@@ -70,6 +87,10 @@ pub fn import(path: &Path, rig: &Path) -> Result<Layers, InputError> {
         names.push(unique.clone());
         let image = PathBuf::from(format!("{stem}.{}.png", file_safe(&unique)));
         write_png(&image, w, h, &pixels)?;
+        kept.push((
+            layer.parent_id(),
+            Opaque::new((left as u32, top as u32), w, &pixels),
+        ));
         layers.push(Layer {
             name: unique,
             image: image.to_string_lossy().into_owned(),
@@ -81,10 +102,112 @@ pub fn import(path: &Path, rig: &Path) -> Result<Layers, InputError> {
     if layers.is_empty() {
         return Err(format!("{name}: no visible layer has pixels").into());
     }
+    hang_groups(&psd, &mut layers, &kept);
     Ok(Layers {
         canvas: Some((width, height)),
         layers,
     })
+}
+
+/// A layer's opaque pixels (alpha from one half) on the canvas.
+struct Opaque(Vec<(u32, u32)>);
+
+impl Opaque {
+    fn new((left, top): (u32, u32), width: u32, rgba: &[u8]) -> Self {
+        Self(
+            rgba.chunks_exact(4)
+                .enumerate()
+                .filter(|(_, p)| p[3] >= 128)
+                .map(|(k, _)| (left + k as u32 % width, top + k as u32 / width))
+                .collect(),
+        )
+    }
+
+    /// Their centre (pixel centres), if any.
+    fn centroid(&self) -> Option<(f64, f64)> {
+        let n = self.0.len() as f64;
+        (n > 0.0).then(|| {
+            let (x, y) = self.0.iter().fold((0.0, 0.0), |(x, y), &(px, py)| {
+                (x + px as f64 + 0.5, y + py as f64 + 0.5)
+            });
+            (x / n, y / n)
+        })
+    }
+
+    /// The centre of the pixel nearest `to`.
+    fn nearest(&self, to: (f64, f64)) -> Option<(f32, f32)> {
+        let d = |&&(x, y): &&(u32, u32)| (x as f64 + 0.5 - to.0).hypot(y as f64 + 0.5 - to.1);
+        self.0
+            .iter()
+            .min_by(|a, b| d(a).total_cmp(&d(b)))
+            .map(|&(x, y)| (x as f32 + 0.5, y as f32 + 0.5))
+    }
+}
+
+/// Layer groups as parents: in each group the bottom layer (its subgroups' layers included) is
+/// the group's root, the group's other layers and its subgroups' roots hang
+/// from it; a top-level layer hangs from nothing. A child hangs by a socket at its pivot: the
+/// parent's opaque pixel nearest the middle of where the two overlap (a shoulder under a
+/// sleeve), or nearest the child's middle when they do not; an opaque pixel of the parent lies
+/// inside its traced cage, as a socket must.
+fn hang_groups(psd: &psd::Psd, layers: &mut [Layer], kept: &[(Option<u32>, Opaque)]) {
+    // Each group's root: a kept layer's index.
+    let mut roots: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    let parent_of = |g: u32| psd.groups().get(&g).and_then(|g| g.parent_id());
+    for (k, (group, _)) in kept.iter().enumerate() {
+        // The first layer met in a group is its root, and the root of every enclosing group that
+        // has none yet (a group whose own layers lie above a subgroup's takes the subgroup's).
+        let mut id = *group;
+        let mut depth = 0;
+        while let Some(g) = id {
+            if roots.contains_key(&g) || depth > psd.groups().len() {
+                break;
+            }
+            roots.insert(g, k);
+            id = parent_of(g);
+            depth += 1;
+        }
+    }
+    for (k, (group, opaque)) in kept.iter().enumerate() {
+        // The group whose root this layer hangs from: its own, or, for a group's root, the
+        // enclosing group's.
+        let mut id = *group;
+        let mut parent = None;
+        let mut depth = 0;
+        while let Some(g) = id {
+            match roots.get(&g) {
+                Some(&root) if root != k => {
+                    parent = Some(root);
+                    break;
+                }
+                _ => {}
+            }
+            id = parent_of(g);
+            depth += 1;
+            if depth > psd.groups().len() {
+                break;
+            }
+        }
+        let Some(p) = parent else { continue };
+        let theirs = &kept[p].1;
+        let mine: std::collections::HashSet<(u32, u32)> = opaque.0.iter().copied().collect();
+        let overlap = Opaque(
+            theirs
+                .0
+                .iter()
+                .copied()
+                .filter(|q| mine.contains(q))
+                .collect(),
+        );
+        let pivot = overlap
+            .centroid()
+            .and_then(|c| overlap.nearest(c))
+            .or_else(|| opaque.centroid().and_then(|c| theirs.nearest(c)));
+        if let Some(pivot) = pivot {
+            layers[k].parent = Some(layers[p].name.clone());
+            layers[k].pivot = Some(pivot);
+        }
+    }
 }
 
 /// The canvas's size, after checking what the `psd` crate would otherwise trip on.

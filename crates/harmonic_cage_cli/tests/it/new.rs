@@ -264,6 +264,34 @@ struct PsdLayer<'a> {
     height: i32,
     visible: bool,
     colour: &'a dyn Fn(i32, i32) -> [u8; 4],
+    /// A group's record, not a layer: 1 is the group's own record, above its layers (its name
+    /// and visibility), 3 the hidden divider below them; 0 for a layer.
+    divider: i32,
+}
+
+impl<'a> PsdLayer<'a> {
+    /// A group's own record, above its layers (the stack lists them bottom first, so after).
+    fn group(name: &'a str, visible: bool) -> Self {
+        Self {
+            name,
+            left: 0,
+            top: 0,
+            width: 0,
+            height: 0,
+            visible,
+            colour: &|_, _| [0; 4],
+            divider: 1,
+        }
+    }
+
+    /// The divider below a group's layers (before them, bottom first), with the group's
+    /// visibility as Photoshop writes it.
+    fn below_group(visible: bool) -> Self {
+        Self {
+            divider: 3,
+            ..Self::group("</Layer group>", visible)
+        }
+    }
 }
 
 /// An uncompressed 8-bit RGB PSD with an alpha channel per layer, as the format's
@@ -283,8 +311,8 @@ fn psd(width: u32, height: u32, layers: &[PsdLayer]) -> Vec<u8> {
     out.extend(0u32.to_be_bytes()); // image resources
     let mut info = Vec::new();
     info.extend((layers.len() as i16).to_be_bytes());
-    // Photoshop lists the top layer first.
-    for layer in layers.iter().rev() {
+    // Photoshop stores the bottom layer first, as `layers` lists them.
+    for layer in layers {
         info.extend(layer.top.to_be_bytes());
         info.extend(layer.left.to_be_bytes());
         info.extend((layer.top + layer.height).to_be_bytes());
@@ -301,12 +329,19 @@ fn psd(width: u32, height: u32, layers: &[PsdLayer]) -> Vec<u8> {
         while name.len() % 4 != 0 {
             name.push(0);
         }
-        info.extend((8 + name.len() as u32).to_be_bytes());
+        // A group's record carries a section divider setting after its name.
+        let divider = if layer.divider != 0 { 16 } else { 0 };
+        info.extend((8 + name.len() as u32 + divider).to_be_bytes());
         info.extend(0u32.to_be_bytes()); // mask data
         info.extend(0u32.to_be_bytes()); // blending ranges
         info.extend(name);
+        if layer.divider != 0 {
+            info.extend(b"8BIMlsct");
+            info.extend(4u32.to_be_bytes());
+            info.extend(layer.divider.to_be_bytes());
+        }
     }
-    for layer in layers.iter().rev() {
+    for layer in layers {
         for channel in [3usize, 0, 1, 2] {
             info.extend(0u16.to_be_bytes());
             for y in 0..layer.height {
@@ -353,6 +388,7 @@ fn new_imports_a_psd_layer_by_layer_in_the_stacks_order() {
                 height: 120,
                 visible: true,
                 colour: &body,
+                divider: 0,
             },
             PsdLayer {
                 name: "sketch",
@@ -362,6 +398,7 @@ fn new_imports_a_psd_layer_by_layer_in_the_stacks_order() {
                 height: 160,
                 visible: false,
                 colour: &hidden,
+                divider: 0,
             },
             PsdLayer {
                 name: "hat",
@@ -371,6 +408,7 @@ fn new_imports_a_psd_layer_by_layer_in_the_stacks_order() {
                 height: 25,
                 visible: true,
                 colour: &hat,
+                divider: 0,
             },
         ],
     );
@@ -444,6 +482,85 @@ fn new_imports_a_psd_layer_by_layer_in_the_stacks_order() {
         assert!(stderr(&out).contains(words), "{words}: {}", stderr(&out));
         assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
     }
+}
+
+/// A PSD's layer groups become parents: a group's bottom layer is its root, the group's other
+/// layers and its subgroups' roots hang from it by a socket where the two overlap; a top-level
+/// layer hangs from nothing, and a hidden group's layers are no parts.
+#[test]
+fn new_hangs_a_psds_layer_groups_from_their_bottom_layers() {
+    let dir = scratch("new_psd_groups");
+    let solid = |rgba: [u8; 4]| move |_: i32, _: i32| rgba;
+    let (skin, shirt, red, green) = (
+        solid([240, 190, 150, 255]),
+        solid([40, 120, 220, 255]),
+        solid([200, 30, 30, 255]),
+        solid([0, 200, 0, 255]),
+    );
+    let layer = |name, (left, top, width, height), colour| PsdLayer {
+        name,
+        left,
+        top,
+        width,
+        height,
+        visible: true,
+        colour,
+        divider: 0,
+    };
+    let bytes = psd(
+        160,
+        160,
+        // Bottom first, as Photoshop stores them: a group's divider, its layers, its record.
+        &[
+            PsdLayer::below_group(true),
+            layer("body", (40, 40, 60, 100), &shirt),
+            PsdLayer::below_group(true),
+            layer("upper_arm", (90, 50, 20, 50), &skin),
+            layer("hand", (95, 95, 20, 20), &skin),
+            PsdLayer::group("arm", true),
+            PsdLayer::group("hero", true),
+            PsdLayer::below_group(false),
+            layer("draft", (0, 0, 30, 30), &green),
+            PsdLayer::group("sketches", false),
+            layer("hat", (50, 10, 40, 25), &red),
+        ],
+    );
+    let art = dir.join("hero.psd");
+    std::fs::write(&art, &bytes).unwrap();
+    let rig = dir.join("hero.cage.ron");
+    let out = run(&["new", art.to_str().unwrap(), "--out", rig.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(
+        text.contains("ok: 4 parts, back to front `body`, `upper_arm`, `hand`, `hat`"),
+        "{text}"
+    );
+    let parsed = harmonic_cage_rig::parse("hero", &std::fs::read_to_string(&rig).unwrap()).unwrap();
+    let parent = |k: usize| parsed.parts[k].parent.clone();
+    assert_eq!(
+        (0..4).map(parent).collect::<Vec<_>>(),
+        [None, Some("body".into()), Some("upper_arm".into()), None]
+    );
+    // Each child's socket on its parent lies where the two overlap (canvas x 90..100, y
+    // 50..100 for the arm on the body; x 95..110, y 95..100 for the hand on the arm), in world
+    // units (the canvas centred, y up).
+    let world = |(x, y): (f32, f32)| (x - 80.0, 80.0 - y);
+    for (parent, child, lo, hi) in [
+        (0, "upper_arm", (90.0, 50.0), (100.0, 100.0)),
+        (1, "hand", (95.0, 95.0), (110.0, 100.0)),
+    ] {
+        let at = parsed.parts[parent].sockets[child].at;
+        let (x0, y1) = world(lo);
+        let (x1, y0) = world(hi);
+        assert!(
+            (x0..=x1).contains(&at.0) && (y0..=y1).contains(&at.1),
+            "{child} hangs at {at:?}, not in ({x0}, {y0})..({x1}, {y1})"
+        );
+    }
+    assert!(
+        !dir.join("hero.draft.png").exists(),
+        "a hidden group's layer is no part"
+    );
 }
 
 #[test]
