@@ -4,6 +4,7 @@ mod clips;
 mod common;
 mod files;
 mod hostile;
+mod layered_example;
 mod parts;
 mod rigging;
 mod sprite;
