@@ -95,6 +95,13 @@ pub enum WarningKind {
         /// The name it gives.
         socket: String,
     },
+    /// A [`CageIk`](crate::CageIk) chain on a layered character whose groups lie in different
+    /// parts (a chain bends one part's cage; a limb of two parts is a chain in the child part,
+    /// which its socket or field carries).
+    ChainSpansParts {
+        /// The chain's groups, root first.
+        chain: Vec<String>,
+    },
     /// A [`CageIk`](crate::CageIk) chain of a length other than two or three groups.
     ChainLength {
         /// Its length.

@@ -257,6 +257,11 @@ pub(crate) trait PartChild: Component<Mutability = Mutable> {
     fn has(rig: &Rig, name: &str) -> bool;
     /// The warning when no part has it.
     fn unknown(name: &str) -> WarningKind;
+    /// Other names that must be in the same part (an IK chain's further groups), with the
+    /// warning when they are not.
+    fn with_it(&self) -> (&[String], Option<WarningKind>) {
+        (&[], None)
+    }
 }
 
 /// Moves every `C` child of a character's entity to the part that has what it names, or warns
@@ -280,6 +285,31 @@ pub(crate) fn route_to_parts<C: PartChild>(
             let Some(name) = child.name() else { continue };
             match parts.iter().position(|part| C::has(&part.rig, name)) {
                 Some(k) => {
+                    // Names that must come along and are in another part: say where each is.
+                    let (others, kind) = child.with_it();
+                    let strays: Vec<String> = others
+                        .iter()
+                        .filter(|other| !C::has(&parts[k].rig, other))
+                        .map(|other| {
+                            let at = parts.iter().find(|p| C::has(&p.rig, other));
+                            match at {
+                                Some(p) => format!("{} is in {}", quoted(other), quoted(&p.name)),
+                                None => format!("{} is in no part", quoted(other)),
+                            }
+                        })
+                        .collect();
+                    if let (false, Some(kind)) = (strays.is_empty(), kind) {
+                        let message = format!(
+                            "{}: {} {} (on entity {entity}) spans parts: {} is in {}, {}; its                              names must all be in one part (a limb of two parts is a chain in                              the child part, which its parent carries)",
+                            file,
+                            C::WHAT,
+                            quoted(name),
+                            quoted(name),
+                            quoted(&parts[k].name),
+                            strays.join(", ")
+                        );
+                        warnings.once(root, entity, kind, message);
+                    }
                     commands.entity(entity).insert(ChildOf(character.parts[k]));
                 }
                 None => {

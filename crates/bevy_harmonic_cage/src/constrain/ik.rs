@@ -196,6 +196,14 @@ impl PartChild for CageIk {
             group: name.to_string(),
         }
     }
+
+    fn with_it(&self) -> (&[String], Option<WarningKind>) {
+        let others = self.chain.get(1..).unwrap_or_default();
+        let kind = WarningKind::ChainSpansParts {
+            chain: self.chain.clone(),
+        };
+        (others, Some(kind))
+    }
 }
 
 impl StartsAtRest for CageIk {

@@ -50,6 +50,7 @@ fn layered(attach_arm: &str) -> String {
             (name: "torso", cage: {torso}, mesh: {torso_mesh}, solver: (cells: 48),
              clips: {{ "wave": (looping: true, keys: [(time: 0.0, pose: {torso}),
                                  (time: 0.5, pose: {waved}), (time: 1.0, pose: {torso})]) }},
+             groups: {{ "chest": [0, 1] }},
              sockets: {{ "shoulder": (at: (0.8, 1.0), direction: (1.0, 0.2)) }}),
             (name: "face", parent: "torso", cage: {face}, mesh: {face_mesh},
              solver: (cells: 48),
@@ -381,4 +382,133 @@ fn a_reload_rebinds_the_parts_in_place_and_respawns_them_when_the_parts_change()
         status(app, root),
         RigStatus::Stale { .. }
     )));
+}
+
+/// Each part's weights baked beside the file (`hero.cage.NAME.weights`, where `harmonic-cage
+/// bake` writes them): every part binds from its own baked file, not a solve, and is carried as
+/// the character composes it; with one part's file removed, that part solves and the others still
+/// read theirs.
+#[test]
+fn each_part_binds_from_its_own_baked_weights() {
+    let dir = asset_dir("parts-baked");
+    std::fs::write(dir.join("hero.cage.ron"), layered("Socket(\"shoulder\")")).unwrap();
+    let character = bevy_harmonic_cage::harmonic_cage_rig::Character::load(
+        &dir.join("hero.cage.ron"),
+        &Default::default(),
+    )
+    .unwrap();
+    for (k, part) in character.parts.iter().enumerate() {
+        let solved = part.rig.bind_all().unwrap();
+        let file = std::path::Path::new(&character.baked_path(k))
+            .file_name()
+            .unwrap()
+            .to_owned();
+        std::fs::write(
+            dir.join(file),
+            bevy_harmonic_cage::harmonic_cage::write_baked(&solved, part.rig.bake_key()).unwrap(),
+        )
+        .unwrap();
+    }
+    let baked_of = |app: &App, parts: &[Entity]| -> Vec<bool> {
+        parts
+            .iter()
+            .map(|&e| app.world().get::<RigBinding>(e).is_some_and(|b| b.baked))
+            .collect()
+    };
+    for removed in [None, Some("face")] {
+        if let Some(name) = removed {
+            std::fs::remove_file(dir.join(format!("hero.cage.{name}.weights"))).unwrap();
+        }
+        let mut app = app(&dir);
+        let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("hero.cage.ron");
+        let root = app
+            .world_mut()
+            .spawn((CageRig::new(handle), ClipPlayer::new("wave")))
+            .id();
+        wait_ready(&mut app, root);
+        for _ in 0..5 {
+            app.update();
+        }
+        let parts = app
+            .world()
+            .get::<CageCharacter>(root)
+            .unwrap()
+            .parts
+            .clone();
+        let names: Vec<String> = parts
+            .iter()
+            .map(|&e| app.world().get::<CagePart>(e).unwrap().name.clone())
+            .collect();
+        let expected: Vec<bool> = names.iter().map(|n| Some(n.as_str()) != removed).collect();
+        assert_eq!(
+            baked_of(&app, &parts),
+            expected,
+            "{names:?}, {removed:?} removed"
+        );
+        // Carried as the tool composes the character, from the baked rows.
+        let rows = character.bind().unwrap();
+        let own: Vec<Vec<Vec2>> = parts
+            .iter()
+            .map(|&e| app.world().get::<ConstrainedPose>(e).unwrap().0.clone())
+            .collect();
+        let composed = character.compose(&own, &rows).unwrap();
+        for (k, &e) in parts.iter().enumerate() {
+            close(&posed(&app, e), &composed[k], 1e-5).unwrap();
+        }
+    }
+}
+
+/// An IK chain whose groups lie in two parts (the torso's chest, the arm's hand) is told apart
+/// from a misspelt one: a warning on the character saying which part holds which group; the
+/// chain bends nothing it cannot, and nothing panics.
+#[test]
+fn a_chain_spanning_two_parts_is_a_warning_saying_where_each_group_is() {
+    let dir = asset_dir("parts_span");
+    std::fs::write(dir.join("hero.cage.ron"), layered("Socket(\"shoulder\")")).unwrap();
+    let mut app = app(&dir);
+    collect::<RigWarning>(&mut app);
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("hero.cage.ron");
+    let root = app.world_mut().spawn(CageRig::new(handle)).id();
+    app.world_mut()
+        .spawn((CageIk::aim("chest", "hand"), ChildOf(root)));
+    wait_ready(&mut app, root);
+    let before: Vec<Vec<Vec2>> = {
+        let parts = app
+            .world()
+            .get::<CageCharacter>(root)
+            .unwrap()
+            .parts
+            .clone();
+        parts.iter().map(|&e| posed(&app, e)).collect()
+    };
+    for _ in 0..3 {
+        app.update();
+    }
+    let warned: Vec<&RigWarning> = seen::<RigWarning>(&app)
+        .iter()
+        .filter(|w| w.entity == root)
+        .collect();
+    let span = warned
+        .iter()
+        .find(|w| {
+            w.kind
+                == WarningKind::ChainSpansParts {
+                    chain: vec!["chest".into(), "hand".into()],
+                }
+        })
+        .unwrap_or_else(|| panic!("{warned:?}"));
+    assert!(
+        span.message
+            .contains("`chest` is in `torso`, `hand` is in `arm`"),
+        "{}",
+        span.message
+    );
+    let parts = app
+        .world()
+        .get::<CageCharacter>(root)
+        .unwrap()
+        .parts
+        .clone();
+    let after: Vec<Vec<Vec2>> = parts.iter().map(|&e| posed(&app, e)).collect();
+    assert_eq!(before, after, "the chain moved nothing");
 }
