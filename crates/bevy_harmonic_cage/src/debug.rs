@@ -52,6 +52,9 @@ pub struct RigProblems {
     pub bind: Vec<Problem>,
     /// Found for the current pose (cleared when the pose changes).
     pub pose: Vec<Problem>,
+    /// A carried part's cage vertices outside its parent's posed cage, for the current pose
+    /// (each a `VertexOutside` naming a cage vertex; cleared when the pose changes).
+    pub carried: Vec<Problem>,
 }
 
 /// The rig drawings' gizmo config group: colours, and circle sizes in pixels. (On/off for all
@@ -118,6 +121,9 @@ fn collect_problems(
         if (pose.is_changed() || rebound) && !problems.pose.is_empty() {
             problems.pose.clear();
         }
+        if pose.is_changed() && !problems.carried.is_empty() {
+            problems.carried.clear();
+        }
         if rebound && !problems.bind.is_empty() {
             problems.bind.clear();
         }
@@ -127,6 +133,7 @@ fn collect_problems(
             match message.stage {
                 ProblemStage::Bind => problems.bind.push(message.kind.clone()),
                 ProblemStage::Pose => problems.pose.push(message.kind.clone()),
+                ProblemStage::Carried => problems.carried.push(message.kind.clone()),
             }
         }
     }
@@ -178,6 +185,16 @@ fn draw_rigs(
         }
         if let Some(v) = debug.selected.filter(|v| *v < n) {
             gizmos.circle_2d(world(pose.0[v]), style.selected_radius * pixel, selected);
+        }
+        // A carried part's cage vertices that left its parent's cage.
+        if debug.problems {
+            for problem in &problems.carried {
+                if let Problem::VertexOutside { vertex, .. } = problem
+                    && let Some(p) = pose.0.get(*vertex as usize)
+                {
+                    gizmos.circle_2d(world(*p), style.problem_radius * pixel, flagged);
+                }
+            }
         }
         let positions = mesh
             .and_then(|m| meshes.get(&m.0))

@@ -21,6 +21,11 @@ pub enum ProblemStage {
     Bind,
     /// While posed.
     Pose,
+    /// While posed, a layered character's part carried through its parent's field: the
+    /// problem's `VertexOutside` names a vertex of the part's *cage* that left the parent's
+    /// posed cage (the parent's deformation is not defined there, so the part no longer moves
+    /// as the parent does).
+    Carried,
 }
 
 /// A rig's mesh is not (or no longer) inside its cage.

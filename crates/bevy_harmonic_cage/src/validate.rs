@@ -6,10 +6,16 @@
 //! vouched for by the binding's weights
 //! ([`PoseCheck::check_moving`](harmonic_cage::PoseCheck::check_moving)), and the messages are
 //! still exactly those a full check would send. Rigs are checked in parallel, and their problems
-//! reported in entity order.
+//! reported in entity order. Then each part of a layered character carried through its parent's
+//! field is checked against the parent's posed cage (its cage vertices inside it).
 
+use bevy::math::DVec2;
 use bevy::prelude::*;
-use harmonic_cage::{Clearance, Problem};
+use harmonic_cage::{Clearance, Problem, outside_polygon};
+use harmonic_cage_rig::Attachment;
+
+use crate::asset::CageAsset;
+use crate::parts::CageCharacter;
 
 use crate::deform::Deformed;
 use crate::messages::{CageProblem, ProblemStage, trigger_rig_events};
@@ -28,7 +34,8 @@ impl Plugin for CageValidatePlugin {
         app.register_required_components::<CageRig, Checked>()
             .add_systems(
                 PostUpdate,
-                validate_rigs
+                (validate_rigs, check_carried_parts)
+                    .chain()
                     .run_if(|settings: Res<CageSettings>| settings.validate_poses)
                     .in_set(CageSystems::Validate)
                     .before(trigger_rig_events),
@@ -77,6 +84,55 @@ fn validate_rigs(
                 stage: ProblemStage::Pose,
                 kind,
             });
+        }
+    }
+}
+
+/// A layered character's parts carried through their parent's field, checked against it: each
+/// vertex of the part's posed cage inside the parent's posed cage (the parent's deformation is
+/// what carries it, and it is defined only there), whenever either changed. A vertex outside is
+/// a [`CageProblem`] of stage [`ProblemStage::Carried`] on the part.
+fn check_carried_parts(
+    characters: Query<(&CageRig, &CageCharacter)>,
+    cages: Query<Ref<PosedCage>>,
+    assets: Res<Assets<CageAsset>>,
+    mut problems: MessageWriter<CageProblem>,
+    mut parent_cage: Local<Vec<DVec2>>,
+) {
+    for (rig, entities) in &characters {
+        let Some(parts) = assets.get(&rig.asset).and_then(|a| a.parts.as_ref()) else {
+            continue;
+        };
+        let character = &parts.character;
+        if entities.parts.len() != character.parts.len() {
+            continue;
+        }
+        for (k, part) in character.parts.iter().enumerate() {
+            let (Some(p), Attachment::Field { .. }) = (part.parent, &part.attachment) else {
+                continue;
+            };
+            let (Ok(own), Ok(parent)) =
+                (cages.get(entities.parts[k]), cages.get(entities.parts[p]))
+            else {
+                continue;
+            };
+            if !(own.is_changed() || parent.is_changed()) || parent.0.is_empty() {
+                continue;
+            }
+            parent_cage.clear();
+            parent_cage.extend(parent.0.iter().map(|q| q.as_dvec2()));
+            for (vertex, q) in own.0.iter().enumerate() {
+                if let Some(distance) = outside_polygon(&parent_cage, q.as_dvec2()) {
+                    problems.write(CageProblem {
+                        entity: entities.parts[k],
+                        stage: ProblemStage::Carried,
+                        kind: Problem::VertexOutside {
+                            vertex: vertex as u32,
+                            distance,
+                        },
+                    });
+                }
+            }
         }
     }
 }

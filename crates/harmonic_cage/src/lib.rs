@@ -167,5 +167,5 @@ pub use solve::{
 };
 pub use validate::{
     Clearance, EXTENT_SLACK, FirstFault, MeshMismatch, MotionError, MotionFault, PoseCheck,
-    Problem, check_rest, first_cage_fault, first_triangle_fold, mesh_edges,
+    Problem, check_rest, first_cage_fault, first_triangle_fold, mesh_edges, outside_polygon,
 };

@@ -9,8 +9,9 @@ use std::time::Duration;
 use bevy::mesh::Mesh2d;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
+use bevy_harmonic_cage::harmonic_cage::Problem;
 use bevy_harmonic_cage::prelude::*;
-use bevy_harmonic_cage::{CageParts, PART_Z_STEP, RigReady, RigWarning};
+use bevy_harmonic_cage::{CageParts, CageProblem, PART_Z_STEP, ProblemStage, RigReady, RigWarning};
 use common::*;
 
 fn quad(x0: f32, y0: f32, x1: f32, y1: f32) -> String {
@@ -511,4 +512,50 @@ fn a_chain_spanning_two_parts_is_a_warning_saying_where_each_group_is() {
         .clone();
     let after: Vec<Vec<Vec2>> = parts.iter().map(|&e| posed(&app, e)).collect();
     assert_eq!(before, after, "the chain moved nothing");
+}
+
+/// A part carried through its parent's field is checked against the parent's posed cage: the
+/// face, posed with a corner above the torso's top, is a `CageProblem` of stage `Carried` naming
+/// that corner and how far out it is; within the torso (at rest, or a corner moved inside) it is
+/// none.
+#[test]
+fn a_part_leaving_its_parents_cage_is_a_carried_problem() {
+    let (_dir, mut app, _root, parts) =
+        ready_character_of("parts_escape", &layered("Socket(\"shoulder\")"));
+    collect::<CageProblem>(&mut app);
+    let face = parts[2];
+    let carried = |app: &App| -> Vec<CageProblem> {
+        seen::<CageProblem>(app)
+            .iter()
+            .filter(|p| p.stage == ProblemStage::Carried)
+            .cloned()
+            .collect()
+    };
+    for (corner, expected) in [
+        ((0.5, 1.9), None),
+        ((0.5, 2.6), Some(0.6)),
+        ((0.4, 1.95), None),
+    ] {
+        app.world_mut()
+            .resource_mut::<Seen<CageProblem>>()
+            .0
+            .clear();
+        let mut pose = app.world().get::<CagePose>(face).unwrap().0.clone();
+        pose[2] = Vec2::new(corner.0, corner.1);
+        app.world_mut().get_mut::<CagePose>(face).unwrap().0 = pose;
+        app.update();
+        let found = carried(&app);
+        match expected {
+            None => assert!(found.is_empty(), "{corner:?}: {found:?}"),
+            Some(out) => {
+                assert_eq!(found.len(), 1, "{corner:?}: {found:?}");
+                assert_eq!(found[0].entity, face);
+                let Problem::VertexOutside { vertex, distance } = found[0].kind else {
+                    panic!("{:?}", found[0].kind)
+                };
+                assert_eq!(vertex, 2);
+                assert!((distance - out).abs() < 1e-4, "{distance}");
+            }
+        }
+    }
 }

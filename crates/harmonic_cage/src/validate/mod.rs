@@ -99,6 +99,13 @@ impl std::fmt::Display for Problem {
     }
 }
 
+/// Where `p` lies against a posed cage (any polygon, simple or not): `None` inside or on its
+/// boundary (exactly: the per-frame check's even-odd test), else its distance to the boundary.
+/// What a layered character's carried parts are checked against their parent with.
+pub fn outside_polygon(polygon: &[glam::DVec2], p: glam::DVec2) -> Option<f64> {
+    (!crossings::inside_polygon(polygon, p)).then(|| crossings::distance_to_polygon(polygon, p))
+}
+
 /// The unique edges of a triangle list, each as `[smaller, larger]`, sorted.
 pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
     let mut edges = edges_with_repeats(triangles);
