@@ -392,6 +392,10 @@ fn one_part_files_read_as_characters_in_the_same_words() {
                 );
             }
             (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            // A layered file (the layered example character) is a character, and no `Rig`.
+            (Err(e), Ok(character))
+                if character.parts.len() > 1
+                    && e.to_string().contains("is a layered character") => {}
             (a, b) => panic!("{}: {:?} against {:?}", path.display(), a.err(), b.err()),
         }
     }
