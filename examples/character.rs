@@ -10,7 +10,9 @@
 //! themselves on the hill by IK too, and the ponytail swings on a spring), Tab toggles the editor
 //! ([ ] select a vertex, arrows nudge it, R resets the pose; drag vertices with the mouse).
 //!
-//! Environment: `HARMONIC_CAGE_CHARACTERS=16` puts 16 characters on screen;
+//! Environment: `HARMONIC_CAGE_LAYERED=1` plays the layered character (its left arm a part of its
+//! own, turning whole about the shoulder, across the chest too; no editor);
+//! `HARMONIC_CAGE_CHARACTERS=16` puts 16 characters on screen;
 //! `HARMONIC_CAGE_EDITOR=demo` opens the editor on a prepared pose; `HARMONIC_CAGE_WALK=1` walks
 //! right; `HARMONIC_CAGE_AIM=x,y` aims the arm at a world point; `HARMONIC_CAGE_FRAMES` and
 //! `HARMONIC_CAGE_SCREENSHOT` render N frames, save a screenshot and exit (see the
@@ -22,7 +24,7 @@ use bevy_harmonic_cage::CageDebugPlugin;
 use bevy_harmonic_cage::prelude::*;
 use harmonic_cage_examples::editor::EditorPlugin;
 use harmonic_cage_examples::game::GamePlugin;
-use harmonic_cage_examples::{CaptureAndExitPlugin, asset_root};
+use harmonic_cage_examples::{CaptureAndExitPlugin, asset_root, layered};
 
 fn main() {
     let characters = std::env::var("HARMONIC_CAGE_CHARACTERS")
@@ -30,27 +32,27 @@ fn main() {
         .and_then(|n| n.parse().ok())
         .unwrap_or(1);
     let demo = std::env::var("HARMONIC_CAGE_EDITOR").is_ok_and(|v| v == "demo");
-    App::new()
-        .add_plugins(
-            DefaultPlugins
-                .set(AssetPlugin {
-                    file_path: asset_root(),
-                    ..default()
-                })
-                .set(WindowPlugin {
-                    primary_window: Some(Window {
-                        title: "bevy_harmonic_cage: character".into(),
-                        resolution: (1280, 720).into(),
-                        ..default()
-                    }),
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(AssetPlugin {
+                file_path: asset_root(),
+                ..default()
+            })
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "bevy_harmonic_cage: character".into(),
+                    resolution: (1280, 720).into(),
                     ..default()
                 }),
-        )
-        .add_plugins((EguiPlugin::default(), HarmonicCagePlugins, CageDebugPlugin))
-        .add_plugins((
-            GamePlugin { characters },
-            EditorPlugin { demo },
-            CaptureAndExitPlugin,
-        ))
-        .run();
+                ..default()
+            }),
+    )
+    .add_plugins((EguiPlugin::default(), HarmonicCagePlugins, CageDebugPlugin))
+    .add_plugins((GamePlugin { characters }, CaptureAndExitPlugin));
+    // The editor poses a one-part character and saves into its file: not the layered one.
+    if !layered() {
+        app.add_plugins(EditorPlugin { demo });
+    }
+    app.run();
 }

@@ -10,6 +10,8 @@
 #                  manager puts it at launch): the arm raised on its own side, nothing folded
 #   editor.png     the character example, the editor open on a prepared pose, overlays on
 #   crowd.png      16 characters on screen; the frame time is printed
+#   layered.png    the layered character, its left arm (a part of its own) swung across the chest
+#                  toward a point right of the player
 #   scripts/screenshots.sh DIR
 # Time advances 1/60 s per frame in this mode, so the pictures are the same on every machine.
 # Needs: xvfb xauth mesa-vulkan-drivers (Debian packages; .ci/run installs them). The check of the
@@ -44,3 +46,4 @@ shoot walk character 75 HARMONIC_CAGE_WALK=1 HARMONIC_CAGE_AIM=-300,-250
 shoot centre character 90 HARMONIC_CAGE_POINTER=640,360
 shoot editor character 90 HARMONIC_CAGE_EDITOR=demo
 shoot crowd character 150 HARMONIC_CAGE_CHARACTERS=16
+shoot layered character 90 HARMONIC_CAGE_LAYERED=1 HARMONIC_CAGE_AIM=-120,-50

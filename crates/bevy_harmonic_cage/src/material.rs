@@ -1,7 +1,8 @@
 //! A textured rig in one component, behind the `material` feature (it needs Bevy's 2D
 //! renderer, which the rest of the plugin does not): [`RigTexture`] on a rig gives it a
-//! `MeshMaterial2d<ColorMaterial>` of its cage file's texture. The rigs of one file and tint
-//! share one material; a rig whose file is swapped gets the new file's.
+//! `MeshMaterial2d<ColorMaterial>` of its cage file's texture; on a layered character, each part
+//! gets its own part's texture. The rigs of one file and tint share one material; a rig whose
+//! file is swapped gets the new file's.
 
 use std::collections::HashMap;
 
@@ -10,10 +11,12 @@ use bevy::prelude::*;
 use bevy::sprite_render::{ColorMaterial, MeshMaterial2d};
 
 use crate::asset::CageAsset;
+use crate::parts::CagePart;
 use crate::rig::CageRig;
 use crate::schedule::{self, CageSystems};
 
-/// Draw this rig with its cage file's texture (`FILE#texture`), tinted by `color`.
+/// Draw this rig with its cage file's texture (`FILE#texture`), tinted by `color`. On a layered
+/// character's entity, its parts are drawn each with its own texture (`FILE#Part/NAME/texture`).
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Component)]
 pub struct RigTexture {
@@ -52,7 +55,14 @@ impl Plugin for CageMaterialPlugin {
 
 fn texture_rigs(
     mut commands: Commands,
-    rigs: Query<(Entity, &CageRig, &RigTexture, Option<&Textured>)>,
+    rigs: Query<(
+        Entity,
+        &CageRig,
+        Option<&RigTexture>,
+        Option<&CagePart>,
+        Option<&Textured>,
+    )>,
+    textures: Query<&RigTexture>,
     assets: Res<Assets<CageAsset>>,
     materials: Option<ResMut<Assets<ColorMaterial>>>,
     mut made: ResMut<Materials>,
@@ -61,7 +71,13 @@ fn texture_rigs(
     let Some(mut materials) = materials else {
         return;
     };
-    for (entity, rig, texture, textured) in &rigs {
+    for (entity, rig, own, part, textured) in &rigs {
+        // A layered character's parts are drawn with the character's `RigTexture` (each with its
+        // own part's texture) unless a part has one of its own.
+        let Some(texture) = own.or_else(|| part.and_then(|p| textures.get(p.character).ok()))
+        else {
+            continue;
+        };
         let key = (rig.asset.id(), texture.color.to_srgba().to_u8_array());
         if textured.is_some_and(|t| (t.0, t.1) == key) {
             continue;

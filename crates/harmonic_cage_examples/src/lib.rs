@@ -12,6 +12,7 @@
 //! at the screenshot's frame where the sword and the feet are on screen (`sword at (x, y) along
 //! (dx, dy)`, `foot_l at (x, y) ground y raised r`, in window pixels from the top left), for the
 //! screenshot check.
+//! - `HARMONIC_CAGE_LAYERED=1`: the player is the layered character ([`LAYERED_CHARACTER`]).
 //! - `HARMONIC_CAGE_AIM=x,y`: the player's left arm aims at that world point, as at the mouse;
 //!   `HARMONIC_CAGE_POINTER=x,y`: as at the mouse at that place in the window (pixels from the
 //!   top left).
@@ -38,6 +39,25 @@ pub fn asset_root() -> String {
 
 /// The character's file; the player, the crowd and the editor's comparison rig use it.
 pub const CHARACTER: &str = "character.cage.ron";
+
+/// The layered character's file: the same figure with its left arm a part of its own, in front
+/// of the body, hanging from the body's shoulder socket (written by `make-character` too).
+pub const LAYERED_CHARACTER: &str = "character_layered.cage.ron";
+
+/// Whether the player is the layered character (`HARMONIC_CAGE_LAYERED=1`): its arm then aims
+/// by turning its own part about the shoulder, through a full circle, across the chest too.
+pub fn layered() -> bool {
+    std::env::var_os("HARMONIC_CAGE_LAYERED").is_some_and(|v| v == "1")
+}
+
+/// The player's file: [`LAYERED_CHARACTER`] when [`layered`], else [`CHARACTER`].
+pub fn player_file() -> &'static str {
+    if layered() {
+        LAYERED_CHARACTER
+    } else {
+        CHARACTER
+    }
+}
 
 /// The character the keys drive and the editor poses. The game spawns it; its walking state is
 /// the game's own.
@@ -114,11 +134,16 @@ fn capture_and_exit(
     windows: Query<&Window>,
     mut problems: MessageReader<bevy_harmonic_cage::CageProblem>,
     players: Query<(), With<Player>>,
+    parts: Query<&bevy_harmonic_cage::CagePart>,
 ) {
     capture.seen += 1;
+    // The player's, or one of its parts' (a layered player's problems are its parts').
+    let of_player = |e: Entity| {
+        players.contains(e) || parts.get(e).is_ok_and(|p| players.contains(p.character))
+    };
     capture.problems += problems
         .read()
-        .filter(|p| p.stage == bevy_harmonic_cage::ProblemStage::Pose && players.contains(p.entity))
+        .filter(|p| p.stage != bevy_harmonic_cage::ProblemStage::Bind && of_player(p.entity))
         .count();
     let now = std::time::Instant::now();
     if let Some(last) = capture.last.replace(now)

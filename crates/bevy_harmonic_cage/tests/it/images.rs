@@ -189,3 +189,51 @@ fn a_rig_texture_puts_the_files_texture_on_the_rig_and_follows_a_swap() {
     let materials = app.world().resource::<Assets<ColorMaterial>>();
     assert_eq!(materials.get(&swapped).unwrap().texture, None);
 }
+
+/// A `RigTexture` on a layered character draws each part with its own part's texture (the
+/// layered example: the body's picture on the body, the arm's on the arm).
+#[cfg(feature = "material")]
+#[test]
+fn a_rig_texture_on_a_character_textures_each_part_with_its_own_picture() {
+    use bevy::sprite_render::{ColorMaterial, MeshMaterial2d};
+    let dir = character_copy("material-parts");
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    for file in [
+        "character_layered.cage.ron",
+        "character_body.png",
+        "character_arm_l.png",
+    ] {
+        std::fs::copy(assets.join(file), dir.join(file)).unwrap();
+    }
+    let mut app = app(&dir);
+    app.init_asset::<ColorMaterial>();
+    let server = app.world().resource::<AssetServer>().clone();
+    let handle: Handle<CageAsset> = server.load("character_layered.cage.ron");
+    let root = app
+        .world_mut()
+        .spawn((CageRig::new(handle), RigTexture::default()))
+        .id();
+    let parts = |app: &App| {
+        app.world()
+            .get::<CageCharacter>(root)
+            .map(|c| c.parts.clone())
+            .unwrap_or_default()
+    };
+    let material = |app: &App, rig: Entity| {
+        app.world()
+            .get::<MeshMaterial2d<ColorMaterial>>(rig)
+            .map(|m| m.0.clone())
+    };
+    assert!(run_until(&mut app, |app| {
+        let parts = parts(app);
+        !parts.is_empty() && parts.iter().all(|&p| material(app, p).is_some())
+    }));
+    for part in parts(&app) {
+        let own = app.world().get::<CageRig>(part).unwrap().asset.clone();
+        let texture = asset(&app, &own).texture.clone();
+        assert!(texture.is_some(), "the part has a picture");
+        let materials = app.world().resource::<Assets<ColorMaterial>>();
+        let used = materials.get(&material(&app, part).unwrap()).unwrap();
+        assert_eq!(used.texture, texture, "each part its own picture");
+    }
+}

@@ -8,6 +8,8 @@
 //! body or over the head raises the arm as near as the range allows, rather than swinging it
 //! through the chest and the face. Should a pose still fold (the containment check's
 //! `CageProblem`), the arm backs off toward the animated pose and returns as the poses come clean.
+//! The layered character's arm (`HARMONIC_CAGE_LAYERED=1`) is a part of its own: it turns whole
+//! about the shoulder, through a full circle, in front of the chest.
 
 use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
@@ -98,13 +100,20 @@ impl FixedAim {
 
 /// Sets the feet's and the arm's targets from this frame's animated pose, the ground and the
 /// mouse. In the editor the chains rest (weight 0): the editor owns the pose.
+///
+/// A chain is the child of the rig whose groups it names: the player, or (a layered player) the
+/// part the plugin moved it to; either way its parent's `CagePose` and file hold its groups, and
+/// the player's `Transform` places it.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn drive_limbs(
     mode: Res<State<Mode>>,
     cages: Res<Assets<CageAsset>>,
     fixed: Res<FixedAim>,
     windows: Query<&Window, With<PrimaryWindow>>,
     cameras: Query<(&Camera, &GlobalTransform)>,
-    players: Query<(&CageRig, &CagePose, &Transform), With<Player>>,
+    mut rigs: Query<(&CageRig, &mut CagePose), Without<CageIk>>,
+    bodies: Query<&Transform, (With<Player>, Without<CageIk>)>,
+    parts: Query<&CagePart>,
     mut feet: Query<
         (&Foot, &ChildOf, &mut Transform, &mut CageIk),
         (Without<Player>, Without<Aim>),
@@ -115,8 +124,13 @@ pub(super) fn drive_limbs(
     >,
 ) {
     let playing = *mode.get() == Mode::Play;
+    // The player a chain's parent belongs to: itself, or the character of the part it is.
+    let player_of = |e: Entity| parts.get(e).map_or(e, |p| p.character);
     for (foot, child_of, mut target, mut chain) in &mut feet {
-        let Ok((rig, pose, body)) = players.get(child_of.parent()) else {
+        let Ok(body) = bodies.get(player_of(child_of.parent())) else {
+            continue;
+        };
+        let Ok((rig, pose)) = rigs.get(child_of.parent()) else {
             continue;
         };
         let Some(group) = cages
@@ -142,7 +156,7 @@ pub(super) fn drive_limbs(
         camera.viewport_to_world_2d(at, pointer).ok()
     });
     for (child_of, aim, mut target, mut chain) in &mut aims {
-        let Ok((_, _, body)) = players.get(child_of.parent()) else {
+        let Ok(body) = bodies.get(player_of(child_of.parent())) else {
             continue;
         };
         let aimed = cursor
@@ -152,6 +166,47 @@ pub(super) fn drive_limbs(
             target.translation = local.extend(0.0);
         }
         chain.weight = if aimed.is_some() { aim.reach } else { 0.0 };
+        // A layered player's arm is a part of its own on the shoulder's socket: the game turns
+        // that part rigidly instead (the chain bends its cage, which folds past a right angle).
+        let arm = child_of.parent();
+        if !parts.contains(arm) {
+            continue;
+        }
+        chain.weight = 0.0;
+        let Some(local) = aimed.filter(|p| p.is_finite()) else {
+            continue;
+        };
+        let Ok((rig, mut pose)) = rigs.get_mut(arm) else {
+            continue;
+        };
+        let Some(asset) = cages.get(&rig.asset) else {
+            continue;
+        };
+        turn_arm(asset, &mut pose.0, local, aim.reach);
+    }
+}
+
+/// The layered character's arm turned about its shoulder so that its hand points at `target`
+/// (the player's space), `reach` of the way from the clip's pose: the whole part turns, rigidly,
+/// so it can swing a full circle, across the chest too, without folding anything.
+pub fn turn_arm(asset: &CageAsset, pose: &mut [Vec2], target: Vec2, reach: f32) {
+    let (Some(shoulder), Some(hand)) = (
+        asset.rigging.groups.get("shoulder_l"),
+        asset.rigging.groups.get("hand_l"),
+    ) else {
+        return;
+    };
+    // The shoulder joint: the middle of the shoulder group, in the pose the clip gave.
+    let pivot = centroid(pose, shoulder);
+    let now = centroid(pose, hand) - pivot;
+    let wanted = target - pivot;
+    if now.length_squared() < 1e-6 || wanted.length_squared() < 1e-6 {
+        return;
+    }
+    let turn = now.angle_to(wanted) * reach.clamp(0.0, 1.0);
+    let rotation = Vec2::from_angle(turn);
+    for p in pose.iter_mut() {
+        *p = pivot + rotation.rotate(*p - pivot);
     }
 }
 

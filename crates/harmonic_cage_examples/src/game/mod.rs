@@ -21,7 +21,7 @@ use crate::Mode;
 // Re-exported from the crate root (where the editor reads them too), at their old paths.
 pub use crate::{CHARACTER, Player};
 pub use level::{GROUND, HILL, ground_at};
-pub use limbs::{ARM_RANGE, arm_aim};
+pub use limbs::{ARM_RANGE, arm_aim, turn_arm};
 
 /// Level, player, flag, crowd and help.
 pub struct GamePlugin {
@@ -81,14 +81,15 @@ fn spawn_player(
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<ColorMaterial>>,
 ) {
-    let graph: Handle<AnimationGraph> = server.load(format!("{CHARACTER}#Graph"));
+    let file = crate::player_file();
+    let graph: Handle<AnimationGraph> = server.load(format!("{file}#Graph"));
     let player = commands
         .spawn((
             Name::new("player"),
             Player,
             Motion::default(),
             RigTexture::default(),
-            CageRig::new(server.load(CHARACTER)),
+            CageRig::new(server.load(file)),
             AnimationPlayer::default(),
             AnimationGraphHandle(graph),
             AnimationTransitions::new(),
@@ -262,6 +263,8 @@ fn help(mut contexts: EguiContexts, mode: Res<State<Mode>>) -> Result {
         .show(ctx, |ui| {
             let text = if *mode.get() == Mode::Edit {
                 "Editor: drag cage vertices · [ ] select · arrows nudge (Shift: more) · R reset pose · Tab: back to the game"
+            } else if crate::layered() {
+                "Left/Right or A/D: walk · Space: jump · mouse: swing the arm (a part of its own: all the way round)"
             } else {
                 "Left/Right or A/D: walk · Space: jump · mouse: aim the arm · Tab: rigging editor"
             };

@@ -1,7 +1,8 @@
 //! The game's aiming arm, headless: the pointer anywhere (a full circle around the shoulder, at
 //! several distances, the character at rest and through its clips) raises no `CageProblem`:
 //! the arm's limits keep it on its own side of the body instead of folding it across the chest
-//! and the face. Without the limits the same sweep folds the cage (the sweep can fail).
+//! and the face. Without the limits the same sweep folds the cage (the sweep can fail). The
+//! layered character's arm, a part of its own, swings the full circle with no limit at all.
 
 use bevy::prelude::*;
 use bevy_harmonic_cage::prelude::*;
@@ -123,4 +124,127 @@ fn without_its_limits_the_same_sweep_folds_the_cage() {
     let mut wide = arm_aim();
     wide.limits = Some(JointLimits::Aim(-3.1, 3.1));
     assert!(!sweep(wide, None).is_empty());
+}
+
+/// Where the layered sweep points the arm, in the player's space.
+#[derive(Resource)]
+struct Target(Vec2);
+
+/// The game's aim for the layered character, as `drive_limbs` does it: the arm part turned whole
+/// about its shoulder toward the target, after the clip's pose is written.
+fn aim_layered_arm(
+    target: Res<Target>,
+    cages: Res<Assets<CageAsset>>,
+    mut parts: Query<(&CagePart, &CageRig, &mut CagePose)>,
+) {
+    for (part, rig, mut pose) in &mut parts {
+        if part.name != "arm_l" {
+            continue;
+        }
+        if let Some(asset) = cages.get(&rig.asset) {
+            harmonic_cage_examples::game::turn_arm(asset, &mut pose.0, target.0, 1.0);
+        }
+    }
+}
+
+/// The layered character's arm (a part of its own on the shoulder's socket), swung by the game's
+/// own aim through a full circle at two distances, at rest and at six times of every clip: no
+/// `CageProblem` of any stage on any part (its pose, or a part leaving its parent), and the hand
+/// points where it was sent.
+#[test]
+fn the_layered_characters_arm_swings_a_full_circle_and_folds_nothing() {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        AssetPlugin {
+            file_path: concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets").into(),
+            watch_for_changes_override: Some(false),
+            ..default()
+        },
+        bevy::mesh::MeshPlugin,
+        bevy::animation::AnimationPlugin,
+        bevy::transform::TransformPlugin,
+        HarmonicCagePlugins,
+    ))
+    .init_resource::<Problems>()
+    .insert_resource(Target(Vec2::ZERO))
+    .add_systems(
+        Last,
+        |mut r: MessageReader<CageProblem>, mut seen: ResMut<Problems>| {
+            seen.0
+                .extend(r.read().filter(|p| p.stage != ProblemStage::Bind).cloned());
+        },
+    )
+    .add_systems(PostUpdate, aim_layered_arm.in_set(CageSystems::Pose));
+    let handle: Handle<CageAsset> = app
+        .world()
+        .resource::<AssetServer>()
+        .load(harmonic_cage_examples::LAYERED_CHARACTER);
+    let mut player = ClipPlayer::new("idle");
+    player.playing = false;
+    let rig = app
+        .world_mut()
+        .spawn((CageRig::new(handle.clone()), SpringsOff, player))
+        .id();
+    for _ in 0..3000 {
+        app.update();
+        if app.world().get::<RigStatus>(rig) == Some(&RigStatus::Ready) {
+            break;
+        }
+        std::thread::yield_now();
+    }
+    assert_eq!(app.world().get::<RigStatus>(rig), Some(&RigStatus::Ready));
+    let arm = app.world().get::<CageCharacter>(rig).unwrap().parts[1];
+    let (groups, shoulder) = {
+        let own = app.world().get::<CageRig>(arm).unwrap().asset.clone();
+        let assets = app.world().resource::<Assets<CageAsset>>();
+        let asset = assets.get(&own).unwrap();
+        let rest = asset.rest_pose();
+        let group = |name: &str| asset.rigging.groups[name].clone();
+        let shoulder = group("shoulder_l");
+        let at = shoulder.iter().map(|&v| rest[v]).sum::<Vec2>() / shoulder.len() as f32;
+        ((group("shoulder_l"), group("hand_l")), at)
+    };
+    let centroid = |pose: &[Vec2], group: &[usize]| {
+        group.iter().map(|&v| pose[v]).sum::<Vec2>() / group.len() as f32
+    };
+    let mut swept = 0;
+    for clip in ["idle", "walk", "jump"] {
+        let duration = {
+            let assets = app.world().resource::<Assets<CageAsset>>();
+            assets.get(&handle).unwrap().clips[clip].duration()
+        };
+        for i in 0..6 {
+            {
+                let mut player = app.world_mut().get_mut::<ClipPlayer>(rig).unwrap();
+                player.clip = clip.into();
+                player.time = duration * (i as f32 + 0.5) / 6.0;
+            }
+            for radius in [30.0, 600.0] {
+                for k in 0..144 {
+                    let direction = Vec2::from_angle(k as f32 * std::f32::consts::TAU / 144.0);
+                    app.world_mut().resource_mut::<Target>().0 = shoulder + direction * radius;
+                    app.update();
+                    let problems =
+                        std::mem::take(&mut app.world_mut().resource_mut::<Problems>().0);
+                    assert!(
+                        problems.is_empty(),
+                        "`{clip}` #{i}, radius {radius}, {} degrees: {:?}",
+                        k as f32 * 2.5,
+                        problems[0]
+                    );
+                    // The hand points the way it was sent (in the arm's own pose).
+                    let pose = &app.world().get::<CagePose>(arm).unwrap().0;
+                    let pointing = centroid(pose, &groups.1) - centroid(pose, &groups.0);
+                    assert!(
+                        pointing.normalize().dot(direction) > 0.99,
+                        "`{clip}` #{i}, {} degrees: the hand points {pointing}",
+                        k as f32 * 2.5
+                    );
+                    swept += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(swept, 3 * 6 * 2 * 144);
 }

@@ -304,3 +304,30 @@ fn the_pointer_in_the_middle_of_the_window_folds_nothing() {
         "{inside} of {all} shirt pixels"
     );
 }
+
+/// The layered character (`HARMONIC_CAGE_LAYERED=1`) aiming right of itself at chest height: its
+/// left arm, a part of its own in front of the body, lies across the chest (skin and sleeve where
+/// the one-part character shows its shirt), the face and the shirt below the arm whole, and no
+/// pose problem in any part.
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_layered_characters_arm_crosses_the_chest() {
+    assert_eq!(pose_problems("layered"), 0, "a part's pose folded");
+    let layered = Picture::load("layered.png");
+    let game = Picture::load("game.png");
+    // The upper chest right of the middle (local x 10 to 40, y 52 to 68).
+    let (xs, ys) = ((350, 380), (394, 410));
+    let arm = layered.count(xs, ys, SKIN, 30);
+    let before = game.count(xs, ys, SKIN, 30);
+    assert!(
+        arm > 120 && before < 20,
+        "skin across the chest: {arm} (one-part game: {before})"
+    );
+    let face = layered.count((330, 350), (355, 372), SKIN, 30);
+    assert!(face > 20 * 17 / 2, "face: {face} skin pixels");
+    let belly = layered.count((320, 360), (425, 452), SHIRT, 30);
+    assert!(
+        belly > 40 * 27 * 7 / 10,
+        "shirt under the arm: {belly} pixels"
+    );
+}

@@ -86,7 +86,8 @@ pub(super) fn rig_file() -> CageFile {
     let arm_groups = BTreeMap::from([
         ("arm_l".to_string(), vec![1, 2, 3]),
         ("hand_l".to_string(), vec![2, 3]),
-        ("shoulder_l".to_string(), vec![0, 1]),
+        // Its middle is the shoulder joint, what the game turns the arm about.
+        ("shoulder_l".to_string(), vec![0, 1, 4]),
     ]);
     let clips = |pose: fn(Joints) -> Vec<(f32, f32)>| {
         motions()
