@@ -310,6 +310,25 @@ pub struct KeySpec {
 }
 
 impl CageFile {
+    /// A layered file of `parts` (back to front), at the current format version: what a file
+    /// with parts holds, nothing else.
+    pub fn parted(parts: Vec<PartSpec>) -> Self {
+        Self {
+            version: crate::FORMAT_VERSION,
+            cage: Vec::new(),
+            mesh: None,
+            sprite: None,
+            texture: None,
+            solver: Default::default(),
+            outside: Default::default(),
+            clips: Default::default(),
+            groups: Default::default(),
+            sockets: Default::default(),
+            springs: Default::default(),
+            parts,
+        }
+    }
+
     /// The image the file refers to (sprite image or texture), relative to the file.
     pub fn image(&self) -> Option<&str> {
         self.sprite

@@ -8,8 +8,8 @@ use std::path::Path;
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::{
-    BakeError, BindSettings, Binding, Cage, HarmonicSolver, Problem, Resolution, RigError,
-    bake_key, bind, read_baked,
+    BakeError, BindSettings, Binding, Cage, HarmonicSolver, PoseCheck, Problem, Resolution,
+    RigError, bake_key, bind, read_baked,
 };
 
 use crate::check::check_settings;
@@ -218,6 +218,13 @@ impl Rig {
         }
         points.extend(self.carried.iter().map(|p| p.as_dvec2()));
         points
+    }
+
+    /// The per-frame check of this rig's posed mesh (`PoseCheck::new` on its rest mesh): what
+    /// `render` and a test of poses check each pose with.
+    pub fn pose_check(&self) -> PoseCheck {
+        let rest: Vec<DVec2> = self.positions.iter().map(|p| p.as_dvec2()).collect();
+        PoseCheck::new(&rest, &self.triangles)
     }
 
     /// Solves (or evaluates) the binding the file asks for: the mesh's rows only (see

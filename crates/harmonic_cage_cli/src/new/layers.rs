@@ -133,18 +133,5 @@ pub fn parted(
             );
         }
     }
-    Ok(CageFile {
-        version: harmonic_cage_rig::FORMAT_VERSION,
-        cage: Vec::new(),
-        mesh: None,
-        sprite: None,
-        texture: None,
-        solver: Default::default(),
-        outside: Default::default(),
-        clips: Default::default(),
-        groups: Default::default(),
-        sockets: Default::default(),
-        springs: Default::default(),
-        parts: specs,
-    })
+    Ok(CageFile::parted(specs))
 }

@@ -5,7 +5,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use glam::DVec2;
 use harmonic_cage::{PoseCheck, Problem};
 use harmonic_cage_rig::{Character, Limits, PartRows, Rig, check_png, quoted, sibling};
 use tiny_skia::{Color, Pixmap};
@@ -163,14 +162,7 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         .map(|p| texture(&p.rig, &file, &limits))
         .collect::<Result<Vec<_>, _>>()?;
     // Each part's pose check, as the game's per-frame check makes it (the rest mesh).
-    let checks: Vec<PoseCheck> = character
-        .parts
-        .iter()
-        .map(|p| {
-            let rest: Vec<DVec2> = p.rig.positions.iter().map(|q| q.as_dvec2()).collect();
-            PoseCheck::new(&rest, &p.rig.triangles)
-        })
-        .collect();
+    let checks: Vec<PoseCheck> = character.parts.iter().map(|p| p.rig.pose_check()).collect();
     for (frame, (t, cages, posed)) in scenes.iter().enumerate() {
         let faults: Vec<Vec<Problem>> = checks
             .iter()

@@ -22,10 +22,9 @@ fn count(mut reader: MessageReader<CageProblem>, mut seen: ResMut<Problems>) {
     );
 }
 
-/// The pose problems over the sweep (clip time, pointer distance and angle in degrees, the first
-/// problem), with the arm set up as `chain`, for the clip `clip` at six times through it (none:
-/// the rest pose).
-fn sweep(chain: CageIk, clip: Option<&str>) -> Vec<(f32, f32, f32, String)> {
+/// A headless app of the plugins the sweeps need, reading the workspace's assets, with an empty
+/// [`Problems`].
+fn headless_app() -> App {
     let mut app = App::new();
     app.add_plugins((
         MinimalPlugins,
@@ -39,16 +38,21 @@ fn sweep(chain: CageIk, clip: Option<&str>) -> Vec<(f32, f32, f32, String)> {
         bevy::transform::TransformPlugin,
         HarmonicCagePlugins,
     ))
-    .init_resource::<Problems>()
-    .add_systems(Last, count);
-    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load(CHARACTER);
-    let mut player = ClipPlayer::new(clip.unwrap_or("idle"));
-    player.playing = false;
+    .init_resource::<Problems>();
+    app
+}
+
+/// `file` spawned as a rig with its springs off (and, with `clip`, a paused `ClipPlayer` on it),
+/// the app run until it is ready.
+fn ready_rig(app: &mut App, file: &'static str, clip: Option<&str>) -> (Handle<CageAsset>, Entity) {
+    let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load(file);
     let rig = app
         .world_mut()
         .spawn((CageRig::new(handle.clone()), SpringsOff))
         .id();
-    if clip.is_some() {
+    if let Some(clip) = clip {
+        let mut player = ClipPlayer::new(clip);
+        player.playing = false;
         app.world_mut().entity_mut(rig).insert(player);
     }
     for _ in 0..3000 {
@@ -59,6 +63,16 @@ fn sweep(chain: CageIk, clip: Option<&str>) -> Vec<(f32, f32, f32, String)> {
         std::thread::yield_now();
     }
     assert_eq!(app.world().get::<RigStatus>(rig), Some(&RigStatus::Ready));
+    (handle, rig)
+}
+
+/// The pose problems over the sweep (clip time, pointer distance and angle in degrees, the first
+/// problem), with the arm set up as `chain`, for the clip `clip` at six times through it (none:
+/// the rest pose).
+fn sweep(chain: CageIk, clip: Option<&str>) -> Vec<(f32, f32, f32, String)> {
+    let mut app = headless_app();
+    app.add_systems(Last, count);
+    let (handle, rig) = ready_rig(&mut app, CHARACTER, clip);
     let aim = app.world_mut().spawn((chain, ChildOf(rig))).id();
     app.update();
     let shoulder = {
@@ -153,47 +167,21 @@ fn aim_layered_arm(
 /// points where it was sent.
 #[test]
 fn the_layered_characters_arm_swings_a_full_circle_and_folds_nothing() {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        AssetPlugin {
-            file_path: concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets").into(),
-            watch_for_changes_override: Some(false),
-            ..default()
-        },
-        bevy::mesh::MeshPlugin,
-        bevy::animation::AnimationPlugin,
-        bevy::transform::TransformPlugin,
-        HarmonicCagePlugins,
-    ))
-    .init_resource::<Problems>()
-    .insert_resource(Target(Vec2::ZERO))
-    .add_systems(
-        Last,
-        |mut r: MessageReader<CageProblem>, mut seen: ResMut<Problems>| {
-            seen.0
-                .extend(r.read().filter(|p| p.stage != ProblemStage::Bind).cloned());
-        },
-    )
-    .add_systems(PostUpdate, aim_layered_arm.in_set(CageSystems::Pose));
-    let handle: Handle<CageAsset> = app
-        .world()
-        .resource::<AssetServer>()
-        .load(harmonic_cage_examples::LAYERED_CHARACTER);
-    let mut player = ClipPlayer::new("idle");
-    player.playing = false;
-    let rig = app
-        .world_mut()
-        .spawn((CageRig::new(handle.clone()), SpringsOff, player))
-        .id();
-    for _ in 0..3000 {
-        app.update();
-        if app.world().get::<RigStatus>(rig) == Some(&RigStatus::Ready) {
-            break;
-        }
-        std::thread::yield_now();
-    }
-    assert_eq!(app.world().get::<RigStatus>(rig), Some(&RigStatus::Ready));
+    let mut app = headless_app();
+    app.insert_resource(Target(Vec2::ZERO))
+        .add_systems(
+            Last,
+            |mut r: MessageReader<CageProblem>, mut seen: ResMut<Problems>| {
+                seen.0
+                    .extend(r.read().filter(|p| p.stage != ProblemStage::Bind).cloned());
+            },
+        )
+        .add_systems(PostUpdate, aim_layered_arm.in_set(CageSystems::Pose));
+    let (handle, rig) = ready_rig(
+        &mut app,
+        harmonic_cage_examples::LAYERED_CHARACTER,
+        Some("idle"),
+    );
     let arm = app.world().get::<CageCharacter>(rig).unwrap().parts[1];
     let (groups, shoulder) = {
         let own = app.world().get::<CageRig>(arm).unwrap().asset.clone();

@@ -4,7 +4,7 @@
 //! not move with it (the one-part character's arm, in the body's cage, folds it past its limits:
 //! `harmonic_cage_examples`' arm sweep shows that).
 
-use glam::{DVec2, Vec2};
+use glam::Vec2;
 use harmonic_cage::PoseCheck;
 use harmonic_cage_rig::{Character, Limits};
 
@@ -18,14 +18,7 @@ fn the_layered_characters_arm_swings_a_full_circle_without_a_fold() {
     let names: Vec<&str> = character.parts.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["body", "arm_l"]);
     let rows = character.bind().unwrap();
-    let checks: Vec<PoseCheck> = character
-        .parts
-        .iter()
-        .map(|p| {
-            let rest: Vec<DVec2> = p.rig.positions.iter().map(|q| q.as_dvec2()).collect();
-            PoseCheck::new(&rest, &p.rig.triangles)
-        })
-        .collect();
+    let checks: Vec<PoseCheck> = character.parts.iter().map(|p| p.rig.pose_check()).collect();
     // The arm turns about its socket, where the body holds it.
     let pivot = {
         let socket = &character.parts[0].rig.rigging.sockets["arm_l_root"];

@@ -7,9 +7,9 @@
 use std::collections::BTreeMap;
 
 use glam::Vec2;
-use harmonic_cage_rig::{Attach, CageFile, PartSpec, SocketSpec, SolverSpec, SpriteSpec};
+use harmonic_cage_rig::{Attach, CageFile, PartSpec, SocketSpec, SolverSpec};
 
-use super::{HEIGHT, Joints, LEFT_SHOULDER, WIDTH, clip, groups, motions, pose, rotate, socket};
+use super::{Joints, LEFT_SHOULDER, clips, groups, pose, rotate, socket, springs, sprite};
 
 /// The body's shoulder corner, where the arm's lobe was: its place in the body's cage (after the
 /// neck, vertex 2) keeps the side straight down to the hip.
@@ -58,17 +58,6 @@ fn arm_pose(j: Joints) -> Vec<(f32, f32)> {
         .collect()
 }
 
-fn sprite(image: &str) -> Option<SpriteSpec> {
-    Some(SpriteSpec {
-        image: image.into(),
-        size: (WIDTH as f32, HEIGHT as f32),
-        center: (0.0, 0.0),
-        spacing: 3.0,
-        threshold: 0.5,
-        rect: None,
-    })
-}
-
 /// The layered file: the body, then the arm in front of it.
 pub(super) fn rig_file() -> CageFile {
     // The one-part groups, split: the left arm's go to the arm, the others to the body.
@@ -89,12 +78,6 @@ pub(super) fn rig_file() -> CageFile {
         // Its middle is the shoulder joint, what the game turns the arm about.
         ("shoulder_l".to_string(), vec![0, 1, 4]),
     ]);
-    let clips = |pose: fn(Joints) -> Vec<(f32, f32)>| {
-        motions()
-            .into_iter()
-            .map(|(name, looping, keys)| (name.to_string(), clip(looping, keys, pose)))
-            .collect::<BTreeMap<_, _>>()
-    };
     let body = PartSpec {
         name: "body".into(),
         parent: None,
@@ -121,13 +104,7 @@ pub(super) fn rig_file() -> CageFile {
             ("grip_r".to_string(), socket((68.0, -3.0), (1.0, -1.0))),
             ("head_top".to_string(), socket((0.0, 125.0), (0.0, 1.0))),
         ]),
-        springs: BTreeMap::from([(
-            "ponytail".to_string(),
-            harmonic_cage_rig::SpringSpec {
-                stiffness: 150.0,
-                damping: 6.0,
-            },
-        )]),
+        springs: springs(),
     };
     let arm = PartSpec {
         name: "arm_l".into(),
@@ -147,18 +124,5 @@ pub(super) fn rig_file() -> CageFile {
         sockets: BTreeMap::from([("grip_l".to_string(), socket((-68.0, -3.0), (-1.0, -1.0)))]),
         springs: BTreeMap::new(),
     };
-    CageFile {
-        version: harmonic_cage_rig::FORMAT_VERSION,
-        cage: Vec::new(),
-        mesh: None,
-        sprite: None,
-        texture: None,
-        solver: Default::default(),
-        outside: Default::default(),
-        clips: Default::default(),
-        groups: Default::default(),
-        sockets: Default::default(),
-        springs: Default::default(),
-        parts: vec![body, arm],
-    }
+    CageFile::parted(vec![body, arm])
 }

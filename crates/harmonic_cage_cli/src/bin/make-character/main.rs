@@ -504,44 +504,60 @@ fn motions() -> Vec<(&'static str, bool, Vec<(f32, Joints)>)> {
     ]
 }
 
+/// The clips of [`motions`], each key's cage made from its joints by `pose` (the one-part cage's,
+/// or a layered part's).
+fn clips(pose: fn(Joints) -> Vec<(f32, f32)>) -> BTreeMap<String, ClipSpec> {
+    motions()
+        .into_iter()
+        .map(|(name, looping, keys)| (name.to_string(), clip(looping, keys, pose)))
+        .collect()
+}
+
+/// The ponytail's spring: about 2 Hz and lightly damped, it bounces behind a start, a stop or a
+/// jump, and trails a walk (230 units a second) by about ten units (`damping * speed /
+/// stiffness`).
+fn springs() -> BTreeMap<String, harmonic_cage_rig::SpringSpec> {
+    BTreeMap::from([(
+        "ponytail".to_string(),
+        harmonic_cage_rig::SpringSpec {
+            stiffness: 150.0,
+            damping: 6.0,
+        },
+    )])
+}
+
+/// A sprite of `image`, the size of the figure's picture, centred on the origin.
+fn sprite(image: &str) -> Option<SpriteSpec> {
+    Some(SpriteSpec {
+        image: image.into(),
+        size: (WIDTH as f32, HEIGHT as f32),
+        center: (0.0, 0.0),
+        spacing: 3.0,
+        threshold: 0.5,
+        rect: None,
+    })
+}
+
 fn rig_file() -> CageFile {
     CageFile {
         version: harmonic_cage_rig::FORMAT_VERSION,
         cage: CAGE.to_vec(),
         mesh: None,
-        sprite: Some(SpriteSpec {
-            image: "character.png".into(),
-            size: (WIDTH as f32, HEIGHT as f32),
-            center: (0.0, 0.0),
-            spacing: 3.0,
-            threshold: 0.5,
-            rect: None,
-        }),
+        sprite: sprite("character.png"),
         texture: None,
         solver: SolverSpec {
             cells: 128,
             ..SolverSpec::default()
         },
         outside: harmonic_cage::Outside::Error,
-        clips: motions()
-            .into_iter()
-            .map(|(name, looping, keys)| (name.to_string(), clip(looping, keys, pose)))
-            .collect(),
+        clips: clips(pose),
         groups: groups(),
         sockets: BTreeMap::from([
             ("grip_l".to_string(), socket((-68.0, -3.0), (-1.0, -1.0))),
             ("grip_r".to_string(), socket((68.0, -3.0), (1.0, -1.0))),
             ("head_top".to_string(), socket((0.0, 125.0), (0.0, 1.0))),
         ]),
-        // About 2 Hz and lightly damped: it bounces behind a start, a stop or a jump, and trails a
-        // walk (230 units a second) by about ten units (`damping * speed / stiffness`).
-        springs: BTreeMap::from([(
-            "ponytail".to_string(),
-            harmonic_cage_rig::SpringSpec {
-                stiffness: 150.0,
-                damping: 6.0,
-            },
-        )]),
+        springs: springs(),
         parts: Vec::new(),
     }
 }
