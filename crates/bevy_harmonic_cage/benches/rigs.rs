@@ -95,6 +95,7 @@ fn cage_file() -> CageFile {
                 looping: true,
                 keys,
                 order: Vec::new(),
+                attachment: Vec::new(),
             },
         )]),
         // An IK chain's three joints (three neighbouring vertices of the ring) and a sprung pair
@@ -119,6 +120,7 @@ fn cage_file() -> CageFile {
                 damping: 6.0,
             },
         )]),
+        attachments: BTreeMap::new(),
         parts: Vec::new(),
     }
 }

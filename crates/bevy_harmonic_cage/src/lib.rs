@@ -185,6 +185,7 @@
 #![warn(missing_docs)]
 
 mod asset;
+mod attachment;
 mod clip_player;
 mod constrain;
 #[cfg(feature = "debug")]
@@ -206,6 +207,7 @@ mod validate;
 use bevy::app::{PluginGroup, PluginGroupBuilder};
 
 pub use asset::{CageAsset, CageAssetLoader, CageAssetPlugin, CageLoaderSettings, CageParts};
+pub use attachment::{CageSkin, KeyedAttachment};
 pub use clip_player::{CageClipPlugin, ClipPlayer};
 pub use constrain::{
     CageConstrainPlugin, CageHandle, CageIk, JointLimits, SPRING_MOST_STEPS, SPRING_STEP,
@@ -217,8 +219,9 @@ pub use deform::CageDeformPlugin;
 pub use error::CageRigError;
 pub use harmonic_cage;
 pub use harmonic_cage_rig::{
-    self, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits, MeshSpec, Rig, Rigging, Socket,
-    SocketFrame, SocketSpec, SolverSpec, Spring, SpringSpec, SpriteSpec,
+    self, AttachmentKey, AttachmentSpec, CageFile, CageFileError, Clip, ClipSpec, KeySpec, Limits,
+    MeshSpec, Rig, Rigging, Socket, SocketFrame, SocketSpec, SolverSpec, Spring, SpringSpec,
+    SpriteSpec,
 };
 #[cfg(feature = "material")]
 pub use material::{CageMaterialPlugin, RigTexture};
@@ -268,7 +271,7 @@ pub mod prelude {
     pub use crate::RigTexture;
     pub use crate::{
         CageAsset, CageCharacter, CageHandle, CageIk, CagePart, CagePose, CageProblem, CageRig,
-        CageRigError, CageSettings, CageSocket, CageSystems, ClipPlayer, ConstrainedPose,
+        CageRigError, CageSettings, CageSkin, CageSocket, CageSystems, ClipPlayer, ConstrainedPose,
         HarmonicCagePlugins, JointLimits, PosedCage, RigBinding, RigFailed, RigReady, RigStatus,
         RigWarning, SolveStats, SpringsOff, WarningKind,
     };

@@ -179,7 +179,7 @@ const SHORTEST: f32 = 1e-6;
 
 /// The domain of a curve over a clip of `duration` seconds (at least [`SHORTEST`]): the pose's
 /// and the draw order's curves of one clip share it.
-fn clip_domain(duration: f32) -> Interval {
+pub(crate) fn clip_domain(duration: f32) -> Interval {
     Interval::new(0.0, duration.max(SHORTEST)).unwrap_or(Interval::UNIT)
 }
 

@@ -11,6 +11,7 @@ use bevy::prelude::*;
 use harmonic_cage::{Binding, Method, SolverKind};
 
 use crate::asset::CageAsset;
+use crate::attachment::{CageSkin, KeyedAttachment};
 use crate::error::CageRigError;
 use crate::messages;
 use crate::pose::{CagePose, ConstrainedPose, DrawOrder, PosedCage, cage_pose_target};
@@ -46,7 +47,14 @@ impl Plugin for CageRigPlugin {
 /// that target instead.
 #[derive(Component, Reflect, Debug, Clone)]
 #[reflect(Component)]
-#[require(RigStatus, CagePose, ConstrainedPose, PosedCage, AnimationTargetId = cage_pose_target())]
+#[require(
+    RigStatus,
+    CagePose,
+    ConstrainedPose,
+    PosedCage,
+    KeyedAttachment,
+    AnimationTargetId = cage_pose_target()
+)]
 #[component(on_add = animated_by_itself)]
 pub struct CageRig {
     /// The cage file.
@@ -148,6 +156,8 @@ fn register(app: &mut App) {
         .register_type::<ConstrainedPose>()
         .register_type::<PosedCage>()
         .register_type::<DrawOrder>()
+        .register_type::<KeyedAttachment>()
+        .register_type::<CageSkin>()
         .register_type::<RigStatus>()
         .register_type::<RigBinding>();
 }

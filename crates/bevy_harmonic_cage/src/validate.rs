@@ -12,7 +12,7 @@
 use bevy::math::DVec2;
 use bevy::prelude::*;
 use harmonic_cage::{Clearance, Problem, outside_polygon};
-use harmonic_cage_rig::Attachment;
+use harmonic_cage_rig::Mount;
 
 use crate::asset::CageAsset;
 use crate::parts::CageCharacter;
@@ -108,7 +108,7 @@ fn check_carried_parts(
             continue;
         }
         for (k, part) in character.parts.iter().enumerate() {
-            let (Some(p), Attachment::Field { .. }) = (part.parent, &part.attachment) else {
+            let (Some(p), Mount::Field { .. }) = (part.parent, &part.mount) else {
                 continue;
             };
             let (Ok(own), Ok(parent)) =

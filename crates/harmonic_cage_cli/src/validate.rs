@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use harmonic_cage::{Outside, human_bytes};
 use harmonic_cage_rig::{
-    AlphaMask, CageFileError, Character, Limits, Rig, SpriteError, parse_bytes, quoted, sibling,
+    AlphaMask, CageFileError, Character, Limits, Masks, Rig, SpriteError, parse_bytes, quoted,
+    sibling,
 };
 
 /// What one file's check found.
@@ -66,9 +67,9 @@ pub fn check(path: &PathBuf, memory_budget: u64) -> (Verdict, Vec<String>) {
             .map(|p| std::mem::replace(&mut p.outside, Outside::Extrapolate))
             .collect()
     };
-    let mut masks = Vec::new();
-    let labels: Vec<(String, Option<&harmonic_cage_rig::SpriteSpec>)> = if parsed.parts.is_empty() {
-        vec![(name.clone(), parsed.sprite.as_ref())]
+    // Each part's pictures, read here so an unreadable one is its own verdict.
+    let parts: Vec<(String, harmonic_cage_rig::CageFile)> = if parsed.parts.is_empty() {
+        vec![(name.clone(), parsed.clone())]
     } else {
         parsed
             .parts
@@ -76,39 +77,51 @@ pub fn check(path: &PathBuf, memory_budget: u64) -> (Verdict, Vec<String>) {
             .map(|p| {
                 (
                     format!("{name}: part {}", quoted(&p.name)),
-                    p.sprite.as_ref(),
+                    p.to_file(parsed.version),
                 )
             })
             .collect()
     };
-    for (label, sprite) in &labels {
-        let Some(sprite) = sprite else {
-            masks.push(None);
-            continue;
-        };
-        let image = sibling(&name, &sprite.image);
-        let bytes = match std::fs::read(&image) {
-            Ok(bytes) => bytes,
-            Err(e) => {
-                return (
-                    Verdict::Unreadable,
-                    vec![format!("{label}: sprite `{image}`: {e}")],
-                );
-            }
-        };
-        match AlphaMask::from_png(&bytes, &limits) {
-            Ok(mask) => masks.push(Some(mask)),
-            Err(source) => {
-                let e = CageFileError::Sprite {
-                    file: label.clone(),
-                    image: sprite.image.clone(),
-                    source,
+    let mut masks = Vec::with_capacity(parts.len());
+    for (label, part) in &parts {
+        let mut part_masks = Masks::default();
+        if let Some(sprite) = &part.sprite {
+            let images = std::iter::once((None, &sprite.image)).chain(
+                part.attachments
+                    .iter()
+                    .filter_map(|(n, a)| a.image.as_ref().map(|i| (Some(n), i))),
+            );
+            for (attachment, image_name) in images {
+                let image = sibling(&name, image_name);
+                let bytes = match std::fs::read(&image) {
+                    Ok(bytes) => bytes,
+                    Err(e) => {
+                        return (
+                            Verdict::Unreadable,
+                            vec![format!("{label}: sprite `{image}`: {e}")],
+                        );
+                    }
                 };
-                return (verdict_of(&e), vec![e.to_string()]);
+                match AlphaMask::from_png(&bytes, &limits) {
+                    Ok(mask) => match attachment {
+                        None => part_masks.sprite = Some(mask),
+                        Some(n) => {
+                            part_masks.attachments.insert(n.clone(), mask);
+                        }
+                    },
+                    Err(source) => {
+                        let e = CageFileError::Sprite {
+                            file: label.clone(),
+                            image: image_name.clone(),
+                            source,
+                        };
+                        return (verdict_of(&e), vec![e.to_string()]);
+                    }
+                }
             }
         }
+        masks.push(part_masks);
     }
-    let masks: Vec<Option<&AlphaMask>> = masks.iter().map(Option::as_ref).collect();
     let mut character = match Character::from_file_with_masks(&name, parsed, &masks, &limits) {
         Ok(character) => character,
         Err(e) => return (verdict_of(&e), vec![e.to_string()]),

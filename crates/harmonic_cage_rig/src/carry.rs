@@ -8,7 +8,7 @@
 use glam::{Mat2, Vec2};
 use harmonic_cage::DeformError;
 
-use crate::character::{Attachment, Character, PartRows};
+use crate::character::{Character, Mount, PartRows};
 use crate::rigging::Socket;
 
 impl Character {
@@ -107,9 +107,9 @@ impl Character {
                 got: parent_points.len(),
             });
         }
-        match &part.attachment {
-            Attachment::Root => cage.extend_from_slice(own),
-            Attachment::Field { frames, first } => {
+        match &part.mount {
+            Mount::Root => cage.extend_from_slice(own),
+            Mount::Field { frames, first } => {
                 let carried = &parent_points[sockets..];
                 let rest = part.rig.cage.vertices();
                 cage.extend(frames.iter().enumerate().map(|(v, frame)| {
@@ -118,13 +118,13 @@ impl Character {
                     local_map(frame, d, own[v] - rest[v].as_vec2())
                 }));
             }
-            Attachment::Socket { index, scaled, .. } => {
+            Mount::Socket { index, scaled, .. } => {
                 let socket = parent
                     .rigging
                     .sockets
                     .values()
                     .nth(*index)
-                    .expect("an attachment's socket index is checked at load");
+                    .expect("a mount's socket index is checked at load");
                 let d = [
                     parent_points[3 * index],
                     parent_points[3 * index + 1],

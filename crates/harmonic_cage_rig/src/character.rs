@@ -9,6 +9,7 @@ use std::path::Path;
 use glam::Vec2;
 use harmonic_cage::{BOUNDARY_TOLERANCE, BakeError, Binding, Location, RigError};
 
+use crate::attachment::Masks;
 use crate::error::CageFileError;
 use crate::file::{Attach, CageFile, SolverSpec};
 use crate::limits::Limits;
@@ -17,7 +18,6 @@ use crate::parse::parse_bytes;
 use crate::paths::baked_path;
 use crate::rig::{Rig, read_images};
 use crate::rigging::{MAX_NAME_LENGTH, SOCKET_REACH, Socket};
-use crate::sprite::AlphaMask;
 
 /// The name of the only part of a file without `parts`.
 pub const MAIN_PART: &str = "main";
@@ -47,12 +47,12 @@ pub struct Part {
     /// The part that carries it (an index into [`Character::parts`]).
     pub parent: Option<usize>,
     /// How the parent carries it.
-    pub attachment: Attachment,
+    pub mount: Mount,
 }
 
 /// How a part follows its parent, resolved against the parent's rig.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Attachment {
+pub enum Mount {
     /// Not carried: the part's own pose is its cage.
     Root,
     /// Through the parent's field: one frame per cage vertex of the part, bound in the parent's
@@ -89,25 +89,25 @@ impl Character {
         for (label, file) in &files {
             masks.push(read_images(&name, label, file, limits)?);
         }
-        let masks: Vec<Option<&AlphaMask>> = masks.iter().map(Option::as_ref).collect();
         Self::from_file_with_masks(&name, parsed, &masks, limits)
     }
 
-    /// Validates a parsed file: each part as a one-part file is validated (its sprite's alpha
-    /// in `masks`, one entry per part in the file's order, decoded by the caller), then the
+    /// Validates a parsed file: each part as a one-part file is validated (its sprite's and
+    /// its attachments' alpha in `masks`, one entry per part in the file's order, decoded by the caller), then the
     /// parts together: names unique (parts, and groups and sockets across every part), each
-    /// parent named and no part its own ancestor, a socket attachment naming a socket of the
-    /// parent, a field attachment's cage inside the parent's rest cage.
+    /// parent named and no part its own ancestor, a socket mount naming a socket of the
+    /// parent, a field mount's cage inside the parent's rest cage.
     pub fn from_file_with_masks(
         file: &str,
         parsed: CageFile,
-        masks: &[Option<&AlphaMask>],
+        masks: &[Masks],
         limits: &Limits,
     ) -> Result<Self, CageFileError> {
         let files = part_files(file, &parsed, limits)?;
         let mut parts = Vec::with_capacity(files.len());
         for (k, (label, part_file)) in files.into_iter().enumerate() {
-            let mask = masks.get(k).copied().flatten();
+            let none = Masks::default();
+            let mask = masks.get(k).unwrap_or(&none);
             let parted = !parsed.parts.is_empty();
             let rig = Rig::validate(&label, part_file, mask, limits, parted)?;
             let name = parsed
@@ -118,7 +118,7 @@ impl Character {
                 name,
                 rig,
                 parent: None,
-                attachment: Attachment::Root,
+                mount: Mount::Root,
             });
         }
         let part_error = |part: &str, problem: String| CageFileError::Part {
@@ -161,14 +161,14 @@ impl Character {
         })?;
         for (k, spec) in parsed.parts.iter().enumerate() {
             let Some(p) = parts[k].parent else { continue };
-            let attachment = attach(&parts[p], &parts[k], &spec.attach)
+            let mount = attach(&parts[p], &parts[k], &spec.attach)
                 .map_err(|problem| part_error(&spec.name, problem))?;
-            if let Attachment::Field { frames, first } = &attachment {
+            if let Mount::Field { frames, first } = &mount {
                 let carried = &mut parts[p].rig.carried;
                 debug_assert_eq!(*first, carried.len());
                 carried.extend(frames.iter().flat_map(Socket::frame_points));
             }
-            parts[k].attachment = attachment;
+            parts[k].mount = mount;
         }
         Ok(Self {
             name: file.to_string(),
@@ -347,11 +347,11 @@ fn unique_names(parts: &[Part]) -> Result<(), (String, String)> {
 
 /// How `parent` carries `child`, checked: a socket the parent has, or the child's rest cage
 /// strictly inside the parent's (each vertex given a frame with room inside).
-fn attach(parent: &Part, child: &Part, how: &Attach) -> Result<Attachment, String> {
+fn attach(parent: &Part, child: &Part, how: &Attach) -> Result<Mount, String> {
     let socket = |name: &String, scaled: bool| {
         let sockets = &parent.rig.rigging.sockets;
         match sockets.keys().position(|s| s == name) {
-            Some(index) => Ok(Attachment::Socket {
+            Some(index) => Ok(Mount::Socket {
                 name: name.clone(),
                 index,
                 scaled,
@@ -405,7 +405,7 @@ fn attach(parent: &Part, child: &Part, how: &Attach) -> Result<Attachment, Strin
                     reach: (SOCKET_REACH * cage.diagonal()).min(0.5 * room) as f32,
                 });
             }
-            Ok(Attachment::Field {
+            Ok(Mount::Field {
                 frames,
                 first: parent.rig.carried.len(),
             })

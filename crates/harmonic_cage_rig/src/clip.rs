@@ -17,6 +17,9 @@ pub struct Clip {
     pub keys: Vec<(f32, Vec<Vec2>)>,
     /// `(time, order)` draw-order keys of a part, in non-decreasing time (empty for most clips).
     pub order: Vec<(f32, f32)>,
+    /// `(time, attachment)` keys in non-decreasing time: which picture the sprite shows from
+    /// then on (`None`: its own). Empty for most clips.
+    pub attachment: Vec<(f32, Option<String>)>,
 }
 
 impl Clip {
@@ -50,6 +53,15 @@ impl Clip {
         let t = self.local_time(t);
         let next = self.order.partition_point(|k| k.0 <= t);
         next.checked_sub(1).map(|k| self.order[k].1)
+    }
+
+    /// Which picture the clip keys at time `t`: `None` before its first attachment key (or
+    /// without any: the game's choice, a skin, stands), `Some(None)` for the sprite's own
+    /// picture, `Some(Some(name))` for an attachment. Stepped, like the draw order.
+    pub fn attachment_at(&self, t: f32) -> Option<Option<&str>> {
+        let t = self.local_time(t);
+        let next = self.attachment.partition_point(|k| k.0 <= t);
+        next.checked_sub(1).map(|k| self.attachment[k].1.as_deref())
     }
 
     /// [`Clip::sample`], appended to `out` (an animation evaluator's stack of poses).
@@ -139,12 +151,32 @@ pub(crate) fn clips(
                 }
                 order.push((key.time, key.order));
             }
+            let mut attachment: Vec<(f32, Option<String>)> =
+                Vec::with_capacity(spec.attachment.len());
+            for (k, key) in spec.attachment.iter().enumerate() {
+                if !key.time.is_finite() || attachment.last().is_some_and(|(t, _)| key.time < *t) {
+                    return Err(fail(format!(
+                        "attachment key {k} time {} is not finite and increasing",
+                        key.time
+                    )));
+                }
+                attachment.push((key.time, key.name.clone()));
+            }
+            crate::attachment::check_names(
+                parsed,
+                spec.attachment
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, key)| key.name.as_deref().map(|n| (k, n))),
+            )
+            .map_err(fail)?;
             Ok((
                 clip.clone(),
                 Clip {
                     looping: spec.looping,
                     keys,
                     order,
+                    attachment,
                 },
             ))
         })

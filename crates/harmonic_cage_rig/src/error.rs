@@ -137,6 +137,17 @@ pub enum CageFileError {
         /// Which setting refuses it.
         why: String,
     },
+    /// An attachment (another picture the sprite may show) is malformed: no sprite to show it
+    /// in, a picture of another size, a `rect` outside its image.
+    #[error("{file}: attachment {}: {problem}", crate::names::quoted(attachment))]
+    Attachment {
+        /// The cage file.
+        file: String,
+        /// The attachment's name.
+        attachment: String,
+        /// What is wrong.
+        problem: String,
+    },
     /// A layered character's part is malformed as a part: its name, its parent, how it is
     /// attached, a name it shares with another part. (What is wrong inside a part, its cage or
     /// mesh, say, is the usual error, its file named `hero.cage.ron: part `arm``.)
@@ -179,6 +190,7 @@ impl CageFileError {
             | CageFileError::Solver { file, .. }
             | CageFileError::Rigging { file, .. }
             | CageFileError::UnapprovedPath { file, .. }
+            | CageFileError::Attachment { file, .. }
             | CageFileError::Part { file, .. }
             | CageFileError::Clip { file, .. } => file,
         }

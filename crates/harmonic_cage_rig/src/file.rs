@@ -62,6 +62,16 @@ pub struct CageFile {
         deserialize_with = "unique_names"
     )]
     pub springs: BTreeMap<String, SpringSpec>,
+    /// Other pictures the sprite may show instead of its own, by name (`"fist": (image:
+    /// "hand_fist.png")`): a hand open or closed, another hat. Each covers the same region as
+    /// the sprite's picture (as many pixels), its opaque pixels are meshed with the sprite's
+    /// own, and a clip's [`attachment`](ClipSpec::attachment) keys or a game's skin choose it.
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub attachments: BTreeMap<String, AttachmentSpec>,
     /// A layered character's parts, back to front (the first is drawn first, behind the rest):
     /// each a cage with its own mesh, clips and rigging, carried by a parent part or not. A file
     /// with parts gives nothing else but `version`; a file without is one part
@@ -126,6 +136,31 @@ pub struct PartSpec {
         deserialize_with = "unique_names"
     )]
     pub springs: BTreeMap<String, SpringSpec>,
+    /// Other pictures the part's sprite may show (see [`CageFile::attachments`]).
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "unique_names"
+    )]
+    pub attachments: BTreeMap<String, AttachmentSpec>,
+}
+
+/// Another picture a sprite may show in place of its own, of the same size in pixels: a whole
+/// image, or a `rect` of one (a sheet, the sprite's own image when `image` is left out).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttachmentSpec {
+    /// A PNG file, relative to the cage file; the sprite's own image when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image: Option<String>,
+    /// The picture's pixels in its image, `(x, y, width, height)` from the top-left; the whole
+    /// image when absent. Its width and height are the sprite's picture's.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_rect"
+    )]
+    pub rect: Option<(u32, u32, u32, u32)>,
 }
 
 /// How a part is carried by its parent.
@@ -163,6 +198,7 @@ impl PartSpec {
             groups: self.groups.clone(),
             sockets: self.sockets.clone(),
             springs: self.springs.clone(),
+            attachments: self.attachments.clone(),
             parts: Vec::new(),
         }
     }
@@ -285,6 +321,21 @@ pub struct ClipSpec {
     /// to the next, the part sorts at `order` in the stack instead of at its place in the file.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub order: Vec<OrderKey>,
+    /// Attachment keys, in increasing time: from each key's time to the next, the sprite shows
+    /// the attachment named (`None`: its own picture). Before the first key, and in a clip
+    /// without any, the rig shows what the game chose (a skin) or its own picture.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub attachment: Vec<AttachmentKey>,
+}
+
+/// Which picture a sprite shows from a time on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttachmentKey {
+    /// Seconds from the clip's start.
+    pub time: f32,
+    /// An attachment's name, or `None` for the sprite's own picture.
+    pub name: Option<String>,
 }
 
 /// A part's place in the draw order from a time on.
@@ -325,6 +376,7 @@ impl CageFile {
             groups: Default::default(),
             sockets: Default::default(),
             springs: Default::default(),
+            attachments: Default::default(),
             parts,
         }
     }

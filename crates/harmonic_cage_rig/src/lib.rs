@@ -55,7 +55,7 @@
 //! order at a time:
 //!
 //! ```
-//! use harmonic_cage_rig::{Character, Limits, parse};
+//! use harmonic_cage_rig::{Character, Limits, Masks, parse};
 //! let text = r#"(parts: [
 //!     (name: "body", cage: [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)],
 //!      mesh: (positions: [(-1.0, -1.0), (1.0, -1.0), (0.0, 1.0)], triangles: [(0, 1, 2)]),
@@ -66,8 +66,8 @@
 //!      solver: (method: MeanValue)),
 //! ])"#;
 //! let file = parse("knight.cage.ron", text)?;
-//! let character = Character::from_file_with_masks("knight.cage.ron", file, &[None, None],
-//!     &Limits::default())?;
+//! let character = Character::from_file_with_masks("knight.cage.ron", file,
+//!     &[Masks::default(), Masks::default()], &Limits::default())?;
 //! let rows = character.bind()?;
 //! // Turn the body a quarter turn: the sword turns with the hand's socket.
 //! let mut own = character.own_poses(None, 0.0);
@@ -110,6 +110,7 @@
 
 #![warn(missing_docs)]
 
+mod attachment;
 mod carry;
 mod character;
 mod check;
@@ -129,15 +130,16 @@ mod rigging;
 mod sprite;
 mod trace;
 
+pub use attachment::{Attachment, Masks, UvMap};
 pub use carry::back_to_front;
-pub use character::{Attachment, Character, MAIN_PART, Part, PartRows};
+pub use character::{Character, MAIN_PART, Mount, Part, PartRows};
 pub use check::{MAX_CELLS, MIN_TOLERANCE};
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
 pub use error::CageFileError;
 pub use file::{
-    Attach, CageFile, ClipSpec, FORMAT_VERSION, KeySpec, MeshSpec, OrderKey, PartSpec, SocketSpec,
-    SolverSpec, SpringSpec, SpriteSpec,
+    Attach, AttachmentKey, AttachmentSpec, CageFile, ClipSpec, FORMAT_VERSION, KeySpec, MeshSpec,
+    OrderKey, PartSpec, SocketSpec, SolverSpec, SpringSpec, SpriteSpec,
 };
 pub use findings::Finding;
 pub use image::{ImageError, check_png};

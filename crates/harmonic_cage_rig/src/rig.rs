@@ -12,6 +12,7 @@ use harmonic_cage::{
     RigError, bake_key, bind, read_baked,
 };
 
+use crate::attachment::{Attachment, Masks, attachments, united};
 use crate::check::check_settings;
 use crate::clip::{Clip, clips};
 use crate::error::{CageFileError, merged_by_f32};
@@ -46,6 +47,8 @@ pub struct Rig {
     pub warnings: Vec<Problem>,
     /// A sprite's opaque pixels the rest cage leaves out (a [`crate::Finding::CutOff`]).
     pub cut_off: Option<crate::CutOff>,
+    /// Other pictures the sprite may show, by name (see [`crate::Attachment`]).
+    pub attachments: BTreeMap<String, Attachment>,
     /// Rest points bound after the sockets' frame points for the parts this one carries
     /// through its field (three per carried cage vertex, [`crate::Character`] sets them):
     /// empty for a one-part file.
@@ -64,8 +67,8 @@ impl Rig {
             source,
         })?;
         let parsed = parse_bytes(&name, &bytes)?;
-        let mask = read_images(&name, &name, &parsed, limits)?;
-        Self::from_file_with_mask(&name, parsed, mask.as_ref(), limits)
+        let masks = read_images(&name, &name, &parsed, limits)?;
+        Self::from_file_with_masks(&name, parsed, &masks, limits)
     }
 
     /// Validates a parsed file within `limits`: every setting's range, the cage, the mesh (or
@@ -94,11 +97,26 @@ impl Rig {
     }
 
     /// [`Rig::from_file`] with the sprite's image already decoded to its alpha channel (by a
-    /// game engine's own image loader, say, so any format it reads will do).
+    /// game engine's own image loader, say, so any format it reads will do). A file whose
+    /// attachments have images of their own is read by [`Rig::from_file_with_masks`].
     pub fn from_file_with_mask(
         file: &str,
         parsed: CageFile,
         sprite_mask: Option<&AlphaMask>,
+        limits: &Limits,
+    ) -> Result<Self, CageFileError> {
+        let masks = Masks {
+            sprite: sprite_mask.cloned(),
+            attachments: BTreeMap::new(),
+        };
+        Self::from_file_with_masks(file, parsed, &masks, limits)
+    }
+
+    /// [`Rig::from_file`] with the sprite's image and its attachments' decoded by the caller.
+    pub fn from_file_with_masks(
+        file: &str,
+        parsed: CageFile,
+        masks: &Masks,
         limits: &Limits,
     ) -> Result<Self, CageFileError> {
         if !parsed.parts.is_empty() {
@@ -111,7 +129,7 @@ impl Rig {
                     .into(),
             });
         }
-        Self::validate(file, parsed, sprite_mask, limits, false)
+        Self::validate(file, parsed, masks, limits, false)
     }
 
     /// The checks of [`Rig::from_file_with_mask`], for a one-part file or (`parted`) one part
@@ -119,7 +137,7 @@ impl Rig {
     pub(crate) fn validate(
         file: &str,
         parsed: CageFile,
-        sprite_mask: Option<&AlphaMask>,
+        masks: &Masks,
         limits: &Limits,
         parted: bool,
     ) -> Result<Self, CageFileError> {
@@ -154,13 +172,16 @@ impl Rig {
                 source,
             },
         })?;
+        // The mesh is cut from the sprite's picture and its attachments' together.
+        let attachments = attachments(file, &parsed, masks.sprite.as_ref(), masks)?;
+        let sprite_mask = masks.sprite.as_ref().map(|m| united(&parsed, m, masks));
         let RestMesh {
             positions,
             triangles,
             uvs,
             warnings,
             cut_off,
-        } = rest_mesh(file, &parsed, &cage, sprite_mask, limits)?;
+        } = rest_mesh(file, &parsed, &cage, sprite_mask.as_ref(), limits)?;
         let clips = clips(file, &parsed, cage.len(), parted)?;
         let settings = BindSettings {
             method: parsed.solver.method,
@@ -193,6 +214,7 @@ impl Rig {
             rigging,
             warnings,
             cut_off,
+            attachments,
             carried: Vec::new(),
             file: parsed,
         })
@@ -274,29 +296,38 @@ impl Rig {
 }
 
 /// Reads and decodes the images `parsed` names, relative to the cage file `file`: a sprite's
-/// image to its alpha, and a mesh's texture (decoded only to be refused here as a game's
-/// loader would refuse it). `label` names the file, or the part, in errors.
+/// image and its attachments' to their alpha, and a mesh's texture (decoded only to be refused
+/// here as a game's loader would refuse it). `label` names the file, or the part, in errors.
 pub(crate) fn read_images(
     file: &str,
     label: &str,
     parsed: &CageFile,
     limits: &Limits,
-) -> Result<Option<AlphaMask>, CageFileError> {
+) -> Result<Masks, CageFileError> {
     let read = |path: &str| {
         std::fs::read(path).map_err(|source| CageFileError::Io {
             file: path.to_string(),
             source,
         })
     };
+    let mut masks = Masks::default();
     if let Some(sprite) = &parsed.sprite {
-        let bytes = read(&sibling(file, &sprite.image))?;
-        return AlphaMask::from_png(&bytes, limits)
-            .map(Some)
-            .map_err(|source| CageFileError::Sprite {
-                file: label.to_string(),
-                image: sprite.image.clone(),
-                source,
-            });
+        let decode = |image: &str| {
+            AlphaMask::from_png(&read(&sibling(file, image))?, limits).map_err(|source| {
+                CageFileError::Sprite {
+                    file: label.to_string(),
+                    image: image.to_string(),
+                    source,
+                }
+            })
+        };
+        masks.sprite = Some(decode(&sprite.image)?);
+        for (name, attachment) in &parsed.attachments {
+            if let Some(image) = &attachment.image {
+                masks.attachments.insert(name.clone(), decode(image)?);
+            }
+        }
+        return Ok(masks);
     }
     if let Some(texture) = &parsed.texture {
         let bytes = read(&sibling(file, texture))?;
@@ -309,5 +340,5 @@ pub(crate) fn read_images(
             },
         })?;
     }
-    Ok(None)
+    Ok(masks)
 }

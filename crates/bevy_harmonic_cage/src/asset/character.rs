@@ -13,10 +13,11 @@ use std::sync::Arc;
 use bevy::animation::AnimationClip;
 use bevy::animation::graph::AnimationGraph;
 use bevy::asset::{Handle, LoadContext};
-use harmonic_cage_rig::{AlphaMask, CageFile, CageFileError, Character, escaped};
+use harmonic_cage_rig::{CageFile, CageFileError, Character, Masks, escaped};
 
 use super::loader::{CageAssetLoader, CageLoaderSettings};
 use super::{CageAsset, CageParts};
+use crate::attachment::AttachmentCurve;
 use crate::pose::{CagePoseCurve, OrderCurve, cage_pose_target_named};
 
 /// Reads a parted file: each part's image, the character validated, a sub-asset per part.
@@ -31,29 +32,30 @@ pub(super) async fn load_character(
     for part in &mut parsed.parts {
         settings.apply(&mut part.solver);
     }
-    let mut images = Vec::with_capacity(parsed.parts.len());
+    let mut pictures = Vec::with_capacity(parsed.parts.len());
     for part in &parsed.parts {
-        let label = format!("Part/{}/texture", escaped(&part.name));
+        let prefix = format!("Part/{}/", escaped(&part.name));
         let one = part.to_file(parsed.version);
-        images.push(
+        pictures.push(
             loader
-                .read_image(settings, load_context, &one, &label)
+                .read_pictures(settings, load_context, &one, &prefix)
                 .await?,
         );
     }
-    let masks: Vec<Option<&AlphaMask>> = images
-        .iter()
-        .map(|image| image.as_ref().and_then(|i| i.alpha.as_ref()))
+    let masks: Vec<Masks> = pictures
+        .iter_mut()
+        .map(|p| std::mem::take(&mut p.masks))
         .collect();
     let character = Character::from_file_with_masks(&file, parsed, &masks, &limits)?;
     let mut assets = Vec::with_capacity(character.parts.len());
     for (k, part) in character.parts.iter().enumerate() {
         let label = format!("Part/{}", escaped(&part.name));
         let mut asset = CageAsset::from_rig(part.rig.clone());
-        if let Some(image) = images[k].take() {
+        if let Some(image) = pictures[k].image.take() {
             asset.texture = Some(image.texture);
             asset.image_path = Some(image.path);
         }
+        asset.attachment_textures = std::mem::take(&mut pictures[k].attachments);
         asset.use_baked = settings.use_baked;
         let graph = asset.make_animation(|clip_label, clip| {
             load_context.add_labeled_asset(format!("{label}/{clip_label}"), clip)
@@ -101,6 +103,10 @@ fn character_clips(
             let mut clip = AnimationClip::default();
             for (place, part) in character.parts.iter().enumerate() {
                 let target = cage_pose_target_named(&part.name);
+                if !part.rig.attachments.is_empty() {
+                    let own = part.rig.clips.get(name).cloned();
+                    clip.add_curve_to_target(target, AttachmentCurve::animating(own));
+                }
                 match part.rig.clips.get(name) {
                     Some(own) => {
                         CagePoseCurve::new(own.clone()).add_to(&mut clip, target);

@@ -116,6 +116,7 @@ fn file(cage: &[Vec2], solver: SolverSpec) -> CageFile {
         groups: BTreeMap::new(),
         sockets: BTreeMap::new(),
         springs: BTreeMap::new(),
+        attachments: BTreeMap::new(),
         parts: Vec::new(),
     }
 }

@@ -1,5 +1,6 @@
 //! The loader of `.cage.ron` files, and the settings a game loads them with.
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use bevy::asset::Handle;
@@ -10,12 +11,22 @@ use bevy::log::warn;
 use bevy::reflect::TypePath;
 use harmonic_cage::{HarmonicSolver, Method};
 use harmonic_cage_rig::{
-    AlphaMask, CageFile, CageFileError, ImageError, Limits, Rig, SpriteError, baked_path,
-    parse_bytes,
+    AlphaMask, CageFile, CageFileError, ImageError, Limits, Masks, Rig, SpriteError, baked_path,
+    escaped, parse_bytes,
 };
 use serde::{Deserialize, Serialize};
 
 use super::CageAsset;
+
+/// The pictures a file (or a part) names, read and decoded: its image and its attachments'.
+pub(super) struct ReadPictures {
+    /// The sprite's image or mesh's texture.
+    pub image: Option<ReadImage>,
+    /// Each attachment's texture: its own image's sub-asset, or the sprite's image.
+    pub attachments: BTreeMap<String, Handle<Image>>,
+    /// The alpha the mesh is cut from.
+    pub masks: Masks,
+}
 
 /// An image a file names, read and decoded.
 pub(super) struct ReadImage {
@@ -62,6 +73,63 @@ impl CageAssetLoader {
                 UnapprovedPathMode::Forbid => PathPolicy::Forbid,
             },
         }
+    }
+
+    /// The pictures `parsed` names: its image ([`Self::read_image`], the sub-asset
+    /// `{prefix}texture`) and each attachment's with an image of its own (the sub-asset
+    /// `{prefix}attachment/NAME`), decoded with their alpha.
+    pub(super) async fn read_pictures(
+        &self,
+        settings: &CageLoaderSettings,
+        load_context: &mut LoadContext<'_>,
+        parsed: &CageFile,
+        prefix: &str,
+    ) -> Result<ReadPictures, CageFileError> {
+        let file = load_context.path().to_string();
+        let mut image = self
+            .read_image(settings, load_context, parsed, &format!("{prefix}texture"))
+            .await?;
+        let mut masks = Masks {
+            sprite: image.as_mut().and_then(|i| i.alpha.take()),
+            attachments: BTreeMap::new(),
+        };
+        let mut attachments = BTreeMap::new();
+        for (name, spec) in &parsed.attachments {
+            let Some(named) = &spec.image else {
+                // A `rect` of the sprite's own image.
+                if let Some(image) = &image {
+                    attachments.insert(name.clone(), image.texture.clone());
+                }
+                continue;
+            };
+            let path = beside(load_context, named)?;
+            let path = self.approved(settings, &file, named, path)?;
+            let bytes = load_context
+                .read_asset_bytes(path.clone())
+                .await
+                .map_err(|e| CageFileError::Io {
+                    file: path.to_string(),
+                    source: std::io::Error::other(e.to_string()),
+                })?;
+            let (decoded, alpha) =
+                super::image::decode(&bytes, &settings.limits(), true).map_err(|source| {
+                    CageFileError::Sprite {
+                        file: file.clone(),
+                        image: named.to_string(),
+                        source: SpriteError::Image(source),
+                    }
+                })?;
+            let label = format!("{prefix}attachment/{}", escaped(name));
+            attachments.insert(name.clone(), load_context.add_labeled_asset(label, decoded));
+            if let Some(alpha) = alpha {
+                masks.attachments.insert(name.clone(), alpha);
+            }
+        }
+        Ok(ReadPictures {
+            image,
+            attachments,
+            masks,
+        })
     }
 
     /// The image `parsed` names, read as a loader dependency (editing it reloads the cage file)
@@ -297,17 +365,16 @@ impl AssetLoader for CageAssetLoader {
             return super::character::load_character(self, settings, load_context, parsed).await;
         }
         settings.apply(&mut parsed.solver);
-        let image = self
-            .read_image(settings, load_context, &parsed, "texture")
+        let pictures = self
+            .read_pictures(settings, load_context, &parsed, "")
             .await?;
-        let (image_path, texture, mask) = match image {
-            Some(image) => (Some(image.path), Some(image.texture), image.alpha),
-            None => (None, None, None),
-        };
-        let rig = Rig::from_file_with_mask(&file, parsed, mask.as_ref(), &limits)?;
+        let rig = Rig::from_file_with_masks(&file, parsed, &pictures.masks, &limits)?;
         let mut asset = CageAsset::from_rig(rig);
-        asset.texture = texture;
-        asset.image_path = image_path;
+        if let Some(image) = pictures.image {
+            asset.texture = Some(image.texture);
+            asset.image_path = Some(image.path);
+        }
+        asset.attachment_textures = pictures.attachments;
         asset.use_baked = settings.use_baked;
         let graph = asset.make_animation(|label, clip| load_context.add_labeled_asset(label, clip));
         asset.animation_graph = Some(load_context.add_labeled_asset("Graph".to_string(), graph));

@@ -29,8 +29,9 @@ use bevy::reflect::TypePath;
 use harmonic_cage::Binding;
 use harmonic_cage_rig::{CageFileError, Character, Finding, Limits, Rig, parse};
 
+use crate::attachment::AttachmentCurve;
 use crate::messages::WarningKind;
-use crate::pose::CagePoseCurve;
+use crate::pose::{CagePoseCurve, cage_pose_target};
 use crate::schedule::{self, CageSystems};
 
 /// Registers the `.cage.ron` asset and its loader, and (while the asset server watches for
@@ -81,6 +82,11 @@ pub struct CageAsset {
     /// when the file names no image (or was made in code without one).
     #[dependency]
     pub texture: Option<Handle<Image>>,
+    /// Each attachment's picture by name (see [`harmonic_cage_rig::Attachment`]): the sub-asset
+    /// `FILE#attachment/NAME` of an attachment with an image of its own, the sprite's
+    /// [`texture`](CageAsset::texture) for a `rect` of it. A material shows one with the
+    /// attachment's [`uv`](harmonic_cage_rig::Attachment::uv) map.
+    pub attachment_textures: BTreeMap<String, Handle<Image>>,
     /// The image's asset path, resolved against the cage file's folder.
     pub image_path: Option<AssetPath<'static>>,
     /// Weights read from the baked file next to the cage file, when it exists and matches.
@@ -142,6 +148,7 @@ impl CageAsset {
             findings: rig.findings(),
             rig,
             texture: None,
+            attachment_textures: BTreeMap::new(),
             image_path: None,
             baked: None,
             baked_refused: None,
@@ -175,7 +182,15 @@ impl CageAsset {
             .clips
             .iter()
             .map(|(name, clip)| {
-                let animation = CagePoseCurve::new(clip.clone()).into_animation_clip();
+                let mut animation = CagePoseCurve::new(clip.clone()).into_animation_clip();
+                // Every clip of a rig with attachments keys them (a clip without keys keys
+                // none, handing the rig back to its skin).
+                if !self.rig.attachments.is_empty() {
+                    animation.add_curve_to_target(
+                        cage_pose_target(),
+                        AttachmentCurve::animating(Some(clip.clone())),
+                    );
+                }
                 (name.clone(), add_clip(format!("Clip/{name}"), animation))
             })
             .collect();

@@ -1,6 +1,7 @@
 //! The integration tests of `bevy_harmonic_cage`, one module per area, in one test binary (one link instead of one per file).
 
 mod animation;
+mod attachments;
 mod broken_files;
 mod clips;
 mod common;

@@ -143,6 +143,7 @@ pub fn run(args: NewArgs) -> Result<(), InputError> {
         size: 800,
         part: None,
         frames: None,
+        skin: None,
         background: render::Background::Paper,
     })
 }
@@ -207,6 +208,7 @@ fn traced_body(
         groups: Default::default(),
         sockets: Default::default(),
         springs: Default::default(),
+        attachments: Default::default(),
     };
     let notches = if traced.notch_width.is_finite() {
         format!(

@@ -54,6 +54,7 @@ pub fn retarget(body: &mut PartSpec, reference: &Path) -> Result<String, InputEr
                 looping: clip.looping,
                 keys: carried,
                 order: clip.order.clone(),
+                attachment: clip.attachment.clone(),
             },
         );
     }

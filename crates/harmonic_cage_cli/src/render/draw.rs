@@ -3,7 +3,7 @@
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::{Binding, Grid, Label, Labels, Problem};
-use harmonic_cage_rig::Rig;
+use harmonic_cage_rig::{Rig, UvMap};
 use tiny_skia::{
     FillRule, FilterQuality, Paint, PathBuilder, Pattern, Pixmap, Rect, SpreadMode, Stroke,
     Transform,
@@ -68,7 +68,8 @@ pub(super) fn heat(w: f32) -> (u8, u8, u8) {
     (lerp(30.0, 255.0), lerp(40.0, 220.0), lerp(120.0, 40.0))
 }
 
-/// A part's posed mesh: textured where it has a texture and uvs, as a heat map of cage vertex
+/// A part's posed mesh: textured where it has a texture and uvs (the picture shown: the
+/// sprite's own, or an attachment's with its uvs mapped), as a heat map of cage vertex
 /// `weights`' weight when asked, flat otherwise.
 pub(super) fn draw_mesh(
     pixmap: &mut Pixmap,
@@ -77,7 +78,7 @@ pub(super) fn draw_mesh(
     posed: &[Vec2],
     binding: &Binding,
     weights: Option<usize>,
-    texture: Option<&Pixmap>,
+    texture: Option<(&Pixmap, UvMap)>,
 ) {
     for tri in &rig.triangles {
         let corners = tri.map(|v| posed[v as usize]);
@@ -91,8 +92,8 @@ pub(super) fn draw_mesh(
                 let (r, g, b) = heat(w);
                 fill_triangle(pixmap, view, corners, &rgb(r, g, b));
             }
-            (None, Some(texture), Some(uvs)) => {
-                let uv = tri.map(|v| Vec2::from(uvs[v as usize]));
+            (None, Some((texture, map)), Some(uvs)) => {
+                let uv = tri.map(|v| Vec2::from(map.apply(uvs[v as usize])));
                 if let Some(paint) = textured(texture, view, uv, corners) {
                     fill_triangle(pixmap, view, corners, &paint);
                 }

@@ -1,12 +1,13 @@
 //! `harmonic-cage render`: the (deformed) mesh, its cage and overlays drawn to a PNG on the CPU
 //! with tiny-skia; no GPU needed. The README's pictures and the image tests come from here.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use harmonic_cage::{PoseCheck, Problem};
-use harmonic_cage_rig::{Character, Limits, PartRows, Rig, check_png, quoted, sibling};
+use harmonic_cage_rig::{Character, Limits, PartRows, Rig, UvMap, check_png, quoted, sibling};
 use tiny_skia::{Color, Pixmap};
 
 use crate::input::InputError;
@@ -53,6 +54,10 @@ pub struct RenderArgs {
     /// `OUT-001.png`, ..., all framed by the whole clip's bounds (so motion shows as motion).
     #[arg(long, value_name = "N", requires = "clip")]
     pub frames: Option<u32>,
+    /// Show the attachments of this name (a skin: every part with an attachment so named shows
+    /// it, unless the clip keys another picture).
+    #[arg(long, value_name = "NAME")]
+    pub skin: Option<String>,
     /// What is behind the character: `paper` or `transparent`.
     #[arg(long, value_enum, default_value = "paper")]
     pub background: Background,
@@ -133,6 +138,31 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         )
         .into());
     }
+    let skin = args.skin.as_deref();
+    if let Some(skin) = skin
+        && !character
+            .parts
+            .iter()
+            .any(|p| p.rig.attachments.contains_key(skin))
+    {
+        let mut names: Vec<&str> = character
+            .parts
+            .iter()
+            .flat_map(|p| p.rig.attachments.keys().map(String::as_str))
+            .collect();
+        names.sort_unstable();
+        names.dedup();
+        return Err(format!(
+            "{file}: no attachment {} for `--skin` (attachments: {})",
+            quoted(skin),
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        )
+        .into());
+    }
     let times = frame_times(&character, clip, args.time, args.frames)?;
     // Every frame's part cages and posed meshes, then one view framing them all.
     let mut scenes = Vec::with_capacity(times.len());
@@ -156,10 +186,10 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
             cages.iter().chain(posed).flatten().map(|p| p.as_dvec2())
         }));
     let (view, width, height) = View::fit(all, args.size.clamp(16, 8192));
-    let textures = character
+    let pictures = character
         .parts
         .iter()
-        .map(|p| texture(&p.rig, &file, &limits))
+        .map(|p| Pictures::read(&p.rig, &file, &limits))
         .collect::<Result<Vec<_>, _>>()?;
     // Each part's pose check, as the game's per-frame check makes it (the rest mesh).
     let checks: Vec<PoseCheck> = character.parts.iter().map(|p| p.rig.pose_check()).collect();
@@ -178,14 +208,19 @@ pub fn run(args: RenderArgs) -> Result<(), InputError> {
         }
         for k in character.draw_order(clip, *t) {
             let weights = overlays.weights.filter(|_| k == selected);
+            let rig = &character.parts[k].rig;
+            let keyed = clip
+                .and_then(|c| rig.clips.get(c))
+                .and_then(|c| c.attachment_at(*t));
+            let picture = pictures[k].shown(rig, rig.shown(keyed, skin));
             draw_mesh(
                 &mut pixmap,
                 &view,
-                &character.parts[k].rig,
+                rig,
                 &posed[k],
                 &rows[k].mesh,
                 weights,
-                textures[k].as_ref(),
+                picture,
             );
         }
         for (k, part) in character.parts.iter().enumerate() {
@@ -360,16 +395,40 @@ fn bindings(character: &Character) -> Result<Vec<PartRows>, InputError> {
     Ok(rows)
 }
 
-/// The image a part's mesh is drawn with, decoded (its header's size checked before
-/// tiny-skia allocates it).
-fn texture(rig: &Rig, file: &str, limits: &Limits) -> Result<Option<Pixmap>, InputError> {
-    let Some(image) = rig.file.image() else {
-        return Ok(None);
-    };
-    let path = sibling(file, image);
-    let bytes = std::fs::read(&path).map_err(|e| format!("{path}: {e}"))?;
-    check_png(&bytes, limits).map_err(|e| format!("{path}: {e}"))?;
-    Ok(Some(
-        Pixmap::decode_png(&bytes).map_err(|e| format!("{path}: {e}"))?,
-    ))
+/// The pictures a part's mesh may be drawn with: its own image and its attachments', decoded
+/// (each header's size checked before tiny-skia allocates it).
+struct Pictures {
+    own: Option<Pixmap>,
+    attachments: BTreeMap<String, Pixmap>,
+}
+
+impl Pictures {
+    fn read(rig: &Rig, file: &str, limits: &Limits) -> Result<Self, InputError> {
+        let decode = |image: &str| -> Result<Pixmap, InputError> {
+            let path = sibling(file, image);
+            let bytes = std::fs::read(&path).map_err(|e| format!("{path}: {e}"))?;
+            check_png(&bytes, limits).map_err(|e| format!("{path}: {e}"))?;
+            Ok(Pixmap::decode_png(&bytes).map_err(|e| format!("{path}: {e}"))?)
+        };
+        let own = rig.file.image().map(decode).transpose()?;
+        let mut attachments = BTreeMap::new();
+        for (name, spec) in &rig.file.attachments {
+            if let Some(image) = &spec.image {
+                attachments.insert(name.clone(), decode(image)?);
+            }
+        }
+        Ok(Self { own, attachments })
+    }
+
+    /// The picture of attachment `shown` (`None`: the sprite's own) and its uv map.
+    fn shown(&self, rig: &Rig, shown: Option<&str>) -> Option<(&Pixmap, UvMap)> {
+        match shown.and_then(|name| rig.attachments.get(name).map(|a| (name, a))) {
+            None => self.own.as_ref().map(|p| (p, UvMap::IDENTITY)),
+            Some((name, attachment)) => self
+                .attachments
+                .get(name)
+                .or(self.own.as_ref())
+                .map(|p| (p, attachment.uv)),
+        }
+    }
 }

@@ -7,10 +7,10 @@ use std::path::Path;
 
 use crate::commands::{run, scratch, stderr};
 
-const RED: [u8; 3] = [220, 40, 40];
-const BLUE: [u8; 3] = [40, 60, 220];
+pub(crate) const RED: [u8; 3] = [220, 40, 40];
+pub(crate) const BLUE: [u8; 3] = [40, 60, 220];
 
-fn solid_png(path: &Path, [r, g, b]: [u8; 3]) {
+pub(crate) fn solid_png(path: &Path, [r, g, b]: [u8; 3]) {
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, 16, 16);
     encoder.set_color(png::ColorType::Rgba);
@@ -52,7 +52,7 @@ fn layered(dir: &Path) -> String {
 
 /// The colour `render --size 220` gives the world point `(x, y)` of [`layered`]'s view: the
 /// back cage `[-2, 2]^2` with a 5 % margin, 50 pixels a unit.
-fn colour_at(png: &Path, x: f64, y: f64) -> [u8; 3] {
+pub(crate) fn colour_at(png: &Path, x: f64, y: f64) -> [u8; 3] {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(png).unwrap()));
     let mut reader = decoder.read_info().unwrap();
     let mut buffer = vec![0; reader.output_buffer_size().unwrap()];

@@ -75,6 +75,7 @@ impl Edit {
                         looping: false,
                         keys: Vec::new(),
                         order: Vec::new(),
+                        attachment: Vec::new(),
                     })
                     .keys;
                 keys.retain(|k| (k.time - time).abs() > 1e-4);

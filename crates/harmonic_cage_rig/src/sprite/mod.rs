@@ -123,6 +123,12 @@ impl AlphaMask {
         self.alpha[y as usize * self.width as usize + x as usize]
     }
 
+    /// Raises the alpha at `(x, y)` to `a` where it is lower (pictures united).
+    pub(crate) fn raise(&mut self, x: u32, y: u32, a: u8) {
+        let at = y as usize * self.width as usize + x as usize;
+        self.alpha[at] = self.alpha[at].max(a);
+    }
+
     /// Whether any pixel in the half-open rectangle `[x0, x1) x [y0, y1)` reaches `threshold`.
     fn any_at_least(&self, (x0, x1): (u32, u32), (y0, y1): (u32, u32), threshold: u8) -> bool {
         (y0..y1).any(|y| (x0..x1).any(|x| self.alpha(x, y) >= threshold))

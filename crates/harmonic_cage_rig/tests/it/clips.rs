@@ -212,6 +212,7 @@ fn random_clip() -> impl Strategy<Value = Clip> {
                 looping,
                 keys,
                 order: Vec::new(),
+                attachment: Vec::new(),
             }
         })
 }

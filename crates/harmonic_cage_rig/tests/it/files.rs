@@ -176,6 +176,7 @@ mod no_panic {
                 groups: Default::default(),
                 sockets: Default::default(),
                 springs: Default::default(),
+                attachments: Default::default(),
                 parts: Vec::new(),
             };
             if let Ok(rig) = Rig::from_file("p", file, None, &Limits::default()) {

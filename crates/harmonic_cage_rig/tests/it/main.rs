@@ -1,5 +1,6 @@
 //! The integration tests of `harmonic_cage_rig`, one module per area, in one test binary (one link instead of one per file).
 
+mod attachments;
 mod clips;
 mod common;
 mod files;

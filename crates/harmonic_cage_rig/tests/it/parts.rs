@@ -3,12 +3,12 @@
 
 use glam::{DVec2, Vec2};
 use harmonic_cage::bind;
-use harmonic_cage_rig::{Character, Limits, MAIN_PART, PartRows, Rig, parse};
+use harmonic_cage_rig::{Character, Limits, MAIN_PART, Masks, PartRows, Rig, parse};
 use proptest::prelude::*;
 
 fn character(text: &str) -> Result<Character, harmonic_cage_rig::CageFileError> {
     let parsed = parse("c.cage.ron", text)?;
-    let masks = vec![None; parsed.parts.len().max(1)];
+    let masks = vec![Masks::default(); parsed.parts.len().max(1)];
     Character::from_file_with_masks("c.cage.ron", parsed, &masks, &Limits::default())
 }
 
@@ -357,7 +357,7 @@ fn more_parts_than_the_limit_are_refused_before_any_is_read() {
     };
     let load = |n: usize| {
         let parsed = parse("c.cage.ron", &text(n)).unwrap();
-        Character::from_file_with_masks("c.cage.ron", parsed, &vec![None; n], &limits)
+        Character::from_file_with_masks("c.cage.ron", parsed, &vec![Masks::default(); n], &limits)
     };
     assert_eq!(load(3).unwrap().parts.len(), 3);
     assert_eq!(

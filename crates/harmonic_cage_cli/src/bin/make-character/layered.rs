@@ -105,6 +105,7 @@ pub(super) fn rig_file() -> CageFile {
             ("head_top".to_string(), socket((0.0, 125.0), (0.0, 1.0))),
         ]),
         springs: springs(),
+        attachments: BTreeMap::new(),
     };
     let arm = PartSpec {
         name: "arm_l".into(),
@@ -123,6 +124,7 @@ pub(super) fn rig_file() -> CageFile {
         groups: arm_groups,
         sockets: BTreeMap::from([("grip_l".to_string(), socket((-68.0, -3.0), (-1.0, -1.0)))]),
         springs: BTreeMap::new(),
+        attachments: BTreeMap::new(),
     };
     CageFile::parted(vec![body, arm])
 }

@@ -400,6 +400,7 @@ fn clip(
             })
             .collect(),
         order: Vec::new(),
+        attachment: Vec::new(),
     }
 }
 
@@ -558,6 +559,7 @@ fn rig_file() -> CageFile {
             ("head_top".to_string(), socket((0.0, 125.0), (0.0, 1.0))),
         ]),
         springs: springs(),
+        attachments: BTreeMap::new(),
         parts: Vec::new(),
     }
 }
