@@ -10,8 +10,9 @@
 //! themselves on the hill by IK too, and the ponytail swings on a spring), Tab toggles the editor
 //! ([ ] select a vertex, arrows nudge it, R resets the pose; drag vertices with the mouse).
 //!
-//! Environment: `HARMONIC_CAGE_LAYERED=1` plays the layered character (its left arm a part of its
-//! own, turning whole about the shoulder, across the chest too; no editor);
+//! Environment: `HARMONIC_CAGE_LAYERED=1` plays the layered character (six parts; its left arm
+//! turns whole about the shoulder, across the chest too; no editor), `HARMONIC_CAGE_SKIN=cap`
+//! puts its cap on;
 //! `HARMONIC_CAGE_CHARACTERS=16` puts 16 characters on screen;
 //! `HARMONIC_CAGE_EDITOR=demo` opens the editor on a prepared pose; `HARMONIC_CAGE_WALK=1` walks
 //! right; `HARMONIC_CAGE_AIM=x,y` aims the arm at a world point; `HARMONIC_CAGE_FRAMES` and

@@ -89,6 +89,7 @@
 //! error         CageRigError
 //! messages      RigReady, RigFailed, RigWarning (+ WarningKind), CageProblem
 //! pose          CagePose, ConstrainedPose, the AnimationCurve over a pose, animation targets
+//! attachment    KeyedAttachment (animated by a clip's attachment keys), CageSkin
 //! asset/        CageAsset; loader (CageAssetLoader, CageLoaderSettings), character (a
 //!               layered file's parts as sub-assets), image (decoding within limits),
 //!               from_code (from a Bevy Mesh or Image), baked_watch

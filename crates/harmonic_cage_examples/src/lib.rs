@@ -13,6 +13,8 @@
 //! (dx, dy)`, `foot_l at (x, y) ground y raised r`, in window pixels from the top left), for the
 //! screenshot check.
 //! - `HARMONIC_CAGE_LAYERED=1`: the player is the layered character ([`LAYERED_CHARACTER`]).
+//! - `HARMONIC_CAGE_SKIN=NAME`: the player wears that skin (`cap`: the layered character's cap
+//!   instead of its hair).
 //! - `HARMONIC_CAGE_AIM=x,y`: the player's left arm aims at that world point, as at the mouse;
 //!   `HARMONIC_CAGE_POINTER=x,y`: as at the mouse at that place in the window (pixels from the
 //!   top left).
@@ -40,14 +42,22 @@ pub fn asset_root() -> String {
 /// The character's file; the player, the crowd and the editor's comparison rig use it.
 pub const CHARACTER: &str = "character.cage.ron";
 
-/// The layered character's file: the same figure with its left arm a part of its own, in front
-/// of the body, hanging from the body's shoulder socket (written by `make-character` too).
+/// The layered character's file: the same figure as six parts (torso, head, the right arm behind
+/// and the left in front, the legs), the arms and head hanging from the torso's sockets (written
+/// by `make-character` too).
 pub const LAYERED_CHARACTER: &str = "character_layered.cage.ron";
 
 /// Whether the player is the layered character (`HARMONIC_CAGE_LAYERED=1`): its arm then aims
 /// by turning its own part about the shoulder, through a full circle, across the chest too.
 pub fn layered() -> bool {
     std::env::var_os("HARMONIC_CAGE_LAYERED").is_some_and(|v| v == "1")
+}
+
+/// The skin the player wears (`HARMONIC_CAGE_SKIN`), if any.
+pub fn skin() -> Option<String> {
+    std::env::var("HARMONIC_CAGE_SKIN")
+        .ok()
+        .filter(|s| !s.is_empty())
 }
 
 /// The player's file: [`LAYERED_CHARACTER`] when [`layered`], else [`CHARACTER`].

@@ -191,19 +191,18 @@ fn a_rig_texture_puts_the_files_texture_on_the_rig_and_follows_a_swap() {
 }
 
 /// A `RigTexture` on a layered character draws each part with its own part's texture (the
-/// layered example: the body's picture on the body, the arm's on the arm).
+/// layered example: the torso's picture on the torso, each arm's on the arm, ...).
 #[cfg(feature = "material")]
 #[test]
 fn a_rig_texture_on_a_character_textures_each_part_with_its_own_picture() {
     use bevy::sprite_render::{ColorMaterial, MeshMaterial2d};
     let dir = character_copy("material-parts");
     let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
-    for file in [
-        "character_layered.cage.ron",
-        "character_body.png",
-        "character_arm_l.png",
-    ] {
-        std::fs::copy(assets.join(file), dir.join(file)).unwrap();
+    for entry in std::fs::read_dir(&assets).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.starts_with("character_") {
+            std::fs::copy(assets.join(&name), dir.join(&name)).unwrap();
+        }
     }
     let mut app = app(&dir);
     app.init_asset::<ColorMaterial>();

@@ -96,6 +96,10 @@ fn spawn_player(
             Transform::from_xyz(-300.0, GROUND + FEET, 1.0),
         ))
         .id();
+    // A skin by name (`HARMONIC_CAGE_SKIN=cap`: the layered character's cap instead of its hair).
+    if let Some(skin) = crate::skin() {
+        commands.entity(player).insert(CageSkin(skin));
+    }
     let sword = spawn_sword(&mut commands, &mut meshes, &mut materials);
     commands.entity(player).add_child(sword);
     limbs::spawn_limbs(&mut commands, player);

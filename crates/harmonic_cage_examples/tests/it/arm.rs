@@ -182,7 +182,11 @@ fn the_layered_characters_arm_swings_a_full_circle_and_folds_nothing() {
         harmonic_cage_examples::LAYERED_CHARACTER,
         Some("idle"),
     );
-    let arm = app.world().get::<CageCharacter>(rig).unwrap().parts[1];
+    let parts = app.world().get::<CageCharacter>(rig).unwrap().parts.clone();
+    let arm = *parts
+        .iter()
+        .find(|&&p| app.world().get::<CagePart>(p).unwrap().name == "arm_l")
+        .unwrap();
     let (groups, shoulder) = {
         let own = app.world().get::<CageRig>(arm).unwrap().asset.clone();
         let assets = app.world().resource::<Assets<CageAsset>>();

@@ -331,3 +331,23 @@ fn the_layered_characters_arm_crosses_the_chest() {
         "shirt under the arm: {belly} pixels"
     );
 }
+
+/// The cap's red (`make-character`'s `0xc8302c`).
+const CAP: [u8; 3] = [200, 48, 44];
+
+/// The layered character in its `cap` skin (`HARMONIC_CAGE_SKIN=cap`), walking: the head part
+/// shows its attachment (the cap's red over the head, which the hair's skinless picture lacks),
+/// and no part's pose folds.
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_cap_skin_puts_the_cap_on_the_layered_character() {
+    assert_eq!(pose_problems("layered-cap"), 0, "a part's pose folded");
+    // Left of the flag (its red is near the cap's).
+    let area = ((0, 1000), (0, 720));
+    let cap = Picture::load("layered-cap.png").count(area.0, area.1, CAP, 30);
+    let hair = Picture::load("layered.png").count(area.0, area.1, CAP, 30);
+    assert!(
+        cap > 300 && hair < 100,
+        "cap-red pixels: {cap} with the skin, {hair} without"
+    );
+}
