@@ -276,6 +276,9 @@ fn app(rigs: usize, compute_threads: Option<usize>, kind: Kind, folder: &std::pa
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
         1.0 / 60.0,
     )));
+    if std::env::var_os("STAGES").is_some() {
+        add_stage_timers(&mut app);
+    }
     if kind == Kind::Characters {
         let handle: Handle<CageAsset> = app.world().resource::<AssetServer>().load("hero.cage.ron");
         for k in 0..rigs {
@@ -303,9 +306,6 @@ fn app(rigs: usize, compute_threads: Option<usize>, kind: Kind, folder: &std::pa
         asset.clip_nodes["pulse"],
     );
     let handle = world.resource_mut::<Assets<CageAsset>>().add(asset);
-    if std::env::var_os("STAGES").is_some() {
-        add_stage_timers(&mut app);
-    }
     for k in 0..rigs {
         let mut player = AnimationPlayer::default();
         // Every rig at its own phase.

@@ -6,7 +6,7 @@
 //! `uv_transform`). The rigs of one file, tint and picture share one material; a rig whose file
 //! is swapped gets the new file's.
 
-use std::collections::HashMap;
+use bevy::platform::collections::HashMap;
 
 use bevy::color::ColorToPacked;
 use bevy::math::Affine2;

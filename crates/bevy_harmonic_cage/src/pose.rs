@@ -64,8 +64,9 @@ pub struct PosedCage(pub Vec<Vec2>);
 
 /// A part's place in its character's draw order (back to front, ties in the file's order): at
 /// first its place in the file, then what the character's clips key (`order` keys, stepped:
-/// [`Clip::order_at`]); each clip sets every part's (a part whose clip of that name keys
-/// nothing sits at its place in the file). The plugin sorts a character's parts by it each
+/// [`Clip::order_at`]); each clip sets it for every part some clip of the file reorders (a
+/// part whose clip of that name keys nothing sits at its place in the file), and a part no
+/// clip reorders keeps its place without an animation curve. The plugin sorts a character's parts by it each
 /// frame and sets their z ([`PART_Z_STEP`](crate::PART_Z_STEP) apart), the order
 /// `harmonic-cage render` draws them in.
 #[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]

@@ -7,7 +7,7 @@
 //! baked file is one the loader read, and Bevy's watcher sees its changes (a stale one is still
 //! refused, with a warning).
 
-use std::collections::HashMap;
+use bevy::platform::collections::HashMap;
 
 use bevy::asset::AssetPath;
 use bevy::prelude::*;

@@ -107,17 +107,17 @@ fn character_clips(
                     let own = part.rig.clips.get(name).cloned();
                     clip.add_curve_to_target(target, AttachmentCurve::animating(own));
                 }
-                match part.rig.clips.get(name) {
-                    Some(own) => {
-                        CagePoseCurve::new(own.clone()).add_to(&mut clip, target);
-                        let order = OrderCurve::new(Some(own.clone()), place).animating();
-                        clip.add_curve_to_target(target, order);
-                    }
-                    // Every clip sets every part's place in the draw order.
-                    None => {
-                        let order = OrderCurve::new(None, place).animating();
-                        clip.add_curve_to_target(target, order);
-                    }
+                let own = part.rig.clips.get(name);
+                if let Some(own) = own {
+                    CagePoseCurve::new(own.clone()).add_to(&mut clip, target);
+                }
+                // Every clip sets the place in the draw order of every part some clip moves in
+                // it (back to its place in the file where this clip keys nothing); a part no
+                // clip moves keeps its place without a curve to evaluate each frame.
+                let reordered = part.rig.clips.values().any(|c| !c.order.is_empty());
+                if reordered {
+                    let order = OrderCurve::new(own.cloned(), place).animating();
+                    clip.add_curve_to_target(target, order);
                 }
             }
             (name.to_string(), add_clip(format!("Clip/{name}"), clip))

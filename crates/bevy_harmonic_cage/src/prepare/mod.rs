@@ -9,7 +9,7 @@
 //! prepared for, its own mesh, whether the file's newest version was refused), and only this
 //! stage writes it.
 
-use std::collections::HashMap;
+use bevy::platform::collections::HashMap;
 use std::sync::Arc;
 
 use bevy::asset::{AssetEvent, AssetLoadError, LoadState, RenderAssetUsages};

@@ -17,7 +17,7 @@
 //! stages see a new binding as a changed component, and removed when the rig's handle is
 //! swapped for another file's.
 
-use std::collections::HashMap;
+use bevy::platform::collections::HashMap;
 use std::sync::Arc;
 
 use bevy::prelude::*;
