@@ -230,11 +230,25 @@ fn report(rig: &Rig, baked: &str) -> Report {
         ),
         _ => String::new(),
     };
+    // Attachments by name, when there are any (most files have none).
+    let attachments = match rig.attachments.len() {
+        0 => String::new(),
+        n => format!(
+            ", {n} attachment{} ({})",
+            if n == 1 { "" } else { "s" },
+            rig.attachments
+                .keys()
+                .map(|a| quoted(a))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
     Report {
         problems,
         notes,
         summary: format!(
-            "{} cage vertices ({orientation}), {} mesh vertices, {} triangles, {} clips{solve}",
+            "{} cage vertices ({orientation}), {} mesh vertices, {} triangles, {} clips\
+             {attachments}{solve}",
             rig.cage.len(),
             rig.positions.len(),
             rig.triangles.len(),

@@ -53,6 +53,11 @@ fn render_draws_the_keyed_picture_or_the_skins() {
     let file = file(&dir);
     let out = run(&["validate", &file]);
     assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("1 clips, 2 attachments (`blue`, `green`); solve:"),
+        "{text}"
+    );
     let render = |name: &str, extra: &[&str]| {
         let png = dir.join(name);
         let mut args = vec![
