@@ -116,6 +116,7 @@ mod character;
 mod check;
 mod clip;
 mod clip_faults;
+mod edit;
 mod error;
 mod file;
 mod findings;
@@ -136,6 +137,7 @@ pub use character::{Character, MAIN_PART, Mount, Part, PartRows};
 pub use check::{MAX_CELLS, MIN_TOLERANCE};
 pub use clip::Clip;
 pub use clip_faults::{ClipFault, ClipProblem};
+pub use edit::{CageFields, Deleted, EditError};
 pub use error::CageFileError;
 pub use file::{
     Attach, AttachmentKey, AttachmentSpec, CageFile, ClipSpec, FORMAT_VERSION, KeySpec, MeshSpec,

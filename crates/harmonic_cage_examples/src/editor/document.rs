@@ -34,6 +34,17 @@ pub enum Edit {
         /// One point per cage vertex.
         pose: Vec<Vec2>,
     },
+    /// Inserts a cage vertex on edge `edge`, `t` of the way to the next vertex: every group and
+    /// every key of every clip follows (`CageFields::insert_vertex`).
+    InsertVertex {
+        /// The edge (from vertex `edge` to the next).
+        edge: usize,
+        /// How far along, strictly between 0 and 1.
+        t: f32,
+    },
+    /// Deletes a cage vertex from the rest cage, every key and every group (a group it leaves
+    /// empty goes, with its spring).
+    DeleteVertex(usize),
 }
 
 impl Edit {
@@ -43,6 +54,8 @@ impl Edit {
             Edit::SetRest(_) => "move the rest cage".into(),
             Edit::SetSolver(_) => "change the solver settings".into(),
             Edit::SetKey { clip, time, .. } => format!("key `{clip}` at {time} s"),
+            Edit::InsertVertex { edge, .. } => format!("insert a vertex on edge {edge}"),
+            Edit::DeleteVertex(vertex) => format!("delete vertex {vertex}"),
         }
     }
 
@@ -61,6 +74,16 @@ impl Edit {
                 file.cage = rest.iter().map(point).collect();
             }
             Edit::SetSolver(solver) => file.solver = *solver,
+            Edit::InsertVertex { edge, t } => {
+                file.fields()
+                    .insert_vertex(*edge, *t)
+                    .map_err(|e| e.to_string())?;
+            }
+            Edit::DeleteVertex(vertex) => {
+                file.fields()
+                    .delete_vertex(*vertex)
+                    .map_err(|e| e.to_string())?;
+            }
             Edit::SetKey { clip, time, pose } => {
                 if clip.trim().is_empty() {
                     return Err("give the clip a name".into());

@@ -248,9 +248,11 @@ pub fn publish(
 }
 
 /// Ctrl+Z undoes the document's last edit, Ctrl+Y or Ctrl+Shift+Z redoes, Ctrl+S saves it to its
-/// file; what the game shows follows.
+/// file, Insert and Delete insert a vertex after the selected one or delete it; what the game
+/// shows follows.
 fn history(
     keys: Res<ButtonInput<KeyCode>>,
+    server: Res<AssetServer>,
     mut editor: ResMut<Editor>,
     players: Query<&CageRig, With<Player>>,
     twins: Query<&CageRig, With<Twin>>,
@@ -258,6 +260,44 @@ fn history(
 ) {
     let control = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]);
     let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    // Insert: a vertex in the middle of the selected vertex's edge to the next; Delete: the
+    // selected vertex. Every group and key follows (the rig crate's `CageFields`).
+    let cage_edit = if keys.just_pressed(KeyCode::Insert) {
+        Some(Edit::InsertVertex {
+            edge: editor.selected,
+            t: 0.5,
+        })
+    } else if keys.just_pressed(KeyCode::Delete) {
+        Some(Edit::DeleteVertex(editor.selected))
+    } else {
+        None
+    };
+    if let Some(edit) = cage_edit {
+        let Ok(player) = players.single() else {
+            return;
+        };
+        let editor = &mut *editor;
+        if editor.document_for(&server, player).is_none() {
+            return;
+        }
+        let Some(document) = editor.document.as_mut() else {
+            return;
+        };
+        editor.message = match document.apply(&edit) {
+            Ok(()) => {
+                let twins = twins.iter().map(|t| t.asset.clone());
+                publish(document, None, player, twins, &mut assets);
+                let n = document.file().cage.len();
+                if let Edit::InsertVertex { edge, .. } = edit {
+                    editor.selected = edge + 1;
+                }
+                editor.selected = editor.selected.min(n - 1);
+                format!("{} ({n} vertices)", edit.describe())
+            }
+            Err(e) => format!("not done: {e}"),
+        };
+        return;
+    }
     let (undo, redo, save) = (
         control && !shift && keys.just_pressed(KeyCode::KeyZ),
         control

@@ -254,3 +254,96 @@ fn opening_a_broken_file_is_the_loaders_error() {
         Err(DocumentError::File(e)) if matches!(*e, CageFileError::Io { .. })
     ));
 }
+
+/// Every group's points (rest, then every key of every clip), by name.
+fn group_points(file: &bevy_harmonic_cage::CageFile) -> Vec<(String, Vec<Vec<(f32, f32)>>)> {
+    file.groups
+        .iter()
+        .map(|(name, vertices)| {
+            let poses = std::iter::once(&file.cage).chain(
+                file.clips
+                    .values()
+                    .flat_map(|c| c.keys.iter().map(|k| &k.pose)),
+            );
+            let points = poses
+                .map(|pose| vertices.iter().map(|&v| pose[v as usize]).collect())
+                .collect();
+            (name.clone(), points)
+        })
+        .collect()
+}
+
+/// On the example character (26 vertices, 16 groups, sockets, three clips): a vertex inserted
+/// in the middle of any edge, or any vertex deleted, keeps every group on the points it had (in
+/// the rest cage and in every key) or, for a deletion the loader refuses (a mesh vertex left
+/// outside), leaves the document as it was; undo gives the file back byte for byte.
+#[test]
+fn inserting_and_deleting_cage_vertices_keep_every_group_and_key_in_place() {
+    let dir = copies(&["character.cage.ron", "character.png"]);
+    let path = dir.path().join("character.cage.ron");
+    let mut document = Document::open(&path, Limits::default()).unwrap();
+    let original = document.text();
+    let n = document.file().cage.len();
+    let before = group_points(document.file());
+    let (mut deleted, mut refused) = (0, 0);
+    for v in 0..n {
+        document
+            .apply(&Edit::InsertVertex { edge: v, t: 0.5 })
+            .unwrap();
+        consistent(&document);
+        let file = document.file();
+        assert_eq!(file.cage.len(), n + 1);
+        assert!(
+            file.clips
+                .values()
+                .all(|c| c.keys.iter().all(|k| k.pose.len() == n + 1))
+        );
+        for ((name, old), (_, new)) in before.iter().zip(group_points(file)) {
+            // The same points, and the new vertex's where the group holds both ends.
+            for (old, new) in old.iter().zip(&new) {
+                assert!(
+                    old.iter().all(|p| new.contains(p)),
+                    "insert on {v}: group {name}"
+                );
+            }
+        }
+        assert!(document.undo());
+        assert_eq!(document.text(), original, "insert on {v} undone");
+        match document.apply(&Edit::DeleteVertex(v)) {
+            Ok(()) => {
+                deleted += 1;
+                consistent(&document);
+                let after: std::collections::BTreeMap<_, _> =
+                    group_points(document.file()).into_iter().collect();
+                for (name, old) in &before {
+                    let vertices = &parse_bytes("o", original.as_bytes()).unwrap().groups[name];
+                    let Some(new) = after.get(name) else {
+                        // Its only vertex deleted: the group went with it.
+                        assert_eq!(vertices, &[v as u32], "delete {v}: group {name} gone");
+                        continue;
+                    };
+                    let kept: Vec<usize> = (0..vertices.len())
+                        .filter(|&k| vertices[k] as usize != v)
+                        .collect();
+                    for (old, new) in old.iter().zip(new) {
+                        let expected: Vec<(f32, f32)> = kept.iter().map(|&k| old[k]).collect();
+                        assert_eq!(new, &expected, "delete {v}: group {name}");
+                    }
+                }
+                assert!(document.undo());
+                assert_eq!(document.text(), original, "delete {v} undone");
+            }
+            Err(DocumentError::Refused { .. }) => {
+                refused += 1;
+                assert_eq!(
+                    document.text(),
+                    original,
+                    "a refused delete changes nothing"
+                );
+            }
+            Err(e) => panic!("delete {v}: {e}"),
+        }
+    }
+    // Some deletions cut the figure's mesh (a hand's corner), others do not.
+    assert!(deleted > 0, "{deleted} deleted, {refused} refused");
+}

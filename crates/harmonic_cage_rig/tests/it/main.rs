@@ -3,6 +3,7 @@
 mod attachments;
 mod clips;
 mod common;
+mod edit;
 mod files;
 mod hostile;
 mod layered_example;
