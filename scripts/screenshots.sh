@@ -13,6 +13,7 @@
 #   layered.png    the layered character, its left arm (a part of its own) swung across the chest
 #                  toward a point right of the player
 #   layered-cap.png the layered character walking right in its `cap` skin (HARMONIC_CAGE_SKIN)
+#   editor-flag.png the editor example opened on another file (assets/flag.cage.ron)
 #   scripts/screenshots.sh DIR
 # Time advances 1/60 s per frame in this mode, so the pictures are the same on every machine.
 # Needs: xvfb xauth mesa-vulkan-drivers (Debian packages; .ci/run installs them). The check of the
@@ -49,3 +50,4 @@ shoot editor character 90 HARMONIC_CAGE_EDITOR=demo
 shoot crowd character 150 HARMONIC_CAGE_CHARACTERS=16
 shoot layered character 90 HARMONIC_CAGE_LAYERED=1 HARMONIC_CAGE_AIM=-120,-50
 shoot layered-cap character 75 HARMONIC_CAGE_LAYERED=1 HARMONIC_CAGE_SKIN=cap HARMONIC_CAGE_WALK=1 HARMONIC_CAGE_AIM=-300,-250
+shoot editor-flag editor 60 HARMONIC_CAGE_OPEN="$PWD/assets/flag.cage.ron"

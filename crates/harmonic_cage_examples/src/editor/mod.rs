@@ -75,6 +75,9 @@ pub struct Editor {
     message: String,
     /// The file being edited: opened for the player's cage file when first needed.
     pub document: Option<Document>,
+    /// The folder the game's asset paths are under (where the document is read from and saved
+    /// to): the workspace's `assets/` unless an app reads its assets elsewhere.
+    pub asset_root: String,
 }
 
 impl Default for Editor {
@@ -97,6 +100,7 @@ impl Default for Editor {
             key_time: 0.0,
             message: String::new(),
             document: None,
+            asset_root: crate::asset_root(),
         }
     }
 }
@@ -202,7 +206,7 @@ impl Editor {
     pub fn document_for(&mut self, server: &AssetServer, rig: &CageRig) -> Option<&mut Document> {
         if self.document.is_none() {
             let path = server.get_path(&rig.asset)?;
-            let file = std::path::Path::new(&crate::asset_root()).join(path.path());
+            let file = std::path::Path::new(&self.asset_root).join(path.path());
             match Document::open(&file, Default::default()) {
                 Ok(document) => self.document = Some(document),
                 Err(e) => {

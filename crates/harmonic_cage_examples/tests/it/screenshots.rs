@@ -351,3 +351,30 @@ fn the_cap_skin_puts_the_cap_on_the_layered_character() {
         "cap-red pixels: {cap} with the skin, {hair} without"
     );
 }
+
+/// The editor example opened on a file other than the example character (`assets/flag.cage.ron`,
+/// `HARMONIC_CAGE_OPEN`): its panel on the right, the file's cage drawn for the rig and its twin
+/// left of it, and nothing folded.
+#[test]
+#[ignore = "needs the pictures of scripts/screenshots.sh (see the file's header)"]
+fn the_editor_example_opens_any_file() {
+    assert_eq!(pose_problems("editor-flag"), 0, "the opened rig folded");
+    let editor = Picture::load("editor-flag.png");
+    let dark = (1000..1280)
+        .flat_map(|x| (200..700).map(move |y| (x, y)))
+        .filter(|&(x, y)| editor.at(x, y).iter().all(|c| *c < 70))
+        .count();
+    assert!(dark > 280 * 500 / 2, "panel: {dark} dark pixels");
+    // The cage's orange, in both halves of the canvas (the rig, then its twin).
+    let orange = |x0: u32, x1: u32| {
+        (x0..x1)
+            .flat_map(|x| (0..720).map(move |y| (x, y)))
+            .filter(|&(x, y)| {
+                let [r, g, b] = editor.at(x, y);
+                r > 200 && (80..170).contains(&g) && b < 90
+            })
+            .count()
+    };
+    let (rig, twin) = (orange(0, 475), orange(475, 950));
+    assert!(rig > 300 && twin > 300, "cage pixels: {rig} and {twin}");
+}
