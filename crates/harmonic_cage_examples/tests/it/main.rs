@@ -2,6 +2,7 @@
 
 mod arm;
 mod document;
+mod editor_input;
 mod keyframes;
 mod live_rest;
 mod screenshots;
