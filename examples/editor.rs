@@ -4,6 +4,9 @@
 //! cargo run --locked --example editor -- path/to/hero.cage.ron
 //! ```
 //!
+//! A picture (`hero.png`, a `.psd`, or a folder of layers) goes through `harmonic-cage new`
+//! first, which writes `hero.cage.ron` beside it (an existing one is opened as it is).
+//!
 //! The file's folder is the asset folder (its images and baked weights are read from beside it),
 //! the character is scaled to fit the window, and the editor is open from the first frame: drag
 //! cage vertices, Insert and Delete add and remove them (every group and key follows), E edits
@@ -25,19 +28,26 @@ struct Opened {
 }
 
 fn main() {
-    let path = std::env::args()
+    let given = std::env::args()
         .nth(1)
         .or_else(|| std::env::var("HARMONIC_CAGE_OPEN").ok())
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| std::path::Path::new(&asset_root()).join(CHARACTER));
+    if !given.exists() {
+        eprintln!("editor: `{}`: no such file", given.display());
+        std::process::exit(2);
+    }
+    let path = match traced(&given) {
+        Ok(path) => path,
+        Err(e) => {
+            eprintln!("editor: {e}");
+            std::process::exit(2);
+        }
+    };
     let (Some(folder), Some(name)) = (path.parent(), path.file_name()) else {
         eprintln!("editor: `{}` names no file", path.display());
         std::process::exit(2);
     };
-    if !path.is_file() {
-        eprintln!("editor: `{}`: no such file", path.display());
-        std::process::exit(2);
-    }
     let folder = std::fs::canonicalize(if folder.as_os_str().is_empty() {
         std::path::Path::new(".")
     } else {
@@ -69,6 +79,56 @@ fn main() {
     .add_systems(Update, fit);
     app.world_mut().resource_mut::<Editor>().asset_root = folder.to_string_lossy().into_owned();
     app.run();
+}
+
+/// A cage file for `path`: the path itself for a `.cage.ron`; for a picture (or a PSD, or a folder
+/// of layers) the `hero.cage.ron` beside it, written by `harmonic-cage new` unless it exists (the
+/// tool is the one built beside this example, as `cargo test --workspace` and `cargo build
+/// --workspace` build it).
+fn traced(path: &std::path::Path) -> Result<std::path::PathBuf, String> {
+    let name = path.to_string_lossy();
+    if name.ends_with(".cage.ron") {
+        return Ok(path.to_path_buf());
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .ok_or_else(|| format!("`{name}` names no file"))?;
+    let rig = path.with_file_name(format!("{stem}.cage.ron"));
+    if rig.is_file() {
+        println!(
+            "editor: opening `{}` (already traced from `{name}`)",
+            rig.display()
+        );
+        return Ok(rig);
+    }
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let tool = exe
+        .parent()
+        .and_then(|examples| examples.parent())
+        .map(|dir| dir.join(format!("harmonic-cage{}", std::env::consts::EXE_SUFFIX)))
+        .filter(|tool| tool.is_file())
+        .ok_or_else(|| {
+            format!(
+                "`{name}` is a picture: trace it first with `cargo run --locked -p \
+                 harmonic_cage_cli -- new {name} --out {}` (no `harmonic-cage` was built beside \
+                 this example)",
+                rig.display()
+            )
+        })?;
+    let status = std::process::Command::new(tool)
+        .arg("new")
+        .arg(path)
+        .arg("--out")
+        .arg(&rig)
+        .status()
+        .map_err(|e| format!("harmonic-cage new: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "harmonic-cage new {name} failed (its words are above)"
+        ));
+    }
+    Ok(rig)
 }
 
 fn spawn(mut commands: Commands, server: Res<AssetServer>, opened: Res<Opened>) {
