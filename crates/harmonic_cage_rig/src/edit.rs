@@ -69,6 +69,15 @@ pub enum EditError {
     /// A cage keeps at least three vertices.
     #[error("a cage keeps at least 3 vertices")]
     TooFew,
+    /// A group needs a name and at least one vertex.
+    #[error("a group needs a name and at least one vertex")]
+    Unnamed,
+    /// Another group has that name.
+    #[error("a group is named `{0}` already")]
+    Taken(String),
+    /// No group has that name.
+    #[error("no group is named `{0}`")]
+    NoGroup(String),
 }
 
 /// What a deletion took with it.
@@ -167,5 +176,55 @@ impl CageFields<'_> {
             self.springs.remove(name);
         }
         Ok(deleted)
+    }
+}
+
+impl CageFields<'_> {
+    /// Makes the group `name` of `vertices` (sorted, each once), replacing one of that name.
+    pub fn set_group(&mut self, name: &str, vertices: &[usize]) -> Result<(), EditError> {
+        let n = self.cage.len();
+        if let Some(&v) = vertices.iter().find(|&&v| v >= n) {
+            return Err(EditError::NoSuch {
+                what: "vertex",
+                index: v,
+                len: n,
+            });
+        }
+        if name.trim().is_empty() || vertices.is_empty() {
+            return Err(EditError::Unnamed);
+        }
+        let mut list: Vec<u32> = vertices.iter().map(|&v| v as u32).collect();
+        list.sort_unstable();
+        list.dedup();
+        self.groups.insert(name.to_string(), list);
+        Ok(())
+    }
+
+    /// Renames group `from` to `to`, its spring with it.
+    pub fn rename_group(&mut self, from: &str, to: &str) -> Result<(), EditError> {
+        if to.trim().is_empty() {
+            return Err(EditError::Unnamed);
+        }
+        if self.groups.contains_key(to) {
+            return Err(EditError::Taken(to.to_string()));
+        }
+        let group = self
+            .groups
+            .remove(from)
+            .ok_or_else(|| EditError::NoGroup(from.to_string()))?;
+        self.groups.insert(to.to_string(), group);
+        if let Some(spring) = self.springs.remove(from) {
+            self.springs.insert(to.to_string(), spring);
+        }
+        Ok(())
+    }
+
+    /// Deletes group `name` and its spring.
+    pub fn delete_group(&mut self, name: &str) -> Result<(), EditError> {
+        self.groups
+            .remove(name)
+            .ok_or_else(|| EditError::NoGroup(name.to_string()))?;
+        self.springs.remove(name);
+        Ok(())
     }
 }

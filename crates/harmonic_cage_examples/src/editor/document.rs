@@ -45,6 +45,22 @@ pub enum Edit {
     /// Deletes a cage vertex from the rest cage, every key and every group (a group it leaves
     /// empty goes, with its spring).
     DeleteVertex(usize),
+    /// Makes (or replaces) the group `name` of these vertices.
+    SetGroup {
+        /// The group's name.
+        name: String,
+        /// Its cage vertices.
+        vertices: Vec<usize>,
+    },
+    /// Renames a group (and its spring).
+    RenameGroup {
+        /// Its name now.
+        from: String,
+        /// Its new name.
+        to: String,
+    },
+    /// Deletes a group (and its spring).
+    DeleteGroup(String),
 }
 
 impl Edit {
@@ -56,6 +72,9 @@ impl Edit {
             Edit::SetKey { clip, time, .. } => format!("key `{clip}` at {time} s"),
             Edit::InsertVertex { edge, .. } => format!("insert a vertex on edge {edge}"),
             Edit::DeleteVertex(vertex) => format!("delete vertex {vertex}"),
+            Edit::SetGroup { name, vertices } => format!("group `{name}` of {vertices:?}"),
+            Edit::RenameGroup { from, to } => format!("rename group `{from}` to `{to}`"),
+            Edit::DeleteGroup(name) => format!("delete group `{name}`"),
         }
     }
 
@@ -84,6 +103,18 @@ impl Edit {
                     .delete_vertex(*vertex)
                     .map_err(|e| e.to_string())?;
             }
+            Edit::SetGroup { name, vertices } => file
+                .fields()
+                .set_group(name, vertices)
+                .map_err(|e| e.to_string())?,
+            Edit::RenameGroup { from, to } => file
+                .fields()
+                .rename_group(from, to)
+                .map_err(|e| e.to_string())?,
+            Edit::DeleteGroup(name) => file
+                .fields()
+                .delete_group(name)
+                .map_err(|e| e.to_string())?,
             Edit::SetKey { clip, time, pose } => {
                 if clip.trim().is_empty() {
                     return Err("give the clip a name".into());

@@ -26,6 +26,7 @@
 //! without depending on the editor.
 
 mod document;
+mod groups;
 mod keyframes;
 mod overlays;
 mod panel;
@@ -46,6 +47,7 @@ use harmonic_cage::{HarmonicSolver, Method, Resolution};
 use crate::{Mode, Player};
 
 pub use document::{Document, DocumentError, Edit};
+pub use groups::{KEY_TIME_STEP, TURN_STEP};
 pub use keyframes::write_keyframe;
 pub use rest::{LIVE_CELLS, RestEdit, apply_rest_edit};
 
@@ -70,11 +72,14 @@ pub struct Editor {
     harmonic_solver: HarmonicSolver,
     cells: u32,
     tolerance: f64,
-    clip: String,
-    key_time: f32,
+    pub clip: String,
+    pub key_time: f32,
     message: String,
     /// The file being edited: opened for the player's cage file when first needed.
     pub document: Option<Document>,
+    /// Vertices selected besides `selected` (A adds or removes the selected one, Escape
+    /// clears): what Ctrl+G makes a group of and `,` `.` turn.
+    pub selection: std::collections::BTreeSet<usize>,
     /// The folder the game's asset paths are under (where the document is read from and saved
     /// to): the workspace's `assets/` unless an app reads its assets elsewhere.
     pub asset_root: String,
@@ -100,6 +105,7 @@ impl Default for Editor {
             key_time: 0.0,
             message: String::new(),
             document: None,
+            selection: Default::default(),
             asset_root: crate::asset_root(),
         }
     }
@@ -153,6 +159,7 @@ impl Plugin for EditorPlugin {
                     pose::demo_pose,
                     pose::edit_pose.run_if(editing.clone()),
                     apply_rest_edit.run_if(editing.clone()),
+                    groups::edit_groups.run_if(editing.clone()),
                     pose::follow_player,
                 )
                     .chain(),

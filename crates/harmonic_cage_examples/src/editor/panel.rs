@@ -83,6 +83,13 @@ pub(super) fn panel(
                 editor.selected,
                 pose.0.len()
             ));
+            if !editor.selection.is_empty() {
+                ui.label(format!(
+                    "Selection: {:?} and the selected vertex (Ctrl+G groups it, , and . turn \
+                     it, Esc clears)",
+                    editor.selection
+                ));
+            }
             ui.separator();
             ui.strong("Overlays");
             ui.checkbox(&mut editor.show_cage, "cage");

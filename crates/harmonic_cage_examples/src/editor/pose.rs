@@ -1,5 +1,6 @@
 //! Posing the player by hand: the mouse drags the vertex nearest the cursor (with E, the rest
-//! cage's vertex too: see `rest`), `[` `]` select a vertex, the arrows nudge it (in screen
+//! cage's vertex too: see `rest`; with Shift, it joins the selection `groups` acts on), `[` `]`
+//! select a vertex, the arrows nudge it (in screen
 //! directions), R resets the pose; also the screenshot's
 //! prepared pose and the mean value twin copying whatever pose the player has. Kept apart from
 //! the overlays and the panel, which only read the pose these systems write.
@@ -123,6 +124,12 @@ pub(super) fn edit_pose(
         if let Some((v, d)) = nearest
             && d < 14.0
         {
+            // Shift-click adds the vertex to the selection (a group to make, to turn).
+            if keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]) {
+                let previous = editor.selected;
+                editor.selection.insert(previous);
+                editor.selection.insert(v);
+            }
             editor.selected = v;
             editor.dragging = true;
         }

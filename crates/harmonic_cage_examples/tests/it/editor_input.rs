@@ -62,17 +62,13 @@ fn on_disk(path: &std::path::Path) -> CageFile {
     parse("saved", &std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-#[test]
-fn insert_delete_undo_and_save_through_the_keyboard() {
-    let dir = tempfile::Builder::new()
-        .prefix("harmonic-cage-editor-input-")
-        .tempdir()
-        .unwrap();
+/// A headless app with the editor open on a copy of the example character (the folder, the
+/// app, the player): the file loaded, bound and opened as the editor's document.
+fn editor_on_character(prefix: &str) -> (tempfile::TempDir, App, Entity) {
+    let dir = tempfile::Builder::new().prefix(prefix).tempdir().unwrap();
     for file in [CHARACTER, "character.png"] {
         std::fs::copy(format!("{ASSETS}/{file}"), dir.path().join(file)).unwrap();
     }
-    let path = dir.path().join(CHARACTER);
-    let original = on_disk(&path);
     let mut app = App::new();
     app.add_plugins((
         MinimalPlugins,
@@ -110,6 +106,14 @@ fn insert_delete_undo_and_save_through_the_keyboard() {
         );
         app.update();
     }
+    (dir, app, player)
+}
+
+#[test]
+fn insert_delete_undo_and_save_through_the_keyboard() {
+    let (dir, mut app, player) = editor_on_character("harmonic-cage-editor-input-");
+    let path = dir.path().join(CHARACTER);
+    let original = on_disk(&path);
     let opened = app
         .world()
         .resource::<Editor>()
@@ -171,4 +175,71 @@ fn insert_delete_undo_and_save_through_the_keyboard() {
     let shown = app.world().get::<CageRig>(player).unwrap().asset.clone();
     let assets = app.world().resource::<Assets<CageAsset>>();
     assert_eq!(assets.get(&shown).unwrap().cage.len(), n);
+}
+
+/// Select three vertices (`]` and A), make a group of them (Ctrl+G), key the rest pose at 0 s
+/// (K), move the key time to 1 s (`=` four times), turn the group 15 degrees (`,` three times),
+/// key it (K, which saves): the file read back has the group, and its clip plays the turn (at
+/// 1 s the group's vertices are the rest ones turned about their middle, the others at rest).
+#[test]
+fn a_group_made_turned_and_keyed_at_two_times_plays_back_from_the_file() {
+    let (dir, mut app, _player) = editor_on_character("harmonic-cage-editor-group-");
+    let path = dir.path().join(CHARACTER);
+    let rest: Vec<(f32, f32)> = on_disk(&path).cage;
+    let first = app.world().resource::<Editor>().selected;
+    press(&mut app, &[KeyCode::KeyA]);
+    press(&mut app, &[KeyCode::BracketRight]);
+    press(&mut app, &[KeyCode::KeyA]);
+    press(&mut app, &[KeyCode::BracketRight]);
+    let chosen = vec![first, first + 1, first + 2];
+    press(&mut app, &[KeyCode::ControlLeft, KeyCode::KeyG]);
+    press(&mut app, &[KeyCode::KeyR]);
+    app.world_mut().resource_mut::<Editor>().clip = "turn".into();
+    press(&mut app, &[KeyCode::KeyK]);
+    for _ in 0..4 {
+        press(&mut app, &[KeyCode::Equal]);
+    }
+    assert_eq!(app.world().resource::<Editor>().key_time, 1.0);
+    for _ in 0..3 {
+        press(&mut app, &[KeyCode::Comma]);
+    }
+    press(&mut app, &[KeyCode::KeyK]);
+    let message = format!(
+        "{:?}",
+        app.world()
+            .resource::<Editor>()
+            .document
+            .as_ref()
+            .map(|d| d.history().0.map(str::to_owned))
+    );
+    let rig = bevy_harmonic_cage::Rig::load(&path, &Default::default()).unwrap();
+    assert_eq!(
+        rig.rigging.groups.get("group_1"),
+        Some(&chosen),
+        "the group made ({message})"
+    );
+    let clip = &rig.clips["turn"];
+    let times: Vec<f32> = clip.keys.iter().map(|k| k.0).collect();
+    assert_eq!(times, [0.0, 1.0]);
+    let rest: Vec<Vec2> = rest.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    let pivot = chosen.iter().map(|&v| rest[v]).sum::<Vec2>() / 3.0;
+    let turned = Vec2::from_angle(3.0 * harmonic_cage_examples::editor::TURN_STEP);
+    let mut at_one = Vec::new();
+    clip.sample(1.0, &mut at_one);
+    let mut at_zero = Vec::new();
+    clip.sample(0.0, &mut at_zero);
+    for (v, p) in rest.iter().enumerate() {
+        let expected = if chosen.contains(&v) {
+            pivot + turned.rotate(*p - pivot)
+        } else {
+            *p
+        };
+        // Keys are written to a hundredth of a unit.
+        assert!(
+            at_one[v].distance(expected) < 0.01,
+            "vertex {v} at 1 s: {} vs {expected}",
+            at_one[v]
+        );
+        assert!(at_zero[v].distance(*p) < 0.01, "vertex {v} at 0 s");
+    }
 }

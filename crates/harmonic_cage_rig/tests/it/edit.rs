@@ -214,3 +214,35 @@ fn an_edit_that_cannot_be_made_says_why() {
     fields.delete_vertex(0).unwrap();
     assert_eq!(fields.delete_vertex(0), Err(EditError::TooFew));
 }
+
+#[test]
+fn groups_are_made_renamed_and_deleted_with_their_springs() {
+    let mut parsed = file(&[(0.0, 1.0); 6], &[vec![1, 2]], &[]);
+    let mut fields = parsed.fields();
+    fields.set_group("hand", &[4, 3, 4]).unwrap();
+    assert_eq!(fields.groups["hand"], [3, 4]);
+    assert_eq!(
+        fields.set_group("foot", &[6]),
+        Err(EditError::NoSuch {
+            what: "vertex",
+            index: 6,
+            len: 6
+        })
+    );
+    assert_eq!(fields.set_group(" ", &[1]), Err(EditError::Unnamed));
+    assert_eq!(fields.set_group("foot", &[]), Err(EditError::Unnamed));
+    assert_eq!(
+        fields.rename_group("g0", "hand"),
+        Err(EditError::Taken("hand".into()))
+    );
+    fields.rename_group("g0", "tail").unwrap();
+    assert!(fields.springs.contains_key("tail") && !fields.springs.contains_key("g0"));
+    assert_eq!(fields.groups["tail"], [1, 2]);
+    assert_eq!(
+        fields.delete_group("g0"),
+        Err(EditError::NoGroup("g0".into()))
+    );
+    fields.delete_group("tail").unwrap();
+    assert!(fields.springs.is_empty() && !fields.groups.contains_key("tail"));
+    Rig::from_file("t.cage.ron", parsed, None, &Limits::default()).unwrap();
+}
