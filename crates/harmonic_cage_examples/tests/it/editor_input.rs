@@ -185,6 +185,15 @@ fn insert_delete_undo_and_save_through_the_keyboard() {
 fn a_group_made_turned_and_keyed_at_two_times_plays_back_from_the_file() {
     let (dir, mut app, _player) = editor_on_character("harmonic-cage-editor-group-");
     let path = dir.path().join(CHARACTER);
+    let document = |app: &App| {
+        app.world()
+            .resource::<Editor>()
+            .document
+            .as_ref()
+            .unwrap()
+            .text()
+    };
+    let opened = document(&app);
     let rest: Vec<(f32, f32)> = on_disk(&path).cage;
     let first = app.world().resource::<Editor>().selected;
     press(&mut app, &[KeyCode::KeyA]);
@@ -216,7 +225,7 @@ fn a_group_made_turned_and_keyed_at_two_times_plays_back_from_the_file() {
     assert_eq!(
         rig.rigging.groups.get("group_1"),
         Some(&chosen),
-        "the group made ({message})"
+        "the group made"
     );
     let clip = &rig.clips["turn"];
     let times: Vec<f32> = clip.keys.iter().map(|k| k.0).collect();
@@ -242,4 +251,10 @@ fn a_group_made_turned_and_keyed_at_two_times_plays_back_from_the_file() {
         );
         assert!(at_zero[v].distance(*p) < 0.01, "vertex {v} at 0 s");
     }
+    // Undo of each edit (the two keys, the group) gives the opened file back byte for byte.
+    for _ in 0..3 {
+        assert_ne!(document(&app), opened);
+        press(&mut app, &[KeyCode::ControlLeft, KeyCode::KeyZ]);
+    }
+    assert_eq!(document(&app), opened);
 }
