@@ -104,13 +104,7 @@ impl CageAssetLoader {
             };
             let path = beside(load_context, named)?;
             let path = self.approved(settings, &file, named, path)?;
-            let bytes = load_context
-                .read_asset_bytes(path.clone())
-                .await
-                .map_err(|e| CageFileError::Io {
-                    file: path.to_string(),
-                    source: std::io::Error::other(e.to_string()),
-                })?;
+            let bytes = read_bytes(load_context, &path).await?;
             let (decoded, alpha) =
                 super::image::decode(&bytes, &settings.limits(), true).map_err(|source| {
                     CageFileError::Sprite {
@@ -162,13 +156,7 @@ impl CageAssetLoader {
                 source,
             },
         };
-        let bytes = load_context
-            .read_asset_bytes(path.clone())
-            .await
-            .map_err(|e| CageFileError::Io {
-                file: path.to_string(),
-                source: std::io::Error::other(e.to_string()),
-            })?;
+        let bytes = read_bytes(load_context, &path).await?;
         let (image, alpha) =
             super::image::decode(&bytes, &settings.limits(), sprite).map_err(refused)?;
         let texture = load_context.add_labeled_asset(label.to_string(), image);
@@ -240,6 +228,20 @@ impl CageAssetLoader {
             .to_string(),
         })
     }
+}
+
+/// The bytes at `path`, read as a dependency of the file being loaded (editing them reloads it).
+async fn read_bytes(
+    load_context: &mut LoadContext<'_>,
+    path: &AssetPath<'static>,
+) -> Result<Vec<u8>, CageFileError> {
+    load_context
+        .read_asset_bytes(path.clone())
+        .await
+        .map_err(|e| CageFileError::Io {
+            file: path.to_string(),
+            source: std::io::Error::other(e.to_string()),
+        })
 }
 
 /// How a cage file is loaded: overrides of the file's solver settings, whether baked weights next

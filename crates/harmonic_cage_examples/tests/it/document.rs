@@ -255,8 +255,11 @@ fn opening_a_broken_file_is_the_loaders_error() {
     ));
 }
 
-/// Every group's points (rest, then every key of every clip), by name.
-fn group_points(file: &bevy_harmonic_cage::CageFile) -> Vec<(String, Vec<Vec<(f32, f32)>>)> {
+/// Every group's points (rest, then every key of every clip), by name: what a cage edit must
+/// leave in place.
+pub(crate) fn group_points(
+    file: &bevy_harmonic_cage::CageFile,
+) -> Vec<(String, Vec<Vec<(f32, f32)>>)> {
     file.groups
         .iter()
         .map(|(name, vertices)| {

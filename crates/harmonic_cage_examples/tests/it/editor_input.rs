@@ -40,22 +40,9 @@ fn press(app: &mut App, codes: &[KeyCode]) {
     app.update();
 }
 
-/// Every group's points (rest, then every key of every clip), by name.
+/// Every group's points, by name (`document::group_points`).
 fn group_points(file: &CageFile) -> BTreeMap<String, Vec<Vec<(f32, f32)>>> {
-    file.groups
-        .iter()
-        .map(|(name, vertices)| {
-            let poses = std::iter::once(&file.cage).chain(
-                file.clips
-                    .values()
-                    .flat_map(|c| c.keys.iter().map(|k| &k.pose)),
-            );
-            let points = poses
-                .map(|pose| vertices.iter().map(|&v| pose[v as usize]).collect())
-                .collect();
-            (name.clone(), points)
-        })
-        .collect()
+    crate::document::group_points(file).into_iter().collect()
 }
 
 fn on_disk(path: &std::path::Path) -> CageFile {
@@ -213,14 +200,6 @@ fn a_group_made_turned_and_keyed_at_two_times_plays_back_from_the_file() {
         press(&mut app, &[KeyCode::Comma]);
     }
     press(&mut app, &[KeyCode::KeyK]);
-    let message = format!(
-        "{:?}",
-        app.world()
-            .resource::<Editor>()
-            .document
-            .as_ref()
-            .map(|d| d.history().0.map(str::to_owned))
-    );
     let rig = bevy_harmonic_cage::Rig::load(&path, &Default::default()).unwrap();
     assert_eq!(
         rig.rigging.groups.get("group_1"),
