@@ -80,6 +80,9 @@ pub struct Editor {
     /// Vertices selected besides `selected` (A adds or removes the selected one, Escape
     /// clears): what Ctrl+G makes a group of and `,` `.` turn.
     pub selection: std::collections::BTreeSet<usize>,
+    /// The group chosen in the panel's list (to rename or delete), and the name field's text.
+    pub group: Option<String>,
+    group_name: String,
     /// The folder the game's asset paths are under (where the document is read from and saved
     /// to): the workspace's `assets/` unless an app reads its assets elsewhere.
     pub asset_root: String,
@@ -106,6 +109,8 @@ impl Default for Editor {
             message: String::new(),
             document: None,
             selection: Default::default(),
+            group: None,
+            group_name: String::new(),
             asset_root: crate::asset_root(),
         }
     }

@@ -16,26 +16,59 @@ use super::keyframes::save_keyframe;
 use super::{Edit, Editor, Twin, publish};
 use crate::Player;
 
-/// The file's groups (a click selects the group's first vertex), its sockets and its springs, by
-/// name.
-fn rigging_list(ui: &mut egui::Ui, editor: &mut Editor, rigging: &Rigging, pose: &[Vec2]) {
+/// The file's groups (a click selects the group: its vertices the selection, which `,` and `.`
+/// turn; the chosen group can be renamed or deleted), its sockets and its springs, by name.
+/// Returns the group edit asked for, if any.
+fn rigging_list(
+    ui: &mut egui::Ui,
+    editor: &mut Editor,
+    rigging: &Rigging,
+    pose: &[Vec2],
+) -> Option<Edit> {
     if rigging.groups.is_empty() && rigging.sockets.is_empty() {
-        return;
+        return None;
     }
     ui.separator();
     ui.strong("Groups and sockets");
     ui.horizontal_wrapped(|ui| {
         for (name, vertices) in &rigging.groups {
-            let selected = vertices.contains(&editor.selected);
+            // The chosen group, or (none chosen) the groups holding the selected vertex.
+            let chosen = match editor.group.as_deref() {
+                Some(group) => group == name,
+                None => vertices.contains(&editor.selected),
+            };
             let text = format!("{name} {vertices:?}");
-            if ui.selectable_label(selected, text).clicked()
+            if ui.selectable_label(chosen, text).clicked()
                 && let Some(&first) = vertices.first()
-                && first < pose.len()
+                && vertices.iter().all(|&v| v < pose.len())
             {
                 editor.selected = first;
+                editor.selection = vertices.iter().copied().collect();
+                editor.group = Some(name.clone());
+                editor.group_name = name.clone();
             }
         }
     });
+    let mut edit = None;
+    if let Some(group) = editor
+        .group
+        .clone()
+        .filter(|g| rigging.groups.contains_key(g))
+    {
+        ui.horizontal(|ui| {
+            ui.label("group");
+            ui.text_edit_singleline(&mut editor.group_name);
+            if ui.button("Rename").clicked() && editor.group_name != group {
+                edit = Some(Edit::RenameGroup {
+                    from: group.clone(),
+                    to: editor.group_name.clone(),
+                });
+            }
+            if ui.button("Delete group").clicked() {
+                edit = Some(Edit::DeleteGroup(group.clone()));
+            }
+        });
+    }
     for (name, socket) in &rigging.sockets {
         ui.label(format!(
             "socket {name}: at ({:.1}, {:.1}), pointing ({:.2}, {:.2})",
@@ -48,6 +81,7 @@ fn rigging_list(ui: &mut egui::Ui, editor: &mut Editor, rigging: &Rigging, pose:
             spring.stiffness, spring.damping
         ));
     }
+    edit
 }
 
 /// The window, while the editor is open.
@@ -114,8 +148,24 @@ pub(super) fn panel(
             } else {
                 format!("{count} containment problems (red)")
             });
-            if let Some(asset) = assets.get(&rig.asset) {
-                rigging_list(ui, editor, &asset.rigging, &pose.0);
+            let group_edit = assets
+                .get(&rig.asset)
+                .and_then(|asset| rigging_list(ui, editor, &asset.rigging, &pose.0));
+            if let Some(edit) = group_edit
+                && editor.document_for(&server, rig).is_some()
+                && let Some(document) = editor.document.as_mut()
+            {
+                editor.message = match document.apply(&edit) {
+                    Ok(()) => {
+                        let twins = twins.iter().map(|t| t.0.asset.clone());
+                        publish(document, None, rig, twins, &mut assets);
+                        if let Edit::RenameGroup { to, .. } = &edit {
+                            editor.group = Some(to.clone());
+                        }
+                        edit.describe()
+                    }
+                    Err(e) => format!("not done: {e}"),
+                };
             }
             ui.separator();
             ui.strong("Solver");

@@ -266,7 +266,7 @@ fn help(mut contexts: EguiContexts, mode: Res<State<Mode>>) -> Result {
         .fixed_pos(egui::pos2(12.0, 10.0))
         .show(ctx, |ui| {
             let text = if *mode.get() == Mode::Edit {
-                "Editor: drag cage vertices · [ ] select · arrows nudge (Shift: more) · R reset pose · Tab: back to the game"
+                "Editor: drag cage vertices · [ ] select · arrows nudge (Shift: more) · R reset pose · Insert/Delete a vertex · A select more, Ctrl+G group, , . turn, K key · Tab: back to the game"
             } else if crate::layered() {
                 "Left/Right or A/D: walk · Space: jump · mouse: swing the arm (a part of its own: all the way round)"
             } else {
