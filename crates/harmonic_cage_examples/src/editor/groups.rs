@@ -10,7 +10,7 @@ use bevy_egui::input::EguiWantsInput;
 use bevy_harmonic_cage::prelude::*;
 
 use super::keyframes::save_keyframe;
-use super::{Edit, Editor, Twin, publish};
+use super::{Edit, Editor, Twin};
 use crate::Player;
 
 /// How far `,` and `.` turn the selection, radians.
@@ -76,14 +76,10 @@ pub(super) fn edit_groups(
     if !(group || key) {
         return;
     }
-    if editor.document_for(&server, rig).is_none() {
-        return;
-    }
-    let Some(document) = editor.document.as_mut() else {
-        return;
-    };
     if group {
-        let taken = &document.file().groups;
+        let Some(taken) = editor.document_for(&server, rig).map(|d| &d.file().groups) else {
+            return;
+        };
         let name = (1..)
             .map(|k| format!("group_{k}"))
             .find(|name| !taken.contains_key(name))
@@ -92,16 +88,18 @@ pub(super) fn edit_groups(
             name: name.clone(),
             vertices: chosen.clone(),
         };
-        editor.message = match document.apply(&edit) {
-            Ok(()) => {
-                let twins = twins.iter().map(|t| t.asset.clone());
-                publish(document, None, rig, twins, &mut assets);
-                format!("made group `{name}` of vertices {chosen:?}")
-            }
-            Err(e) => format!("not done: {e}"),
-        };
+        let twins = twins.iter().map(|t| t.asset.clone());
+        if let Some(done) = editor.edit_and_publish(&edit, &server, rig, twins, &mut assets) {
+            editor.message = match done {
+                Ok(()) => format!("made group `{name}` of vertices {chosen:?}"),
+                Err(e) => e,
+            };
+        }
     } else {
         let (clip, time) = (editor.clip.clone(), editor.key_time);
+        let Some(document) = editor.document_for(&server, rig) else {
+            return;
+        };
         editor.message = match save_keyframe(document, &pose.0, &clip, time) {
             Ok(path) => format!("saved `{clip}` at {time:.2} s to {path}"),
             Err(e) => format!("not saved: {e}"),

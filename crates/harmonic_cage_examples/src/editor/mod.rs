@@ -231,6 +231,29 @@ impl Editor {
     }
 }
 
+impl Editor {
+    /// Makes `edit` on the player's document (opened first if need be) and, when the loader
+    /// accepts it, shows it in the game (`publish`): `None` when there is no document to edit,
+    /// else whether the edit was made or why not (the words for the panel's message).
+    pub(super) fn edit_and_publish(
+        &mut self,
+        edit: &Edit,
+        server: &AssetServer,
+        player: &CageRig,
+        twins: impl IntoIterator<Item = Handle<CageAsset>>,
+        assets: &mut Assets<CageAsset>,
+    ) -> Option<Result<(), String>> {
+        let document = self.document_for(server, player)?;
+        Some(match document.apply(edit) {
+            Ok(()) => {
+                publish(document, None, player, twins, assets);
+                Ok(())
+            }
+            Err(e) => Err(format!("not done: {e}")),
+        })
+    }
+}
+
 /// Hands the document's rig to the player's cage asset (and the twin's, bound with mean value
 /// coordinates), so the character shows the file as edited; `cells` overrides the resolution
 /// (the live re-binds of a drag). The assets' findings are the document's, except while live.
@@ -292,25 +315,20 @@ fn history(
         let Ok(player) = players.single() else {
             return;
         };
-        let editor = &mut *editor;
-        if editor.document_for(&server, player).is_none() {
-            return;
-        }
-        let Some(document) = editor.document.as_mut() else {
+        let twins = twins.iter().map(|t| t.asset.clone());
+        let Some(done) = editor.edit_and_publish(&edit, &server, player, twins, &mut assets) else {
             return;
         };
-        editor.message = match document.apply(&edit) {
+        editor.message = match done {
             Ok(()) => {
-                let twins = twins.iter().map(|t| t.asset.clone());
-                publish(document, None, player, twins, &mut assets);
-                let n = document.file().cage.len();
+                let n = editor.document.as_ref().map_or(0, |d| d.file().cage.len());
                 if let Edit::InsertVertex { edge, .. } = edit {
                     editor.selected = edge + 1;
                 }
-                editor.selected = editor.selected.min(n - 1);
+                editor.selected = editor.selected.min(n.saturating_sub(1));
                 format!("{} ({n} vertices)", edit.describe())
             }
-            Err(e) => format!("not done: {e}"),
+            Err(e) => e,
         };
         return;
     }

@@ -151,21 +151,20 @@ pub(super) fn panel(
             let group_edit = assets
                 .get(&rig.asset)
                 .and_then(|asset| rigging_list(ui, editor, &asset.rigging, &pose.0));
-            if let Some(edit) = group_edit
-                && editor.document_for(&server, rig).is_some()
-                && let Some(document) = editor.document.as_mut()
-            {
-                editor.message = match document.apply(&edit) {
-                    Ok(()) => {
-                        let twins = twins.iter().map(|t| t.0.asset.clone());
-                        publish(document, None, rig, twins, &mut assets);
-                        if let Edit::RenameGroup { to, .. } = &edit {
-                            editor.group = Some(to.clone());
+            if let Some(edit) = group_edit {
+                let twins = twins.iter().map(|t| t.0.asset.clone());
+                if let Some(done) = editor.edit_and_publish(&edit, &server, rig, twins, &mut assets)
+                {
+                    editor.message = match done {
+                        Ok(()) => {
+                            if let Edit::RenameGroup { to, .. } = &edit {
+                                editor.group = Some(to.clone());
+                            }
+                            edit.describe()
                         }
-                        edit.describe()
-                    }
-                    Err(e) => format!("not done: {e}"),
-                };
+                        Err(e) => e,
+                    };
+                }
             }
             ui.separator();
             ui.strong("Solver");
